@@ -1,0 +1,43 @@
+//! `ffr-reduce`: command-line front end. Argument parsing, progress and
+//! printing only; all numerics live in the library.
+
+mod args;
+mod assemble;
+mod info;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Turn a finite-element mesh of an elastic part into a reduced
+/// floating-frame-of-reference body (this release: read gmsh meshes,
+/// assemble linear elastic stiffness and consistent mass).
+#[derive(Parser)]
+#[command(name = "ffr-reduce", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Summarise a mesh: nodes, elements by type, physical groups, bounding
+    /// box, volume, mass, centre of mass and inertia tensor.
+    Info(info::InfoArgs),
+    /// Assemble stiffness K and consistent mass M and export them.
+    Assemble(assemble::AssembleArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Info(a) => info::run(a),
+        Command::Assemble(a) => assemble::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

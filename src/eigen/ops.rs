@@ -1,0 +1,207 @@
+//! Kernels shared by the eigen solver: symmetric sparse × dense block
+//! products, deterministic parallel Gram products `AᵀB`, and a seeded
+//! pseudo-random generator for start blocks.
+//!
+//! All parallel reductions here sum their partial results in a fixed order
+//! that does not depend on the number of threads, so the solver's results are
+//! bit-for-bit reproducible for the same input.
+
+use faer::linalg::matmul::matmul;
+use faer::sparse::SparseColMatRef;
+use faer::{Accum, Mat, MatMut, MatRef, Par};
+use rayon::prelude::*;
+
+/// Columns processed together by [`sym_spmm`]: one 64-byte cache line of
+/// `f64` per matrix entry.
+const SPMM_GROUP: usize = 8;
+/// Rows per task in [`sym_spmm`].
+const SPMM_ROWS: usize = 2048;
+/// Rows per partial product in [`gram`] (fixed, so the summation order is
+/// independent of the thread count).
+const GRAM_ROWS: usize = 8192;
+
+/// `Y = A X` for a symmetric `A` stored with both triangles.
+///
+/// Row `j` of `A` equals its column `j`, so `Y[j, :] = Σ_p a_pj X[i_p, :]`
+/// reads column `j` only: rows are independent and are computed in parallel.
+/// `X` is copied into a row-major buffer (`SPMM_GROUP` columns at a time) so
+/// that each matrix entry touches one contiguous stretch of `X`.
+pub(crate) fn sym_spmm(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>) {
+    let n = a.nrows();
+    debug_assert!(a.ncols() == n && x.nrows() == n && y.nrows() == n && x.ncols() == y.ncols());
+    let cols = x.ncols();
+    let mut xt = vec![0.0f64; n * SPMM_GROUP];
+    let mut yt = vec![0.0f64; n * SPMM_GROUP];
+    let mut c0 = 0;
+    while c0 < cols {
+        let w = SPMM_GROUP.min(cols - c0);
+        xt.par_chunks_mut(SPMM_ROWS * SPMM_GROUP).enumerate().for_each(|(t, chunk)| {
+            let r0 = t * SPMM_ROWS;
+            for (r, row) in chunk.chunks_mut(SPMM_GROUP).enumerate() {
+                for c in 0..SPMM_GROUP {
+                    row[c] = if c < w { x[(r0 + r, c0 + c)] } else { 0.0 };
+                }
+            }
+        });
+        let xt_ref = &xt;
+        yt.par_chunks_mut(SPMM_ROWS * SPMM_GROUP).enumerate().for_each(|(t, chunk)| {
+            let r0 = t * SPMM_ROWS;
+            for (r, out) in chunk.chunks_mut(SPMM_GROUP).enumerate() {
+                let j = r0 + r;
+                let mut acc = [0.0f64; SPMM_GROUP];
+                for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+                    let xi = &xt_ref[i * SPMM_GROUP..i * SPMM_GROUP + SPMM_GROUP];
+                    for c in 0..SPMM_GROUP {
+                        acc[c] += v * xi[c];
+                    }
+                }
+                out.copy_from_slice(&acc);
+            }
+        });
+        for c in 0..w {
+            let mut col = y.rb_mut().col_mut(c0 + c);
+            for j in 0..n {
+                col[j] = yt[j * SPMM_GROUP + c];
+            }
+        }
+        c0 += w;
+    }
+}
+
+/// `AᵀB` (p × q) for tall `A` (n × p) and `B` (n × q).
+///
+/// The rows are cut into fixed stretches of `GRAM_ROWS`; the partial products
+/// are computed in parallel and summed in stretch order.
+pub(crate) fn gram(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+    let n = a.nrows();
+    debug_assert!(b.nrows() == n);
+    let (p, q) = (a.ncols(), b.ncols());
+    let chunks = n.div_ceil(GRAM_ROWS).max(1);
+    if chunks == 1 {
+        let mut out = Mat::zeros(p, q);
+        matmul(out.as_mut(), Accum::Replace, a.transpose(), b, 1.0, Par::Seq);
+        return out;
+    }
+    let partials: Vec<Mat<f64>> = (0..chunks)
+        .into_par_iter()
+        .map(|t| {
+            let r0 = t * GRAM_ROWS;
+            let len = GRAM_ROWS.min(n - r0);
+            let mut out = Mat::zeros(p, q);
+            matmul(
+                out.as_mut(),
+                Accum::Replace,
+                a.subrows(r0, len).transpose(),
+                b.subrows(r0, len),
+                1.0,
+                Par::Seq,
+            );
+            out
+        })
+        .collect();
+    let mut out = Mat::zeros(p, q);
+    for part in &partials {
+        for j in 0..q {
+            for i in 0..p {
+                out[(i, j)] += part[(i, j)];
+            }
+        }
+    }
+    out
+}
+
+/// `X ← X − V C` (dense, parallel over rows).
+pub(crate) fn sub_mul(x: MatMut<'_, f64>, v: MatRef<'_, f64>, c: MatRef<'_, f64>, par: Par) {
+    matmul(x, Accum::Add, v, c, -1.0, par);
+}
+
+/// `V C` into a new matrix.
+pub(crate) fn mul(v: MatRef<'_, f64>, c: MatRef<'_, f64>, par: Par) -> Mat<f64> {
+    let mut out = Mat::zeros(v.nrows(), c.ncols());
+    matmul(out.as_mut(), Accum::Replace, v, c, 1.0, par);
+    out
+}
+
+/// Euclidean norms of the columns of `x` (sequential sums: deterministic).
+pub(crate) fn col_norms(x: MatRef<'_, f64>) -> Vec<f64> {
+    (0..x.ncols())
+        .into_par_iter()
+        .map(|j| {
+            let col = x.col(j);
+            let mut s = 0.0;
+            for i in 0..x.nrows() {
+                s += col[i] * col[i];
+            }
+            s.sqrt()
+        })
+        .collect()
+}
+
+/// SplitMix64: a tiny, high-quality, seedable generator (Steele, Lea and
+/// Flood 2014). Used only for start blocks, so that results are reproducible.
+#[derive(Clone, Debug)]
+pub(crate) struct SplitMix64(u64);
+
+impl SplitMix64 {
+    pub(crate) fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+
+    pub(crate) fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[-1, 1)`.
+    pub(crate) fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0
+    }
+
+    /// Fills `x` column by column.
+    pub(crate) fn fill(&mut self, mut x: MatMut<'_, f64>) {
+        for j in 0..x.ncols() {
+            for i in 0..x.nrows() {
+                x[(i, j)] = self.next_f64();
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::{SparseColMat, Triplet};
+
+    #[test]
+    fn spmm_matches_dense() {
+        let n = 5000;
+        let mut t = Vec::new();
+        for i in 0..n {
+            t.push(Triplet::new(i, i, 4.0 + i as f64 * 1e-3));
+            if i + 1 < n {
+                t.push(Triplet::new(i, i + 1, -1.0));
+                t.push(Triplet::new(i + 1, i, -1.0));
+            }
+            if i + 97 < n {
+                t.push(Triplet::new(i, i + 97, 0.5));
+                t.push(Triplet::new(i + 97, i, 0.5));
+            }
+        }
+        let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &t).unwrap();
+        let mut rng = SplitMix64::new(3);
+        let mut x = Mat::zeros(n, 11);
+        rng.fill(x.as_mut());
+        let mut y = Mat::zeros(n, 11);
+        sym_spmm(a.as_ref(), x.as_ref(), y.as_mut());
+        let mut y_ref = Mat::zeros(n, 11);
+        faer::sparse::linalg::matmul::sparse_dense_matmul(y_ref.as_mut(), Accum::Replace, a.as_ref(), x.as_ref(), 1.0, Par::Seq);
+        let err = (&y - &y_ref).norm_max();
+        assert!(err < 1e-12, "{err}");
+        let g = gram(x.as_ref(), y.as_ref());
+        let g_ref = x.transpose() * &y;
+        assert!((&g - &g_ref).norm_max() < 1e-9 * g_ref.norm_max());
+    }
+}

@@ -1,0 +1,172 @@
+//! The sparsity pattern of the assembled operators, computed once per mesh.
+//!
+//! The scalar (node) pattern has an entry `(i, j)` whenever nodes `i` and `j`
+//! share an element. The vector pattern of `K` (3n × 3n) is that pattern ⊗ a
+//! full 3 × 3 block: column `3j + c` holds rows `3i + r` for every `i` in the
+//! column `j` of the node pattern, `r = 0, 1, 2`. Positions in the vector
+//! pattern follow from positions in the node pattern, so an element needs only
+//! its node-pair positions to scatter all of its `3 × 3` blocks.
+
+use crate::mesh::Mesh;
+use faer::sparse::SymbolicSparseColMat;
+use rayon::prelude::*;
+
+/// Column-compressed pattern of the node adjacency graph (both triangles, sorted rows).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct NodePattern {
+    /// Number of nodes.
+    pub n: usize,
+    /// Column pointers, length `n + 1`.
+    pub col_ptr: Vec<usize>,
+    /// Row indices, sorted within each column.
+    pub row_idx: Vec<usize>,
+}
+
+impl NodePattern {
+    /// The node pattern of all volume elements of `mesh`.
+    pub fn of_mesh(mesh: &Mesh) -> Self {
+        let n = mesh.nodes.len();
+        // Node → element incidence (CSR), elements numbered across blocks.
+        let mut count = vec![0usize; n + 1];
+        for b in &mesh.blocks {
+            for &a in &b.connectivity {
+                count[a + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            count[i + 1] += count[i];
+        }
+        let mut fill = count.clone();
+        let mut incid: Vec<(u32, u32)> = vec![(0, 0); count[n]];
+        for (bi, b) in mesh.blocks.iter().enumerate() {
+            for e in 0..b.len() {
+                for &a in b.element(e) {
+                    incid[fill[a]] = (bi as u32, e as u32);
+                    fill[a] += 1;
+                }
+            }
+        }
+        let columns: Vec<Vec<usize>> = (0..n)
+            .into_par_iter()
+            .map(|j| {
+                let mut rows: Vec<usize> = Vec::new();
+                for &(bi, e) in &incid[count[j]..count[j + 1]] {
+                    rows.extend_from_slice(mesh.blocks[bi as usize].element(e as usize));
+                }
+                rows.sort_unstable();
+                rows.dedup();
+                rows
+            })
+            .collect();
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        col_ptr.push(0);
+        let mut row_idx = Vec::with_capacity(columns.iter().map(|c| c.len()).sum());
+        for c in columns {
+            row_idx.extend_from_slice(&c);
+            col_ptr.push(row_idx.len());
+        }
+        NodePattern { n, col_ptr, row_idx }
+    }
+
+    /// Number of stored entries.
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+
+    /// Position of entry `(i, j)` in the value array, if it is in the pattern.
+    #[inline]
+    pub fn position(&self, i: usize, j: usize) -> Option<usize> {
+        let (lo, hi) = (self.col_ptr[j], self.col_ptr[j + 1]);
+        self.row_idx[lo..hi].binary_search(&i).ok().map(|k| lo + k)
+    }
+
+    /// Position in the vector (3n × 3n) pattern of entry `(3i + r, 3j + c)`,
+    /// given the node-pattern position `p` of `(i, j)`.
+    #[inline]
+    pub fn vector_position(&self, p: usize, j: usize, r: usize, c: usize) -> usize {
+        let lo = self.col_ptr[j];
+        let len = self.col_ptr[j + 1] - lo;
+        9 * lo + 3 * c * len + 3 * (p - lo) + r
+    }
+
+    /// The scalar pattern as a faer symbolic matrix (n × n).
+    pub fn scalar_symbolic(&self) -> SymbolicSparseColMat<usize> {
+        SymbolicSparseColMat::new_checked(self.n, self.n, self.col_ptr.clone(), None, self.row_idx.clone())
+    }
+
+    /// The vector pattern `pattern ⊗ 1₃ₓ₃` as a faer symbolic matrix (3n × 3n).
+    pub fn vector_symbolic(&self) -> SymbolicSparseColMat<usize> {
+        let n = self.n;
+        let mut col_ptr = Vec::with_capacity(3 * n + 1);
+        let mut row_idx = Vec::with_capacity(9 * self.nnz());
+        col_ptr.push(0);
+        for j in 0..n {
+            let rows = &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]];
+            for _c in 0..3 {
+                for &i in rows {
+                    row_idx.extend_from_slice(&[3 * i, 3 * i + 1, 3 * i + 2]);
+                }
+                col_ptr.push(row_idx.len());
+            }
+        }
+        SymbolicSparseColMat::new_checked(3 * n, 3 * n, col_ptr, None, row_idx)
+    }
+
+    /// The pattern of `M_s ⊗ I₃` (3n × 3n): column `3j + c` holds rows `3i + c`.
+    pub fn kron_identity_symbolic(&self) -> SymbolicSparseColMat<usize> {
+        let n = self.n;
+        let mut col_ptr = Vec::with_capacity(3 * n + 1);
+        let mut row_idx = Vec::with_capacity(3 * self.nnz());
+        col_ptr.push(0);
+        for j in 0..n {
+            let rows = &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]];
+            for c in 0..3 {
+                row_idx.extend(rows.iter().map(|&i| 3 * i + c));
+                col_ptr.push(row_idx.len());
+            }
+        }
+        SymbolicSparseColMat::new_checked(3 * n, 3 * n, col_ptr, None, row_idx)
+    }
+}
+
+/// Greedy colouring of the elements so that two elements of one colour share no node.
+///
+/// Elements are numbered across blocks as `(block, element)`, visited in order,
+/// each given the lowest colour none of its nodes has yet: deterministic, and in
+/// practice a few tens of colours for solid meshes. Returns the elements of each colour.
+pub fn colour_elements(mesh: &Mesh) -> Vec<Vec<(u32, u32)>> {
+    let n = mesh.nodes.len();
+    let mut words = 2usize;
+    'retry: loop {
+        let mut used = vec![0u64; n * words];
+        let mut colours: Vec<Vec<(u32, u32)>> = Vec::new();
+        for (bi, b) in mesh.blocks.iter().enumerate() {
+            for e in 0..b.len() {
+                let nodes = b.element(e);
+                let mut colour = None;
+                for w in 0..words {
+                    let mut mask = 0u64;
+                    for &a in nodes {
+                        mask |= used[a * words + w];
+                    }
+                    if mask != u64::MAX {
+                        colour = Some(64 * w + mask.trailing_ones() as usize);
+                        break;
+                    }
+                }
+                let Some(c) = colour else {
+                    words *= 2;
+                    continue 'retry;
+                };
+                for &a in nodes {
+                    used[a * words + c / 64] |= 1u64 << (c % 64);
+                }
+                if colours.len() <= c {
+                    colours.resize_with(c + 1, Vec::new);
+                }
+                colours[c].push((bi as u32, e as u32));
+            }
+        }
+        return colours;
+    }
+}

@@ -1,0 +1,198 @@
+//! From [`RawMesh`] to [`Mesh`]: keep the volume elements, drop the nodes
+//! they do not use, renumber, and build the physical groups.
+
+use super::error::{Location, MeshError};
+use super::kind::{gmsh_type_info, ElementKind};
+use super::raw::RawMesh;
+use super::{ElementBlock, Mesh, PhysicalGroup};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+const UNUSED: u32 = u32::MAX;
+
+impl RawMesh {
+    /// Builds the public mesh.
+    ///
+    /// - Volume (dimension-3) elements of the supported kinds are kept, one
+    ///   [`ElementBlock`] per kind in [`ElementKind::ALL`] order, elements in
+    ///   file order. A volume element of any other type is an error.
+    /// - Nodes that no volume element uses are dropped (counted in
+    ///   `dropped_nodes`, with a warning); the others are numbered 0..n in
+    ///   file order, their gmsh tags kept in `node_tags`.
+    /// - Each physical group (from the entity map and `$PhysicalNames`)
+    ///   gets its entities, the number of its elements (of the group's
+    ///   dimension, in those entities; point elements count) and the sorted
+    ///   node indices of those elements that survived the node filter.
+    /// - A mesh without volume elements is an error.
+    pub(super) fn into_mesh(self, path: &Path) -> Result<Mesh, MeshError> {
+        let mut by_dim = [0usize; 4];
+        for b in &self.blocks {
+            by_dim[usize::from(b.dim.min(3))] += b.tags.len();
+            if b.dim == 3
+                && !b.tags.is_empty()
+                && ElementKind::from_gmsh_type(b.gmsh_type).is_none()
+            {
+                let name = gmsh_type_info(b.gmsh_type).map_or("unknown type", |i| i.2);
+                let supported: Vec<String> = ElementKind::ALL
+                    .iter()
+                    .map(|k| format!("{k} ({})", k.gmsh_type()))
+                    .collect();
+                return Err(MeshError::new(
+                    path,
+                    b.loc,
+                    format!(
+                        "element {} (block of volume {}): gmsh element type {} ({name}) is not \
+                         supported; supported volume elements: {}",
+                        b.tags[0],
+                        b.entity,
+                        b.gmsh_type,
+                        supported.join(", ")
+                    ),
+                ));
+            }
+        }
+        if by_dim[3] == 0 {
+            return Err(MeshError::new(
+                path,
+                Location::None,
+                format!(
+                    "no volume elements (tetrahedra, hexahedra, prisms) in the mesh; found: \
+                     {} point, {} curve and {} surface elements",
+                    by_dim[0], by_dim[1], by_dim[2]
+                ),
+            ));
+        }
+
+        let RawMesh {
+            names,
+            entity_physicals,
+            node_tags,
+            coords,
+            blocks,
+            mut warnings,
+            ..
+        } = self;
+
+        // Nodes used by volume elements, renumbered in file order.
+        let n_raw = node_tags.len();
+        let mut new_index = vec![UNUSED; n_raw];
+        for b in blocks.iter().filter(|b| b.dim == 3) {
+            for &n in &b.nodes {
+                if let Some(slot) = new_index.get_mut(n as usize) {
+                    *slot = 0;
+                }
+            }
+        }
+        let mut nodes = Vec::new();
+        let mut tags = Vec::new();
+        for (i, slot) in new_index.iter_mut().enumerate() {
+            if *slot != UNUSED {
+                *slot = nodes.len() as u32;
+                if let (Some(&t), Some(&x)) = (node_tags.get(i), coords.get(i)) {
+                    tags.push(t);
+                    nodes.push(x);
+                }
+            }
+        }
+        let dropped_nodes = n_raw - nodes.len();
+        if dropped_nodes > 0 {
+            warnings.push(format!(
+                "{dropped_nodes} nodes are used by no volume element and were dropped"
+            ));
+        }
+
+        // Volume element blocks by kind.
+        let mut out_blocks = Vec::new();
+        for kind in ElementKind::ALL {
+            let mut eb = ElementBlock {
+                kind,
+                tags: Vec::new(),
+                entities: Vec::new(),
+                connectivity: Vec::new(),
+            };
+            for b in blocks
+                .iter()
+                .filter(|b| b.dim == 3 && b.gmsh_type == kind.gmsh_type())
+            {
+                eb.tags.extend_from_slice(&b.tags);
+                eb.entities
+                    .extend(std::iter::repeat_n(b.entity, b.tags.len()));
+                eb.connectivity.extend(
+                    b.nodes
+                        .iter()
+                        .map(|&n| new_index.get(n as usize).map_or(0, |&i| i as usize)),
+                );
+            }
+            if !eb.is_empty() {
+                out_blocks.push(eb);
+            }
+        }
+
+        // Physical groups: (dim, tag) → entities.
+        let mut groups_map: BTreeMap<(u8, i32), Vec<i32>> = BTreeMap::new();
+        for (&(dim, ent), phys) in &entity_physicals {
+            for &p in phys {
+                groups_map.entry((dim, p)).or_default().push(ent);
+            }
+        }
+        for (dim, tag, _) in &names {
+            groups_map.entry((*dim, *tag)).or_default();
+        }
+        let mut groups = Vec::with_capacity(groups_map.len());
+        for ((dim, tag), mut entities) in groups_map {
+            entities.sort_unstable();
+            entities.dedup();
+            let name = names
+                .iter()
+                .rev()
+                .find(|n| n.0 == dim && n.1 == tag)
+                .map_or_else(|| format!("{dim}:{tag}"), |n| n.2.clone());
+            let mut element_count = 0;
+            let mut raw_nodes: Vec<u32> = Vec::new();
+            for b in &blocks {
+                if b.dim == dim && entities.binary_search(&b.entity).is_ok() {
+                    element_count += b.tags.len();
+                    raw_nodes.extend_from_slice(&b.nodes);
+                }
+            }
+            raw_nodes.sort_unstable();
+            raw_nodes.dedup();
+            let mut group_nodes = Vec::with_capacity(raw_nodes.len());
+            let mut lost = 0usize;
+            for n in raw_nodes {
+                match new_index.get(n as usize) {
+                    Some(&i) if i != UNUSED => group_nodes.push(i as usize),
+                    _ => lost += 1,
+                }
+            }
+            if element_count == 0 {
+                warnings.push(format!(
+                    "physical group '{name}' (dim {dim}, tag {tag}) has no elements"
+                ));
+            } else if lost > 0 {
+                warnings.push(format!(
+                    "physical group '{name}' (dim {dim}, tag {tag}): {lost} of its nodes are \
+                     used by no volume element and were dropped from it"
+                ));
+            }
+            groups.push(PhysicalGroup {
+                dim,
+                tag,
+                name,
+                entities,
+                element_count,
+                nodes: group_nodes,
+            });
+        }
+
+        Ok(Mesh {
+            path: path.to_path_buf(),
+            nodes,
+            node_tags: tags,
+            blocks: out_blocks,
+            groups,
+            dropped_nodes,
+            warnings,
+        })
+    }
+}

@@ -1,0 +1,70 @@
+//! Assembly on multi-element meshes: analytic mass properties of a box,
+//! independence of the thread count, pattern and mass-matrix structure.
+
+mod common;
+
+use ffr_reduce::fem::{self, MassProperties, Material, MaterialAssignment};
+
+#[test]
+fn box_mass_properties_are_exact() {
+    let (l, c0) = ([0.7, 0.3, 0.2], [0.1, -0.4, 2.0]);
+    let mesh = common::box_hex8(l, [7, 3, 2], c0);
+    let rho = 2700.0;
+    let mat = Material { density: rho, ..Material::STEEL };
+    let asm = fem::assemble(&mesh, &MaterialAssignment::uniform(mat)).unwrap();
+    let p = MassProperties::from_scalar_mass(&asm.scalar_mass, &mesh.nodes);
+    let v = l[0] * l[1] * l[2];
+    let m = rho * v;
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    assert!(rel(asm.volume(), v) < 1e-12);
+    assert!(rel(p.mass, m) < 1e-12);
+    for k in 0..3 {
+        assert!(rel(p.center_of_mass[k], c0[k] + l[k] / 2.0) < 1e-12, "c[{k}]");
+    }
+    let j = [
+        m / 12.0 * (l[1] * l[1] + l[2] * l[2]),
+        m / 12.0 * (l[0] * l[0] + l[2] * l[2]),
+        m / 12.0 * (l[0] * l[0] + l[1] * l[1]),
+    ];
+    for a in 0..3 {
+        for b in 0..3 {
+            let expected = if a == b { j[a] } else { 0.0 };
+            assert!((p.inertia[a][b] - expected).abs() < 1e-12 * j[0], "J[{a}][{b}] = {}", p.inertia[a][b]);
+        }
+    }
+}
+
+#[test]
+fn result_does_not_depend_on_thread_count() {
+    let mesh = common::box_hex8([1.0, 0.2, 0.1], [10, 3, 2], [0.0; 3]);
+    let m = MaterialAssignment::default();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| fem::assemble(&mesh, &m).unwrap())
+    };
+    let (a, b) = (run(1), run(3));
+    assert_eq!(a.stiffness.val(), b.stiffness.val());
+    assert_eq!(a.scalar_mass.val(), b.scalar_mass.val());
+}
+
+#[test]
+fn vector_mass_is_scalar_mass_kron_identity() {
+    let mesh = common::box_hex8([1.0, 0.5, 0.25], [2, 2, 1], [0.0; 3]);
+    let asm = fem::assemble(&mesh, &MaterialAssignment::default()).unwrap();
+    let ms = asm.scalar_mass.as_ref().to_dense();
+    let m = asm.mass().as_ref().to_dense();
+    let n = ms.nrows();
+    for i in 0..3 * n {
+        for j in 0..3 * n {
+            let expected = if i % 3 == j % 3 { ms[(i / 3, j / 3)] } else { 0.0 };
+            assert_eq!(m[(i, j)], expected);
+        }
+    }
+    // The pattern of K holds exactly the node pairs that share an element:
+    // in a 2×2×1 brick mesh a corner node touches 8 nodes, the two centre
+    // nodes all 18.
+    let p = &asm.pattern;
+    let counts: Vec<usize> = (0..n).map(|j| p.col_ptr[j + 1] - p.col_ptr[j]).collect();
+    assert_eq!(*counts.iter().min().unwrap(), 8);
+    assert_eq!(*counts.iter().max().unwrap(), 18);
+}
