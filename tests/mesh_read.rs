@@ -77,6 +77,9 @@ fn four_encodings_give_the_same_mesh() {
             }
             assert_same(&reference, &mesh, &name);
         }
+        // The binary files hold the same doubles, bit for bit.
+        let (b22, b41) = (read(&format!("{m}_22b.msh")), read(&format!("{m}_41b.msh")));
+        assert_eq!(b22.nodes, b41.nodes, "{m}");
     }
 }
 

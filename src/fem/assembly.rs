@@ -95,30 +95,55 @@ impl Reference {
     }
 }
 
+/// Elements per colouring run (see [`colour_elements`]).
+const RUN: usize = 64;
+
 /// Per-thread work space of the element kernel.
 #[derive(Default)]
 struct Scratch {
     coords: Vec<[f64; 3]>,
-    grad: Vec<[f64; 3]>,
     /// `K_ab` blocks, row-major 3 × 3, `ke[a * nodes + b]`.
     ke: Vec<[f64; 9]>,
     me: Vec<f64>,
 }
 
-/// Element stiffness and scalar mass; `None` if the Jacobian determinant is
-/// not positive at some quadrature point. Returns the element volume.
+/// Element stiffness and scalar mass into `s.ke`, `s.me`; `None` if the
+/// Jacobian determinant is not positive at some quadrature point. Returns the
+/// element volume.
 fn element_matrices(r: &Reference, mat: &Material, s: &mut Scratch) -> Option<f64> {
     let nn = r.nodes;
-    let (lambda, mu) = mat.lame();
-    s.grad.resize(nn, [0.0; 3]);
     s.ke.clear();
     s.ke.resize(nn * nn, [0.0; 9]);
     s.me.clear();
     s.me.resize(nn * nn, 0.0);
+    match nn {
+        4 => kernel::<4>(r, mat, s),
+        6 => kernel::<6>(r, mat, s),
+        8 => kernel::<8>(r, mat, s),
+        10 => kernel::<10>(r, mat, s),
+        15 => kernel::<15>(r, mat, s),
+        20 => kernel::<20>(r, mat, s),
+        27 => kernel::<27>(r, mat, s),
+        _ => unreachable!("no element kind has {nn} nodes"),
+    }
+}
+
+/// The element kernel for `NN` nodes (monomorphised so that the node loops
+/// have fixed trip counts).
+///
+/// With `G_ab = Σ_q w_q det J_q ∇N_a ∇N_bᵀ` the stiffness block is
+/// `K_ab = λ G_ab + μ (G_abᵀ + tr(G_ab) 1)`, which needs 9 multiply-adds per
+/// node pair and quadrature point. Only `b ≥ a` is computed, then mirrored.
+fn kernel<const NN: usize>(r: &Reference, mat: &Material, s: &mut Scratch) -> Option<f64> {
+    let coords: &[[f64; 3]; NN] = s.coords.as_slice().try_into().expect("coords of NN nodes");
+    let mut gsum = [[[0.0f64; 9]; NN]; NN];
+    let mut msum = [[0.0f64; NN]; NN];
+    let mut grad = [[0.0f64; 3]; NN];
     let mut volume = 0.0;
     for (q, &w) in r.weights.iter().enumerate() {
-        let dn = &r.dn[q * nn..(q + 1) * nn];
-        let jac = element::jacobian(dn, &s.coords);
+        let dn: &[[f64; 3]; NN] = r.dn[q * NN..(q + 1) * NN].try_into().expect("NN gradients");
+        let nq: &[f64; NN] = r.n[q * NN..(q + 1) * NN].try_into().expect("NN values");
+        let jac = element::jacobian(dn, coords);
         let (inv, det) = element::inverse_and_det(jac);
         if !(det > 0.0) {
             return None;
@@ -126,52 +151,62 @@ fn element_matrices(r: &Reference, mat: &Material, s: &mut Scratch) -> Option<f6
         let wd = w * det;
         volume += wd;
         // ∇N_a = J⁻ᵀ ∂N_a/∂ξ
-        for (g, d) in s.grad.iter_mut().zip(dn) {
+        for (g, d) in grad.iter_mut().zip(dn) {
             for i in 0..3 {
                 g[i] = d[0] * inv[0][i] + d[1] * inv[1][i] + d[2] * inv[2][i];
             }
         }
-        let nq = &r.n[q * nn..(q + 1) * nn];
-        let (lw, mw, rw) = (lambda * wd, mu * wd, mat.density * wd);
-        for a in 0..nn {
-            let ga = s.grad[a];
-            for b in a..nn {
-                let gb = s.grad[b];
-                let dot = mw * (ga[0] * gb[0] + ga[1] * gb[1] + ga[2] * gb[2]);
-                let k = &mut s.ke[a * nn + b];
+        for a in 0..NN {
+            let ga = [wd * grad[a][0], wd * grad[a][1], wd * grad[a][2]];
+            let na = wd * nq[a];
+            for b in a..NN {
+                let gb = grad[b];
+                let g = &mut gsum[a][b];
                 for i in 0..3 {
                     for j in 0..3 {
-                        k[3 * i + j] += lw * ga[i] * gb[j] + mw * ga[j] * gb[i];
+                        g[3 * i + j] += ga[i] * gb[j];
                     }
-                    k[4 * i] += dot;
                 }
-                s.me[a * nn + b] += rw * nq[a] * nq[b];
+                msum[a][b] += na * nq[b];
             }
         }
     }
-    // Mirror the upper node-block triangle: K_ba = K_abᵀ, M_ba = M_ab.
-    for a in 0..nn {
-        for b in 0..a {
-            let k = s.ke[b * nn + a];
-            s.ke[a * nn + b] = [k[0], k[3], k[6], k[1], k[4], k[7], k[2], k[5], k[8]];
-            s.me[a * nn + b] = s.me[b * nn + a];
+    let (lambda, mu) = mat.lame();
+    for a in 0..NN {
+        for b in a..NN {
+            let g = &gsum[a][b];
+            let tr = mu * (g[0] + g[4] + g[8]);
+            let mut k = [0.0; 9];
+            for i in 0..3 {
+                for j in 0..3 {
+                    k[3 * i + j] = lambda * g[3 * i + j] + mu * g[3 * j + i];
+                }
+                k[4 * i] += tr;
+            }
+            s.ke[a * NN + b] = k;
+            s.ke[b * NN + a] = [k[0], k[3], k[6], k[1], k[4], k[7], k[2], k[5], k[8]];
+            let m = mat.density * msum[a][b];
+            s.me[a * NN + b] = m;
+            s.me[b * NN + a] = m;
         }
     }
     Some(volume)
 }
 
-/// Shared mutable access to the value arrays for the elements of one colour.
+/// The values of one node pair `(i, j)` while assembling: the 3 × 3 block of
+/// `K` (row-major) and the entry of `M_s`, contiguous so that an element
+/// touches one or two cache lines per node pair.
+type PairValues = [f64; 10];
+
+/// Shared mutable access to the pair values for the elements of one colour.
 ///
 /// Safety argument: elements of one colour share no node, so the sets of
-/// entries `(i, j)` they write (`i`, `j` both among the element's nodes) are
+/// pairs `(i, j)` they write (`i`, `j` both among the element's nodes) are
 /// disjoint; no entry is written by two threads.
 #[derive(Clone, Copy)]
-struct Values {
-    k: *mut f64,
-    ms: *mut f64,
-}
-unsafe impl Send for Values {}
-unsafe impl Sync for Values {}
+struct SharedPairs(*mut PairValues);
+unsafe impl Send for SharedPairs {}
+unsafe impl Sync for SharedPairs {}
 
 /// Assembles `K` and `M_s` for all volume elements of `mesh`.
 ///
@@ -181,32 +216,39 @@ unsafe impl Sync for Values {}
 pub fn assemble(mesh: &Mesh, materials: &MaterialAssignment) -> Result<Assembly, FemError> {
     let (table, element_material) = materials.resolve(mesh)?;
     let pattern = NodePattern::of_mesh(mesh);
-    let colours = colour_elements(mesh);
+    let colours = colour_elements(mesh, RUN);
     let refs: Vec<Reference> = mesh.blocks.iter().map(|b| Reference::new(b.kind)).collect();
-    let mut k_val = vec![0.0; 9 * pattern.nnz()];
-    let mut ms_val = vec![0.0; pattern.nnz()];
+    let mut pairs: Vec<PairValues> = vec![[0.0; 10]; pattern.nnz()];
     let mut volumes: Vec<Vec<f64>> = mesh.blocks.iter().map(|b| vec![0.0; b.len()]).collect();
     let mut inverted: Vec<(u32, u32)> = Vec::new();
-    let values = Values { k: k_val.as_mut_ptr(), ms: ms_val.as_mut_ptr() };
+    let shared = SharedPairs(pairs.as_mut_ptr());
     for colour in &colours {
-        let results: Vec<Option<f64>> = colour
+        let results: Vec<Vec<(u32, Option<f64>)>> = colour
             .par_iter()
-            .map_init(Scratch::default, |s, &(bi, e)| {
-                let (bi, e) = (bi as usize, e as usize);
-                let block = &mesh.blocks[bi];
-                let nodes = block.element(e);
-                s.coords.clear();
-                s.coords.extend(nodes.iter().map(|&a| mesh.nodes[a]));
-                let mat = &table[element_material[bi][e] as usize];
-                let volume = element_matrices(&refs[bi], mat, s)?;
-                scatter(&pattern, nodes, s, values);
-                Some(volume)
+            .map_init(Scratch::default, |s, &(bi, first, end)| {
+                let block = &mesh.blocks[bi as usize];
+                let r = &refs[bi as usize];
+                (first..end)
+                    .map(|e| {
+                        let nodes = block.element(e as usize);
+                        s.coords.clear();
+                        s.coords.extend(nodes.iter().map(|&a| mesh.nodes[a]));
+                        let mat = &table[element_material[bi as usize][e as usize] as usize];
+                        let volume = element_matrices(r, mat, s);
+                        if volume.is_some() {
+                            scatter(&pattern, nodes, s, shared);
+                        }
+                        (e, volume)
+                    })
+                    .collect()
             })
             .collect();
-        for (&(bi, e), r) in colour.iter().zip(results) {
-            match r {
-                Some(v) => volumes[bi as usize][e as usize] = v,
-                None => inverted.push((bi, e)),
+        for (&(bi, _, _), run) in colour.iter().zip(results) {
+            for (e, volume) in run {
+                match volume {
+                    Some(v) => volumes[bi as usize][e as usize] = v,
+                    None => inverted.push((bi, e)),
+                }
             }
         }
     }
@@ -215,29 +257,41 @@ pub fn assemble(mesh: &Mesh, materials: &MaterialAssignment) -> Result<Assembly,
         let tags = inverted.iter().take(10).map(|&(b, e)| mesh.blocks[b as usize].tags[e as usize]).collect();
         return Err(FemError::InvertedElements { path: mesh.path.clone(), count: inverted.len(), tags });
     }
+    let (k_val, ms_val) = split_pairs(&pattern, &pairs);
+    drop(pairs);
     let stiffness = SparseColMat::new(pattern.vector_symbolic(), k_val);
     let scalar_mass = SparseColMat::new(pattern.scalar_symbolic(), ms_val);
     Ok(Assembly { pattern, stiffness, scalar_mass, element_volumes: volumes })
 }
 
-/// Adds one element's matrices into the global value arrays.
-fn scatter(pattern: &NodePattern, nodes: &[usize], s: &Scratch, values: Values) {
+/// Adds one element's matrices into the pair values.
+fn scatter(pattern: &NodePattern, nodes: &[usize], s: &Scratch, shared: SharedPairs) {
     let nn = nodes.len();
     for (b, &j) in nodes.iter().enumerate() {
         for (a, &i) in nodes.iter().enumerate() {
             let p = pattern.position(i, j).expect("element node pairs are in the pattern");
+            // SAFETY: see `SharedPairs`; `p < nnz` because `(i, j)` is in the pattern.
+            let v = unsafe { &mut *shared.0.add(p) };
             let kb = &s.ke[a * nn + b];
-            // SAFETY: see `Values`; `p` and the vector positions are in bounds
-            // because `(i, j)` is in the pattern the arrays were sized for.
-            unsafe {
-                *values.ms.add(p) += s.me[a * nn + b];
-                for c in 0..3 {
-                    let base = pattern.vector_position(p, j, 0, c);
-                    for r in 0..3 {
-                        *values.k.add(base + r) += kb[3 * r + c];
-                    }
-                }
+            for (x, y) in v.iter_mut().zip(kb) {
+                *x += y;
+            }
+            v[9] += s.me[a * nn + b];
+        }
+    }
+}
+
+/// The value arrays of `K` (vector pattern, column-major) and `M_s` (node
+/// pattern) from the assembled pair values.
+fn split_pairs(pattern: &NodePattern, pairs: &[PairValues]) -> (Vec<f64>, Vec<f64>) {
+    let mut k = Vec::with_capacity(9 * pairs.len());
+    for j in 0..pattern.n {
+        let column = &pairs[pattern.col_ptr[j]..pattern.col_ptr[j + 1]];
+        for c in 0..3 {
+            for v in column {
+                k.extend_from_slice(&[v[c], v[3 + c], v[6 + c]]);
             }
         }
     }
+    (k, pairs.iter().map(|v| v[9]).collect())
 }

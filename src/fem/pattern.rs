@@ -129,42 +129,48 @@ impl NodePattern {
     }
 }
 
-/// Greedy colouring of the elements so that two elements of one colour share no node.
+/// A run of consecutive elements of one block: `(block, first, end)`.
+pub type ElementRun = (u32, u32, u32);
+
+/// Greedy colouring of runs of `run` consecutive elements so that two runs of
+/// one colour share no node.
 ///
-/// Elements are numbered across blocks as `(block, element)`, visited in order,
-/// each given the lowest colour none of its nodes has yet: deterministic, and in
-/// practice a few tens of colours for solid meshes. Returns the elements of each colour.
-pub fn colour_elements(mesh: &Mesh) -> Vec<Vec<(u32, u32)>> {
+/// Runs are visited in mesh order, each given the lowest colour none of its
+/// nodes has yet: deterministic. Runs keep the cache locality of the mesh's
+/// element order (consecutive elements share nodes and so matrix columns),
+/// which an element-by-element colouring would destroy; with gmsh's
+/// locality-preserving numbering a few tens of colours result. Returns the
+/// runs of each colour.
+pub fn colour_elements(mesh: &Mesh, run: usize) -> Vec<Vec<ElementRun>> {
     let n = mesh.nodes.len();
+    let run = run.max(1);
     let mut words = 2usize;
     'retry: loop {
         let mut used = vec![0u64; n * words];
-        let mut colours: Vec<Vec<(u32, u32)>> = Vec::new();
+        let mut colours: Vec<Vec<ElementRun>> = Vec::new();
+        let mut mask = vec![0u64; words];
         for (bi, b) in mesh.blocks.iter().enumerate() {
-            for e in 0..b.len() {
-                let nodes = b.element(e);
-                let mut colour = None;
-                for w in 0..words {
-                    let mut mask = 0u64;
-                    for &a in nodes {
-                        mask |= used[a * words + w];
-                    }
-                    if mask != u64::MAX {
-                        colour = Some(64 * w + mask.trailing_ones() as usize);
-                        break;
+            for first in (0..b.len()).step_by(run) {
+                let end = (first + run).min(b.len());
+                let nodes = &b.connectivity[first * b.kind.node_count()..end * b.kind.node_count()];
+                mask.iter_mut().for_each(|m| *m = 0);
+                for &a in nodes {
+                    for (m, u) in mask.iter_mut().zip(&used[a * words..(a + 1) * words]) {
+                        *m |= u;
                     }
                 }
-                let Some(c) = colour else {
+                let Some(w) = mask.iter().position(|&m| m != u64::MAX) else {
                     words *= 2;
                     continue 'retry;
                 };
+                let c = 64 * w + mask[w].trailing_ones() as usize;
                 for &a in nodes {
                     used[a * words + c / 64] |= 1u64 << (c % 64);
                 }
                 if colours.len() <= c {
                     colours.resize_with(c + 1, Vec::new);
                 }
-                colours[c].push((bi as u32, e as u32));
+                colours[c].push((bi as u32, first as u32, end as u32));
             }
         }
         return colours;

@@ -8,6 +8,28 @@
 //! nodal arrays so that every output can name nodes.
 //!
 //! This stage knows nothing of materials or degrees of freedom.
+//!
+//! # What is read
+//!
+//! - MSH 2.2 and 4.1, ASCII or binary (data-size 8; binary files of either
+//!   byte order). Other versions (4.0, 3.0, ...) are rejected with a message
+//!   naming the version and the supported ones.
+//! - `$PhysicalNames`, `$Entities` (4.1: the entity → physical map),
+//!   `$Nodes` (4.1 parametric blocks and 2.2 `$ParametricNodes` included:
+//!   parametric coordinates are skipped), `$Elements`. Any other section is
+//!   skipped with a warning. Node and element tags may be sparse.
+//! - In MSH 2.2 the physical tag of an element is its first tag, its
+//!   elementary entity the second; gmsh writes an element that belongs to
+//!   several physical groups once per group (with a new tag each time): such
+//!   consecutive copies count as one element, the first tag is kept.
+//! - Kept: volume elements of the kinds of [`ElementKind`]; any other volume
+//!   element (pyramids, 18-node prisms, cubic tetrahedra, ...) is an error
+//!   naming its type and tag. Lower-dimensional elements (point elements
+//!   included) only define the node sets of physical groups.
+//! - Errors ([`MeshError`]) name the file, the line (ASCII) or byte offset
+//!   (binary) and what was expected. Malformed input never panics: every
+//!   count is checked against the bytes left before anything is allocated.
+//! - Element Jacobians are not checked here (the `fem` stage does it).
 
 mod error;
 mod kind;

@@ -39,12 +39,12 @@ def binary_path(build: bool = True) -> Path:
     return DEFAULT_BIN
 
 
-def run(bin_path, *args, check: bool = True, timeout: float = 120) -> subprocess.CompletedProcess:
-    """Run the CLI with `args`; with check, a non-zero exit raises with stderr."""
+def run(bin_path, *args, check: bool = True, timeout: float = 120, cwd=None) -> subprocess.CompletedProcess:
+    """Run the CLI with `args` (in `cwd`); with check, a non-zero exit raises with stderr."""
     env = dict(os.environ)
     env.pop("RUST_BACKTRACE", None)  # the CLI must not need it to be quiet
     proc = subprocess.run([str(bin_path), *map(str, args)], capture_output=True,
-                          text=True, timeout=timeout, env=env)
+                          text=True, timeout=timeout, env=env, cwd=cwd)
     if check and proc.returncode != 0:
         raise AssertionError(
             f"ffr-reduce {' '.join(map(str, args))} exited {proc.returncode}\n"

@@ -51,7 +51,7 @@ CASES = {
     "missing-node": (tet22("1 4 2 1 1 1 2 3 7").encode(), ["7", "node"], True),
     "bad-number": (tet22().replace("2 1 0 0", "2 1 zero 0").encode(), ["zero", "expected"], True),
     "too-few-nodes": (tet22(nnodes=5).encode(), ["5", ("expected", "announced")], True),
-    "truncated-ascii-4.1": (lambda m: _truncated(m, False), ["expected"], True),
+    "truncated-ascii-4.1": (lambda m: _truncated(m, False), [("expected", "truncated")], True),
     "truncated-binary-4.1": (lambda m: _truncated(m, True), [("expected", "truncated")], True),
     "only-pyramids": (tet22("1 7 2 1 1 1 2 3 4 5", extra="5 0.2 0.2 0.2\n", nnodes=5).encode(),
                       ["pyramid"], False),

@@ -5,6 +5,10 @@ always round-trip a double. So every variant is written by gmsh from one
 canonical ASCII 4.1 file read back in: then all variants hold the same
 doubles (a 16-digit decimal read and printed again is stable), and any
 difference in K.mtx / M.mtx / Ms.mtx / nodes.txt / info is the reader's.
+
+The exports name their source mesh in a comment line, so each variant is
+stored as `mesh.msh` in a directory of its own and read by that relative
+name from inside it: the files must then be identical byte for byte.
 """
 
 import json
@@ -32,17 +36,17 @@ def variants(request, meshes):
     files = {}
     for version, binary in VARIANTS:
         tag = f"{version}-{'bin' if binary else 'ascii'}"
-        files[tag] = meshgen.convert(canonical, meshes / f"enc_{name}_{tag}.msh", version, binary)
+        files[tag] = meshgen.convert(canonical, meshes / f"enc_{name}_{tag}" / "mesh.msh",
+                                     version, binary)
     return name, files
 
 
-def test_exports_are_byte_identical(variants, meshes, ffr_bin):
+def test_exports_are_byte_identical(variants, ffr_bin):
     name, files = variants
     outs = {}
     for tag, path in files.items():
-        out = meshes / f"enc_{name}_{tag}_out"
-        ffr.run(ffr_bin, "assemble", path, "--export-mtx", out)
-        outs[tag] = out
+        ffr.run(ffr_bin, "assemble", path.name, "--export-mtx", "out", cwd=path.parent)
+        outs[tag] = path.parent / "out"
     ref_tag = "4.1-ascii"
     for fname in ("nodes.txt", "K.mtx", "M.mtx", "Ms.mtx"):
         want = (outs[ref_tag] / fname).read_bytes()
@@ -55,19 +59,28 @@ def test_info_is_identical(variants, ffr_bin):
     name, files = variants
     infos = {}
     for tag, path in files.items():
-        d = json.loads(ffr.run(ffr_bin, "info", path, "--json").stdout)
-        d.pop("file", None)
-        infos[tag] = d
+        infos[tag] = json.loads(ffr.run(ffr_bin, "info", path.name, "--json", cwd=path.parent).stdout)
     for tag, d in infos.items():
         assert d == infos["4.1-ascii"], f"{name}: info of MSH {tag} differs from MSH 4.1 ASCII"
 
 
-def test_repeated_runs_are_deterministic(variants, meshes, ffr_bin):
+def test_matrices_agree_with_an_absolute_path(variants, ffr_bin, tmp_path):
+    """Only the provenance comment may depend on how the mesh is named."""
+    name, files = variants
+    path = files["2.2-bin"]
+    ffr.run(ffr_bin, "assemble", path.resolve(), "--export-mtx", tmp_path / "abs")
+    for fname in ("K.mtx", "M.mtx", "Ms.mtx"):
+        strip = lambda p: [l for l in p.read_text().splitlines() if not l.startswith("% ")]
+        assert strip(tmp_path / "abs" / fname) == strip(files["4.1-ascii"].parent / "out" / fname), \
+            f"{name}: {fname} data depends on the mesh path"
+
+
+def test_repeated_runs_are_deterministic(variants, ffr_bin):
     """Parallel assembly must not change the result from run to run."""
     name, files = variants
     path = files["4.1-bin"]
-    a, b = meshes / f"enc_{name}_det_a", meshes / f"enc_{name}_det_b"
-    ffr.run(ffr_bin, "assemble", path, "--export-mtx", a)
-    ffr.run(ffr_bin, "assemble", path, "--export-mtx", b)
+    a, b = path.parent / "det_a", path.parent / "det_b"
+    ffr.run(ffr_bin, "assemble", path.name, "--export-mtx", a.name, cwd=path.parent)
+    ffr.run(ffr_bin, "assemble", path.name, "--export-mtx", b.name, cwd=path.parent)
     for fname in ("K.mtx", "M.mtx", "Ms.mtx"):
         assert (a / fname).read_bytes() == (b / fname).read_bytes(), f"{name}: {fname} differs between runs"

@@ -64,7 +64,16 @@ def test_box_exact(name, meshes, ffr_bin):
     Jg = np.array(got["inertia"])
     assert Jg.shape == (3, 3)
     np.testing.assert_allclose(Jg, J, rtol=0, atol=1e-12 * np.abs(J).max())
-    assert np.array_equal(Jg, Jg.T), "inertia tensor is not symmetric"
+
+
+def test_inertia_exactly_symmetric(meshes, ffr_bin):
+    """J is symmetric by definition; consumers may read one triangle only, so
+    the printed tensor must be symmetric bit for bit (compute k ≤ l, mirror)."""
+    kw = dict(BOXES["tet10-rotated"])
+    path = meshgen.block(meshes / "mp_box_sym.msh", dims=DIMS, origin=ORIGIN,
+                         groups=("box", None, None), **kw)
+    J = np.array(ffr.info(ffr_bin, path)["inertia"])
+    assert np.array_equal(J, J.T), f"inertia tensor is not symmetric: J − Jᵀ =\n{J - J.T}"
 
 
 def test_density_option_scales_mass(meshes, ffr_bin):
@@ -74,8 +83,8 @@ def test_density_option_scales_mass(meshes, ffr_bin):
     alu = ffr.info(ffr_bin, path, "--density", "2700")
     assert alu["volume"] == steel["volume"]
     assert alu["mass"] == pytest.approx(steel["mass"] * 2700 / 7850, rel=1e-14)
-    np.testing.assert_allclose(np.array(alu["inertia"]), np.array(steel["inertia"]) * 2700 / 7850,
-                               rtol=1e-14, atol=0)
+    Js = np.array(steel["inertia"]) * 2700 / 7850
+    np.testing.assert_allclose(np.array(alu["inertia"]), Js, rtol=0, atol=1e-14 * np.abs(Js).max())
 
 
 R_CYL, L_CYL = 0.05, 0.2

@@ -5,8 +5,8 @@
     tools/.venv/bin/python tools/bench/make_bench_mesh.py [--cache DIR] [--size H] [--force]
 
 Prints the path of the mesh. The default cache directory is
-$FFR_REDUCE_CACHE, else $XDG_CACHE_HOME/ffr-reduce, else ~/.cache/ffr-reduce.
-An existing file is reused unless --force is given.
+$FFR_REDUCE_CACHE, else target/bench-meshes (the one tools/bench/assembly.py
+uses; ignored by git). An existing file is reused unless --force is given.
 """
 
 import argparse
@@ -23,13 +23,12 @@ import meshgen  # noqa: E402
 def cache_dir() -> Path:
     if os.environ.get("FFR_REDUCE_CACHE"):
         return Path(os.environ["FFR_REDUCE_CACHE"])
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "ffr-reduce"
+    return ROOT / "target" / "bench-meshes"
 
 
 def bench_mesh(cache: Path | None = None, size: float = 0.01, force: bool = False) -> Path:
     """Path of the benchmark mesh, generated on first use."""
-    path = (cache or cache_dir()) / "bench" / f"beam_tet10_h{size:g}.msh"
+    path = (cache or cache_dir()) / f"beam_tet10_h{size:g}.msh"
     if force or not path.is_file():
         tmp = path.with_name(path.stem + ".partial.msh")
         meshgen.beam(tmp, "tet10", size=size, binary=True)

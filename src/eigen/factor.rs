@@ -1,0 +1,363 @@
+//! The shifted pencil `A(σ) = K − σ M` and its sparse factorisations.
+//!
+//! * The pattern of `A(σ)` is the union of the patterns of `K` and `M`; only
+//!   its lower triangle is stored (faer's supernodal Cholesky reads
+//!   `Side::Lower`). The values of `K` and `M` are scattered once onto that
+//!   pattern, so `A(σ)` for any σ is one vector operation `k − σ m`.
+//! * The symbolic factorisation (fill-reducing ordering, elimination tree,
+//!   supernodes) is computed once and reused for every shift, by the
+//!   Cholesky `LLᵀ` of an SPD shift and by the `LDLᵀ` of an interior shift
+//!   or of a Sturm count.
+//! * Ordering: approximate minimum degree on the *compressed* graph. Columns
+//!   with identical patterns (the 3 DOFs of a node) are merged into one
+//!   supervariable, AMD orders the quotient graph (≈ 9× fewer entries for 3-D
+//!   solids) and the permutation is expanded with the members of each
+//!   supervariable kept together. No mesh knowledge is used: the grouping is
+//!   found from the pattern.
+//! * Inertia: `LDLᵀ` without pivoting is a congruence, so by Sylvester's law
+//!   the number of negative entries of `D` is the number of negative
+//!   eigenvalues of `A(σ)`, i.e. the number of eigenvalues of `K φ = λ M φ`
+//!   below σ (M SPD).
+
+use super::EigenError;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::perm::PermRef;
+use faer::sparse::linalg::amd;
+use faer::sparse::linalg::cholesky::supernodal::SupernodalLdltRef;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LdltRef, LltRef, SymbolicCholesky, SymbolicCholeskyRaw,
+    SymmetricOrdering,
+};
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
+use std::time::Instant;
+
+/// Which numeric factorisation of `A(σ)` to compute.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub(crate) enum FactorKind {
+    /// `A = L Lᵀ` (fails unless `A` is numerically SPD).
+    Llt,
+    /// `A = L D Lᵀ`, no pivoting (works for indefinite `A` with nonzero
+    /// leading minors in the chosen order).
+    Ldlt,
+}
+
+/// `K − σM` on the union pattern, with its symbolic factorisation.
+pub(crate) struct Pencil {
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    k_val: Vec<f64>,
+    m_val: Vec<f64>,
+    symbolic: SymbolicCholesky<usize>,
+    /// Seconds spent on the pattern union and symbolic analysis.
+    pub symbolic_seconds: f64,
+}
+
+/// A numeric factorisation of `A(σ)`.
+pub(crate) struct Factor<'a> {
+    pencil: &'a Pencil,
+    values: Vec<f64>,
+    pub kind: FactorKind,
+    pub sigma: f64,
+    /// Seconds spent in the numeric factorisation.
+    pub seconds: f64,
+}
+
+/// Why a numeric factorisation failed.
+#[derive(Copy, Clone, Debug)]
+pub(crate) enum FactorFailure {
+    /// LLᵀ met a non-positive pivot: `A(σ)` is not SPD.
+    NotPositiveDefinite,
+    /// LDLᵀ met an exactly zero pivot (σ is an eigenvalue, or an unlucky
+    /// leading minor).
+    ZeroPivot,
+}
+
+impl Pencil {
+    /// Builds the union pattern and the symbolic factorisation.
+    pub(crate) fn new(k: SparseColMatRef<'_, usize, f64>, m: SparseColMatRef<'_, usize, f64>) -> Result<Self, EigenError> {
+        let start = Instant::now();
+        let n = k.nrows();
+        // Lower-triangle union pattern, sorted per column.
+        let mut mark = vec![usize::MAX; n];
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        col_ptr.push(0usize);
+        let mut row_idx: Vec<usize> = Vec::with_capacity(k.compute_nnz() / 2 + n);
+        for j in 0..n {
+            let begin = row_idx.len();
+            mark[j] = j;
+            row_idx.push(j); // structural diagonal, always present
+            for &i in k.row_idx_of_col_raw(j).iter().chain(m.row_idx_of_col_raw(j)) {
+                if i > j && mark[i] != j {
+                    mark[i] = j;
+                    row_idx.push(i);
+                }
+            }
+            row_idx[begin..].sort_unstable();
+            col_ptr.push(row_idx.len());
+        }
+        let nnz = row_idx.len();
+        let mut k_val = vec![0.0; nnz];
+        let mut m_val = vec![0.0; nnz];
+        let mut pos = vec![0usize; n];
+        for j in 0..n {
+            for p in col_ptr[j]..col_ptr[j + 1] {
+                pos[row_idx[p]] = p;
+            }
+            for (&i, &v) in k.row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)) {
+                if i >= j {
+                    k_val[pos[i]] += v;
+                }
+            }
+            for (&i, &v) in m.row_idx_of_col_raw(j).iter().zip(m.val_of_col(j)) {
+                if i >= j {
+                    m_val[pos[i]] += v;
+                }
+            }
+        }
+        let perm_fwd = compressed_amd(n, &col_ptr, &row_idx)?;
+        let mut perm_inv = vec![0usize; n];
+        for (new, &old) in perm_fwd.iter().enumerate() {
+            perm_inv[old] = new;
+        }
+        let symbolic_pattern = unsafe { SymbolicSparseColMatRef::new_unchecked(n, n, &col_ptr, None, &row_idx) };
+        let perm = PermRef::new_checked(&perm_fwd, &perm_inv, n);
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        };
+        let symbolic = factorize_symbolic_cholesky(symbolic_pattern, Side::Lower, SymmetricOrdering::Custom(perm), params)
+            .map_err(|e| EigenError::Factorisation { shift: f64::NAN, message: format!("symbolic analysis failed: {e:?}") })?;
+        Ok(Self { n, col_ptr, row_idx, k_val, m_val, symbolic, symbolic_seconds: start.elapsed().as_secs_f64() })
+    }
+
+    pub(crate) fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Number of stored entries of the factor `L`.
+    pub(crate) fn factor_nnz(&self) -> usize {
+        self.symbolic.len_val()
+    }
+
+    /// Values of `K − σM` (lower triangle) on the union pattern.
+    fn shifted_values(&self, sigma: f64) -> Vec<f64> {
+        self.k_val.iter().zip(&self.m_val).map(|(&k, &m)| k - sigma * m).collect()
+    }
+
+    /// Numeric factorisation of `K − σM` reusing the symbolic structure.
+    pub(crate) fn factor(&self, sigma: f64, kind: FactorKind, par: Par) -> Result<Factor<'_>, FactorFailure> {
+        let start = Instant::now();
+        let a_val = self.shifted_values(sigma);
+        let a = SparseColMatRef::new(
+            unsafe { SymbolicSparseColMatRef::new_unchecked(self.n, self.n, &self.col_ptr, None, &self.row_idx) },
+            &a_val,
+        );
+        let mut values = vec![0.0f64; self.symbolic.len_val()];
+        match kind {
+            FactorKind::Llt => {
+                let req = self.symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default());
+                let mut mem = MemBuffer::new(req);
+                self.symbolic
+                    .factorize_numeric_llt(
+                        &mut values,
+                        a,
+                        Side::Lower,
+                        LltRegularization::default(),
+                        par,
+                        MemStack::new(&mut mem),
+                        Default::default(),
+                    )
+                    .map_err(|_| FactorFailure::NotPositiveDefinite)?;
+            }
+            FactorKind::Ldlt => {
+                let req = self.symbolic.factorize_numeric_ldlt_scratch::<f64>(par, Default::default());
+                let mut mem = MemBuffer::new(req);
+                self.symbolic
+                    .factorize_numeric_ldlt(
+                        &mut values,
+                        a,
+                        Side::Lower,
+                        LdltRegularization::default(),
+                        par,
+                        MemStack::new(&mut mem),
+                        Default::default(),
+                    )
+                    .map_err(|_| FactorFailure::ZeroPivot)?;
+            }
+        }
+        let seconds = start.elapsed().as_secs_f64();
+        Ok(Factor { pencil: self, values, kind, sigma, seconds })
+    }
+}
+
+impl Factor<'_> {
+    /// `X ← (K − σM)⁻¹ X` for a block of right-hand sides (one pass over the
+    /// factor for all columns: the supernodal triangular solves are BLAS-3).
+    pub(crate) fn solve_in_place(&self, x: MatMut<'_, f64>, par: Par) {
+        let symbolic = &self.pencil.symbolic;
+        let req = symbolic.solve_in_place_scratch::<f64>(x.ncols(), par);
+        let mut mem = MemBuffer::new(req);
+        let stack = MemStack::new(&mut mem);
+        match self.kind {
+            FactorKind::Llt => LltRef::new(symbolic, &self.values).solve_in_place_with_conj(Conj::No, x, par, stack),
+            FactorKind::Ldlt => LdltRef::new(symbolic, &self.values).solve_in_place_with_conj(Conj::No, x, par, stack),
+        }
+    }
+
+    /// Number of negative pivots of an `LDLᵀ` factorisation (0 for `LLᵀ`).
+    pub(crate) fn negative_pivots(&self) -> usize {
+        if self.kind == FactorKind::Llt {
+            return 0;
+        }
+        match self.pencil.symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(sym) => {
+                let ldlt = SupernodalLdltRef::new(sym, &self.values);
+                let mut count = 0;
+                for s in 0..sym.n_supernodes() {
+                    let mat = ldlt.supernode(s).val();
+                    for j in 0..mat.ncols() {
+                        if mat[(j, j)] < 0.0 {
+                            count += 1;
+                        }
+                    }
+                }
+                count
+            }
+            SymbolicCholeskyRaw::Simplicial(sym) => {
+                // Not produced (supernodal is forced), kept for completeness:
+                // the diagonal is the first entry of each column of L.
+                let col_ptr = sym.col_ptr();
+                (0..sym.ncols()).filter(|&j| self.values[col_ptr[j]] < 0.0).count()
+            }
+        }
+    }
+}
+
+/// AMD on the quotient graph of columns with identical patterns.
+///
+/// `col_ptr`/`row_idx` is the lower triangle (sorted, diagonal first).
+/// Consecutive columns `j − 1, j` are merged into one supervariable when
+/// their full symmetric patterns (with the diagonal) coincide. For the lower
+/// parts that is `lower(j − 1) = {j − 1} ∪ lower(j)`; for the upper parts a
+/// commutative 64-bit hash of the full pattern and the entry counts are
+/// compared. A (astronomically unlikely) hash collision would merge two
+/// columns with different neighbours: that changes the ordering's quality,
+/// never its validity, since the symbolic factorisation is computed on the
+/// true pattern with the expanded permutation.
+fn compressed_amd(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> Result<Vec<usize>, EigenError> {
+    fn mix(i: usize) -> u64 {
+        let mut z = (i as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    let mut hash = vec![0u64; n];
+    let mut count = vec![0usize; n];
+    for j in 0..n {
+        for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
+            hash[j] = hash[j].wrapping_add(mix(i));
+            count[j] += 1;
+            if i != j {
+                hash[i] = hash[i].wrapping_add(mix(j));
+                count[i] += 1;
+            }
+        }
+    }
+    let mut group_of = vec![0usize; n];
+    let mut group_start = vec![0usize];
+    for j in 1..n {
+        let prev = &row_idx[col_ptr[j - 1]..col_ptr[j]];
+        let cur = &row_idx[col_ptr[j]..col_ptr[j + 1]];
+        let same = hash[j] == hash[j - 1] && count[j] == count[j - 1] && prev.len() == cur.len() + 1 && prev[1..] == *cur;
+        if same {
+            group_of[j] = group_of[j - 1];
+        } else {
+            group_of[j] = group_start.len();
+            group_start.push(j);
+        }
+    }
+    let ng = group_start.len();
+    group_start.push(n);
+    // Quotient graph, lower triangle (AMD symmetrises A + Aᵀ itself).
+    let mut q_ptr = vec![0usize];
+    let mut q_idx = Vec::new();
+    let mut mark = vec![usize::MAX; ng];
+    for g in 0..ng {
+        let j = group_start[g];
+        mark[g] = g;
+        q_idx.push(g);
+        for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
+            let h = group_of[i];
+            if mark[h] != g {
+                mark[h] = g;
+                q_idx.push(h);
+            }
+        }
+        let begin = q_ptr[g];
+        q_idx[begin..].sort_unstable();
+        q_ptr.push(q_idx.len());
+    }
+    let q = unsafe { SymbolicSparseColMatRef::new_unchecked(ng, ng, &q_ptr, None, &q_idx) };
+    let mut perm = vec![0usize; ng];
+    let mut perm_inv = vec![0usize; ng];
+    let req = amd::order_maybe_unsorted_scratch::<usize>(ng, q_idx.len());
+    let mut mem = MemBuffer::new(req);
+    amd::order_maybe_unsorted(&mut perm, &mut perm_inv, q, amd::Control::default(), MemStack::new(&mut mem))
+        .map_err(|e| EigenError::Factorisation { shift: f64::NAN, message: format!("AMD ordering failed: {e:?}") })?;
+    let mut fwd = Vec::with_capacity(n);
+    for &g in &perm {
+        fwd.extend(group_start[g]..group_start[g + 1]);
+    }
+    Ok(fwd)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::{SparseColMat, Triplet};
+    use faer::Mat;
+
+    fn lap(n: usize, shift: f64) -> SparseColMat<usize, f64> {
+        let mut t = Vec::new();
+        for i in 0..n {
+            t.push(Triplet::new(i, i, 2.0 + shift));
+            if i + 1 < n {
+                t.push(Triplet::new(i, i + 1, -1.0));
+                t.push(Triplet::new(i + 1, i, -1.0));
+            }
+        }
+        SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+    }
+
+    #[test]
+    fn inertia_of_shifted_laplacian() {
+        // eigenvalues of tridiag(-1, 2, -1): 2 - 2 cos(kπ/(n+1))
+        let n = 200;
+        let k = lap(n, 0.0);
+        let mut t = Vec::new();
+        for i in 0..n {
+            t.push(Triplet::new(i, i, 1.0));
+        }
+        let m = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
+        let p = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
+        for sigma in [0.01, 0.5, 1.0, 2.5, 3.9] {
+            let f = p.factor(sigma, FactorKind::Ldlt, Par::Seq).unwrap();
+            let exact = (1..=n)
+                .filter(|&k| 2.0 - 2.0 * (k as f64 * std::f64::consts::PI / (n as f64 + 1.0)).cos() < sigma)
+                .count();
+            assert_eq!(f.negative_pivots(), exact, "sigma {sigma}");
+        }
+        assert!(p.factor(0.5, FactorKind::Llt, Par::Seq).is_err());
+        let f = p.factor(-0.1, FactorKind::Llt, Par::Seq).unwrap();
+        let mut x = Mat::from_fn(n, 2, |i, j| (i + j) as f64);
+        let b = x.clone();
+        f.solve_in_place(x.as_mut(), Par::Seq);
+        let r = lap(n, 0.1) * &x - &b;
+        assert!(r.norm_max() < 1e-10 * b.norm_max());
+    }
+}

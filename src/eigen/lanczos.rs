@@ -1,0 +1,491 @@
+//! Shift-invert block Lanczos with full reorthogonalisation and thick restart.
+//!
+//! # Operator and inner product
+//!
+//! With `A = K − σM` factored, the operator `T = A⁻¹M` is self-adjoint in the
+//! M-inner product `⟨x, y⟩ = xᵀMy`, and `K φ = λ M φ ⇔ T φ = θ φ` with
+//! `θ = 1 / (λ − σ)`. The eigenvalues nearest σ are the θ of largest
+//! magnitude and are found first.
+//!
+//! # Block Krylov relation (thick-restart / Krylov–Schur form)
+//!
+//! The basis `V = [V₀ … V_{j}]` (n × p) is M-orthonormal and satisfies
+//!
+//! ```text
+//! T V = V H + V_next B Eᵀ,     VᵀMV = I,  VᵀM V_next = 0,
+//! ```
+//!
+//! with `H = VᵀMTV` symmetric (block tridiagonal right after a start,
+//! "arrowhead + block tridiagonal" after a thick restart) and `B` the b × p
+//! coupling of the next block. Each expansion step solves `b` right-hand sides
+//! at once, `W = A⁻¹(M V_j)`, and orthogonalises `W` against the whole basis
+//! by two classical Gram–Schmidt passes in the M-inner product ("twice is
+//! enough", Giraud–Langou–Rozložník), BLAS-3 `VᵀMW`, `W ← W − V C`. The block
+//! itself is M-orthonormalised by an eigen-decomposition of its Gram matrix
+//! (twice), with rank deficiency (an invariant subspace was reached) repaired
+//! by seeded random directions.
+//!
+//! # Rayleigh–Ritz and residuals
+//!
+//! `H = Y Θ Yᵀ` (faer dense self-adjoint eigensolver). The Ritz vector
+//! `x = V y` satisfies `T x − θ x = V_next B y`, so `‖B y‖₂` is its residual
+//! in `T` (M-norm). Candidates are accepted only on the *true* residual of
+//! the original pencil, computed with explicit sparse products:
+//!
+//! ```text
+//! λ = xᵀKx / xᵀMx,    ρ = ‖Kx − λMx‖₂ / max(‖Kx‖₂, λ_e ‖Mx‖₂),
+//! ```
+//!
+//! where `λ_e` is the first elastic eigenvalue (so that rigid modes, whose
+//! `Kx ≈ 0`, are measured on the scale of the elastic spectrum).
+//!
+//! # Thick restart
+//!
+//! When the basis reaches `p_max` columns, the `k` most wanted Ritz pairs are
+//! kept (`k ≈ nev + (p_max − nev)/2`): `V ← V Y_k`, `H ← diag(θ_k)`, the
+//! coupling becomes `B Y_k`, and the expansion continues from `V_next`
+//! (Wu & Simon's thick-restart Lanczos, the symmetric Krylov–Schur method).
+
+use super::factor::Factor;
+use super::ops::{col_norms, gram, mul, sub_mul, sym_spmm, SplitMix64};
+use super::{classify_rigid, EigenError, Progress};
+use faer::sparse::SparseColMatRef;
+use faer::{Mat, MatMut, MatRef, Par, Side};
+use std::time::Instant;
+
+/// Which Ritz values are wanted first.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub(crate) enum Order {
+    /// Largest θ first (σ below the spectrum: lowest λ first).
+    Largest,
+    /// Largest |θ| first (interior shift: λ nearest σ first).
+    Magnitude,
+}
+
+/// How many pairs are wanted, possibly depending on the rigid modes found.
+#[derive(Copy, Clone, Debug)]
+pub(crate) struct Target {
+    /// Wanted modes, not counting rigid ones if `exclude_rigid`.
+    pub count: usize,
+    pub exclude_rigid: bool,
+    /// Upper bound on the total (e.g. the Sturm count below λ_max).
+    pub cap: usize,
+}
+
+pub(crate) struct Config {
+    pub block: usize,
+    pub tolerance: f64,
+    pub max_cycles: usize,
+    pub seed: u64,
+    pub order: Order,
+    pub par: Par,
+    /// Median of `K_ii / M_ii` (spectrum scale for rigid classification).
+    pub lambda_diag: f64,
+    pub rigid_tolerance: f64,
+}
+
+/// Counters and timings.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Counters {
+    pub block_solves: usize,
+    pub rhs_solved: usize,
+    pub spmm_columns: usize,
+    pub cycles: usize,
+    pub solve_seconds: f64,
+    pub ortho_seconds: f64,
+    pub ritz_seconds: f64,
+}
+
+/// Converged wanted pairs, in preference order.
+pub(crate) struct Output {
+    pub lambda: Vec<f64>,
+    pub vectors: Mat<f64>,
+    pub residuals: Vec<f64>,
+    /// Ritz value following the wanted ones (in preference order) and its
+    /// estimated residual in T, when available.
+    pub next: Option<(f64, f64)>,
+}
+
+struct State<'a> {
+    k: SparseColMatRef<'a, usize, f64>,
+    m: SparseColMatRef<'a, usize, f64>,
+    factor: &'a Factor<'a>,
+    cfg: &'a Config,
+    n: usize,
+    b: usize,
+    v: Mat<f64>,
+    h: Mat<f64>,
+    mv_last: Mat<f64>,
+    rng: SplitMix64,
+    c: Counters,
+}
+
+impl State<'_> {
+    fn spmm_m(&mut self, x: MatRef<'_, f64>) -> Mat<f64> {
+        let t = Instant::now();
+        let mut y = Mat::zeros(self.n, x.ncols());
+        sym_spmm(self.m, x, y.as_mut());
+        self.c.spmm_columns += x.ncols();
+        self.c.ortho_seconds += t.elapsed().as_secs_f64();
+        y
+    }
+
+    /// `W = A⁻¹ R` in place.
+    fn solve(&mut self, w: MatMut<'_, f64>) {
+        let t = Instant::now();
+        self.c.rhs_solved += w.ncols();
+        self.c.block_solves += 1;
+        self.factor.solve_in_place(w, self.cfg.par);
+        self.c.solve_seconds += t.elapsed().as_secs_f64();
+    }
+
+    /// Two classical Gram–Schmidt passes of `w` against `V[:, 0..q]` in the
+    /// M-inner product. Returns the coefficients, `M w` after the passes and
+    /// the largest M-norm of the columns of `w` before them.
+    fn orthogonalise(&mut self, w: &mut Mat<f64>, q: usize) -> (Mat<f64>, Mat<f64>, f64) {
+        let mut z = self.spmm_m(w.as_ref());
+        let t = Instant::now();
+        let g0 = gram(w.as_ref(), z.as_ref());
+        let raw = (0..g0.ncols()).map(|i| g0[(i, i)].max(0.0).sqrt()).fold(0.0, f64::max);
+        let mut coef = Mat::zeros(q, w.ncols());
+        self.c.ortho_seconds += t.elapsed().as_secs_f64();
+        if q > 0 {
+            for pass in 0..2 {
+                if pass > 0 {
+                    z = self.spmm_m(w.as_ref());
+                }
+                let t = Instant::now();
+                let vq = self.v.as_ref().subcols(0, q);
+                let c = gram(vq, z.as_ref());
+                sub_mul(w.as_mut(), vq, c.as_ref(), self.cfg.par);
+                coef += &c;
+                self.c.ortho_seconds += t.elapsed().as_secs_f64();
+            }
+            z = self.spmm_m(w.as_ref());
+        }
+        (coef, z, raw)
+    }
+
+    /// M-orthonormalises the block `w` (already orthogonal to `V[:, 0..q]`),
+    /// with `z = M w`. Returns `(V_new, M V_new, B = V_newᵀ M w)`.
+    fn normalise(&mut self, w: &Mat<f64>, z: &Mat<f64>, q: usize, raw: f64) -> Result<(Mat<f64>, Mat<f64>, Mat<f64>), EigenError> {
+        let b = w.ncols();
+        let t = Instant::now();
+        let (evec, eval) = sym_eig(gram(w.as_ref(), z.as_ref()))?;
+        let scale = raw.max(f64::MIN_POSITIVE);
+        let good: Vec<usize> = (0..b).filter(|&i| eval[i] > (1e-10 * scale).powi(2)).collect();
+        let min_good = good.iter().map(|&i| eval[i]).fold(f64::INFINITY, f64::min);
+        let ill = good.len() < b || min_good < (1e-2 * scale).powi(2);
+        let mut tmat = Mat::zeros(b, good.len());
+        for (c, &i) in good.iter().enumerate() {
+            let s = eval[i].sqrt().recip();
+            for r in 0..b {
+                tmat[(r, c)] = evec[(r, i)] * s;
+            }
+        }
+        let mut u = Mat::zeros(self.n, b);
+        let mut mu = Mat::zeros(self.n, b);
+        u.as_mut().subcols_mut(0, good.len()).copy_from(mul(w.as_ref(), tmat.as_ref(), self.cfg.par));
+        mu.as_mut().subcols_mut(0, good.len()).copy_from(mul(z.as_ref(), tmat.as_ref(), self.cfg.par));
+        self.c.ortho_seconds += t.elapsed().as_secs_f64();
+        if good.len() < b {
+            // Invariant subspace reached: continue with random directions.
+            let d = b - good.len();
+            let mut r = Mat::zeros(self.n, d);
+            self.rng.fill(r.as_mut());
+            u.as_mut().subcols_mut(good.len(), d).copy_from(&r);
+        }
+        if ill {
+            // Rescaling amplified the rounding left along V: orthogonalise again.
+            for _ in 0..2 {
+                mu = self.spmm_m(u.as_ref());
+                let t = Instant::now();
+                if q > 0 {
+                    let vq = self.v.as_ref().subcols(0, q);
+                    let c = gram(vq, mu.as_ref());
+                    sub_mul(u.as_mut(), vq, c.as_ref(), self.cfg.par);
+                }
+                self.c.ortho_seconds += t.elapsed().as_secs_f64();
+            }
+            mu = self.spmm_m(u.as_ref());
+        }
+        let t = Instant::now();
+        for _ in 0..2 {
+            let (evec, eval) = sym_eig(gram(u.as_ref(), mu.as_ref()))?;
+            if eval[0] <= 1e-14 * eval[b - 1].max(f64::MIN_POSITIVE) {
+                return Err(EigenError::Breakdown("the Lanczos block lost rank twice".into()));
+            }
+            let mut tm = evec;
+            for c in 0..b {
+                let s = eval[c].sqrt().recip();
+                for r in 0..b {
+                    tm[(r, c)] *= s;
+                }
+            }
+            u = mul(u.as_ref(), tm.as_ref(), self.cfg.par);
+            mu = mul(mu.as_ref(), tm.as_ref(), self.cfg.par);
+        }
+        let bmat = gram(u.as_ref(), z.as_ref());
+        self.c.ortho_seconds += t.elapsed().as_secs_f64();
+        Ok((u, mu, bmat))
+    }
+
+    /// One expansion step from the last block `V[:, p..p+b]`.
+    fn expand(&mut self, p: usize) -> Result<(), EigenError> {
+        let b = self.b;
+        let mut w = self.mv_last.clone();
+        self.solve(w.as_mut());
+        let q = p + b;
+        let (coef, z, raw) = self.orthogonalise(&mut w, q);
+        for j in 0..b {
+            for i in 0..q {
+                self.h[(i, p + j)] = coef[(i, j)];
+                self.h[(p + j, i)] = coef[(i, j)];
+            }
+        }
+        for j in 0..b {
+            for i in 0..j {
+                let s = 0.5 * (coef[(p + i, j)] + coef[(p + j, i)]);
+                self.h[(p + i, p + j)] = s;
+                self.h[(p + j, p + i)] = s;
+            }
+        }
+        let (vn, mvn, bmat) = self.normalise(&w, &z, q, raw)?;
+        self.v.as_mut().subcols_mut(q, b).copy_from(&vn);
+        self.mv_last = mvn;
+        for j in 0..b {
+            for i in 0..b {
+                self.h[(q + i, p + j)] = bmat[(i, j)];
+                self.h[(p + j, q + i)] = bmat[(i, j)];
+            }
+        }
+        Ok(())
+    }
+
+    fn grow(&mut self, cap: usize) {
+        if cap <= self.v.ncols() {
+            return;
+        }
+        let mut v = Mat::zeros(self.n, cap);
+        v.as_mut().subcols_mut(0, self.v.ncols()).copy_from(&self.v);
+        self.v = v;
+        let mut h = Mat::zeros(cap, cap);
+        h.as_mut().submatrix_mut(0, 0, self.h.nrows(), self.h.ncols()).copy_from(&self.h);
+        self.h = h;
+    }
+}
+
+/// Symmetric eigen-decomposition (ascending), symmetrising the input.
+pub(crate) fn sym_eig(a: Mat<f64>) -> Result<(Mat<f64>, Vec<f64>), EigenError> {
+    let n = a.nrows();
+    let s = Mat::from_fn(n, n, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]));
+    let e = s
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|e| EigenError::Breakdown(format!("dense symmetric eigensolver failed: {e:?}")))?;
+    let vals = (0..n).map(|i| e.S()[i]).collect();
+    Ok((e.U().to_owned(), vals))
+}
+
+/// Basis size for `nev` wanted pairs with block `b`: `≈ 2 nev`, at least
+/// `nev + 3b`, a multiple of `b`.
+pub(crate) fn basis_size(nev: usize, b: usize) -> usize {
+    (2 * nev).max(nev + 3 * b).div_ceil(b) * b
+}
+
+/// Runs the iteration until the wanted pairs have true residuals ≤ tolerance.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn run(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    factor: &Factor<'_>,
+    cfg: &Config,
+    target: Target,
+    initial_rigid: usize,
+    counters: &mut Counters,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Output, EigenError> {
+    let n = k.nrows();
+    let b = cfg.block;
+    let sigma = factor.sigma;
+    let nev_of = |rigid: usize| {
+        let want = if target.exclude_rigid { target.count + rigid } else { target.count };
+        want.min(target.cap).min(n)
+    };
+    let mut nev = nev_of(initial_rigid);
+    let mut p_max = basis_size(nev, b);
+    if p_max + b > n {
+        return Err(EigenError::Capacity);
+    }
+    let mut st = State {
+        k,
+        m,
+        factor,
+        cfg,
+        n,
+        b,
+        v: Mat::zeros(n, p_max + b),
+        h: Mat::zeros(p_max + b, p_max + b),
+        mv_last: Mat::zeros(n, b),
+        rng: SplitMix64::new(cfg.seed),
+        c: std::mem::take(counters),
+    };
+    // Start block: T X₀ for a seeded random X₀ (damps the high modes).
+    let mut x0 = Mat::zeros(n, b);
+    st.rng.fill(x0.as_mut());
+    let mut w = st.spmm_m(x0.as_ref());
+    st.solve(w.as_mut());
+    let (_, z, raw) = st.orthogonalise(&mut w, 0);
+    let (v0, mv0, _) = st.normalise(&w, &z, 0, raw)?;
+    st.v.as_mut().subcols_mut(0, b).copy_from(&v0);
+    st.mv_last = mv0;
+
+    let mut p = 0usize;
+    let mut est_tol = cfg.tolerance;
+    loop {
+        while p + b <= p_max {
+            st.expand(p)?;
+            p += b;
+        }
+        st.c.cycles += 1;
+        let t = Instant::now();
+        // Rayleigh–Ritz.
+        let hp = st.h.as_ref().submatrix(0, 0, p, p).to_owned();
+        let (y, theta) = sym_eig(hp)?;
+        let mut order: Vec<usize> = (0..p).collect();
+        match cfg.order {
+            Order::Largest => order.sort_by(|&a, &c| theta[c].total_cmp(&theta[a])),
+            Order::Magnitude => order.sort_by(|&a, &c| theta[c].abs().total_cmp(&theta[a].abs())),
+        }
+        let coupling = st.h.as_ref().submatrix(p, 0, b, p);
+        let by = mul(coupling, y.as_ref(), Par::Seq);
+        let est: Vec<f64> = order.iter().map(|&i| by.col(i).norm_l2() / theta[i].abs().max(f64::MIN_POSITIVE)).collect();
+        let lam: Vec<f64> = order.iter().map(|&i| sigma + 1.0 / theta[i]).collect();
+        let (rigid, _) = classify_rigid(&lam, cfg.lambda_diag, cfg.rigid_tolerance);
+        let n_rigid_lead = rigid.iter().take_while(|&&r| r).count().max(rigid.iter().filter(|&&r| r).count());
+        nev = nev_of(n_rigid_lead).max(nev.min(target.cap));
+        let new_p_max = basis_size(nev, b);
+        st.c.ritz_seconds += t.elapsed().as_secs_f64();
+        let estimated = est[..nev].iter().filter(|&&e| e <= est_tol).count();
+        let worst = est[..nev].iter().cloned().fold(0.0, f64::max);
+        progress(Progress::Iteration { cycle: st.c.cycles, basis: p, wanted: nev, converged: estimated, worst_estimate: worst });
+
+        if estimated == nev {
+            // Verify on the true residuals of the pencil.
+            let t = Instant::now();
+            let mut yw = Mat::zeros(p, nev);
+            for (c, &i) in order[..nev].iter().enumerate() {
+                yw.col_mut(c).copy_from(y.col(i));
+            }
+            let x = mul(st.v.as_ref().subcols(0, p), yw.as_ref(), cfg.par);
+            let (lambda, residuals) = true_residuals(k, m, x.as_ref(), cfg, &mut st.c);
+            st.c.ritz_seconds += t.elapsed().as_secs_f64();
+            let worst_true = residuals.iter().cloned().fold(0.0, f64::max);
+            if worst_true <= cfg.tolerance {
+                let next = (nev < p).then(|| (lam[nev], est[nev]));
+                *counters = st.c;
+                return Ok(Output { lambda, vectors: x, residuals, next });
+            }
+            // Calibrate the estimate against the true residual.
+            let mut ratio: f64 = 1.0;
+            for i in 0..nev {
+                if residuals[i] > cfg.tolerance {
+                    ratio = ratio.max(residuals[i] / est[i].max(1e-300));
+                }
+            }
+            est_tol = (0.5 * cfg.tolerance / ratio).min(0.5 * est_tol).max(1e-15);
+        }
+        if st.c.cycles >= cfg.max_cycles {
+            let converged = est[..nev].iter().filter(|&&e| e <= est_tol).count();
+            *counters = st.c;
+            return Err(EigenError::NoConvergence { cycles: cfg.max_cycles, converged, wanted: nev, worst_residual: worst });
+        }
+        // Thick restart.
+        if new_p_max > p_max {
+            if new_p_max + b > n {
+                *counters = st.c;
+                return Err(EigenError::Capacity);
+            }
+            p_max = new_p_max;
+            st.grow(p_max + b);
+        }
+        let t = Instant::now();
+        let keep = restart_size(nev, p_max, b);
+        let mut yk = Mat::zeros(p, keep);
+        for (c, &i) in order[..keep].iter().enumerate() {
+            yk.col_mut(c).copy_from(y.col(i));
+        }
+        let vk = mul(st.v.as_ref().subcols(0, p), yk.as_ref(), cfg.par);
+        let next = st.v.as_ref().subcols(p, b).to_owned();
+        let byk = mul(coupling, yk.as_ref(), Par::Seq);
+        st.v.as_mut().subcols_mut(0, keep).copy_from(&vk);
+        st.v.as_mut().subcols_mut(keep, b).copy_from(&next);
+        st.h.fill(0.0);
+        for (c, &i) in order[..keep].iter().enumerate() {
+            st.h[(c, c)] = theta[i];
+        }
+        for j in 0..keep {
+            for i in 0..b {
+                st.h[(keep + i, j)] = byk[(i, j)];
+                st.h[(j, keep + i)] = byk[(i, j)];
+            }
+        }
+        p = keep;
+        st.c.ortho_seconds += t.elapsed().as_secs_f64();
+    }
+}
+
+/// Ritz pairs kept at a restart: about half way between `nev` and `p_max`,
+/// leaving a whole number of blocks to expand.
+fn restart_size(nev: usize, p_max: usize, b: usize) -> usize {
+    let k = nev + (p_max - nev) / 2;
+    let free = (p_max - k).div_ceil(b).max(1) * b;
+    p_max.saturating_sub(free).max(nev.min(p_max - b))
+}
+
+/// Rayleigh quotients and true relative residuals of the columns of `x`.
+pub(crate) fn true_residuals(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    x: MatRef<'_, f64>,
+    cfg: &Config,
+    c: &mut Counters,
+) -> (Vec<f64>, Vec<f64>) {
+    let n = x.nrows();
+    let cols = x.ncols();
+    let mut kx = Mat::zeros(n, cols);
+    let mut mx = Mat::zeros(n, cols);
+    sym_spmm(k, x, kx.as_mut());
+    sym_spmm(m, x, mx.as_mut());
+    c.spmm_columns += 2 * cols;
+    let xkx = diag_dots(x, kx.as_ref());
+    let xmx = diag_dots(x, mx.as_ref());
+    let lambda: Vec<f64> = (0..cols).map(|j| xkx[j] / xmx[j]).collect();
+    let (_, lambda_e) = classify_rigid(&lambda, cfg.lambda_diag, cfg.rigid_tolerance);
+    let kn = col_norms(kx.as_ref());
+    let mn = col_norms(mx.as_ref());
+    for j in 0..cols {
+        let l = lambda[j];
+        let mut col = kx.as_mut().col_mut(j);
+        let mc = mx.col(j);
+        for i in 0..n {
+            col[i] -= l * mc[i];
+        }
+    }
+    let rn = col_norms(kx.as_ref());
+    let residuals = (0..cols).map(|j| rn[j] / kn[j].max(lambda_e * mn[j]).max(f64::MIN_POSITIVE)).collect();
+    (lambda, residuals)
+}
+
+/// `xⱼᵀ yⱼ` for every column.
+fn diag_dots(x: MatRef<'_, f64>, y: MatRef<'_, f64>) -> Vec<f64> {
+    (0..x.ncols())
+        .map(|j| {
+            let (a, b) = (x.col(j), y.col(j));
+            let mut s = 0.0;
+            for i in 0..x.nrows() {
+                s += a[i] * b[i];
+            }
+            s
+        })
+        .collect()
+}
