@@ -4,12 +4,11 @@
 //! malformed files of `tests/data/bad/`.
 
 use ffr_reduce::mesh::{ElementKind, Location, Mesh, MeshError};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 #[path = "mesh_read/bad.rs"]
 mod bad;
-#[path = "mesh_read/json.rs"]
-mod json;
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -83,33 +82,52 @@ fn four_encodings_give_the_same_mesh() {
     }
 }
 
+/// What the gmsh API reported about a mesh (the sidecar `tests/data/<m>.json`).
+#[derive(serde::Deserialize)]
+struct Sidecar {
+    nodes_used: usize,
+    nodes_total: usize,
+    /// Volume element count per gmsh element type.
+    volume_elements: BTreeMap<i32, usize>,
+    /// A few nodes as `[gmsh tag, x, y, z]`.
+    coords: Vec<(u64, f64, f64, f64)>,
+    groups: Vec<SidecarGroup>,
+}
+
+#[derive(serde::Deserialize)]
+struct SidecarGroup {
+    dim: u8,
+    tag: i32,
+    name: String,
+    entities: Vec<i32>,
+    elements: usize,
+    nodes_kept: usize,
+}
+
 #[test]
 fn meshes_match_what_gmsh_reported() {
     for m in MESHES {
-        let exp = json::parse(&std::fs::read_to_string(data(&format!("{m}.json"))).unwrap());
+        let text = std::fs::read_to_string(data(&format!("{m}.json"))).unwrap();
+        let exp: Sidecar = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{m}.json: {e}"));
         for enc in ENCODINGS {
             let name = format!("{m}_{enc}.msh");
             let mesh = read(&name);
-            let used = exp.get("nodes_used").num() as usize;
+            let used = exp.nodes_used;
             assert_eq!(mesh.nodes.len(), used, "{name}");
             assert_eq!(mesh.node_tags.len(), used, "{name}");
-            let total = exp.get("nodes_total").num() as usize;
-            assert_eq!(mesh.dropped_nodes, total - used, "{name}");
+            assert_eq!(mesh.dropped_nodes, exp.nodes_total - used, "{name}");
             // Volume elements per gmsh type.
-            let counts = exp.get("volume_elements").obj();
+            let counts = &exp.volume_elements;
             assert_eq!(mesh.blocks.len(), counts.len(), "{name}");
-            for (t, n) in counts {
-                let kind = ElementKind::from_gmsh_type(t.parse().unwrap()).unwrap();
+            for (&t, &n) in counts {
+                let kind = ElementKind::from_gmsh_type(t).unwrap();
                 let b = mesh.blocks.iter().find(|b| b.kind == kind).unwrap();
-                assert_eq!(b.len(), n.num() as usize, "{name}: {kind}");
+                assert_eq!(b.len(), n, "{name}: {kind}");
             }
             // A few coordinates, looked up by gmsh tag.
-            for c in exp.get("coords").arr() {
-                let c = c.arr();
-                let tag = c[0].num() as u64;
+            for &(tag, x, y, z) in &exp.coords {
                 let i = mesh.node_tags.iter().position(|&t| t == tag).unwrap();
-                for k in 0..3 {
-                    let want = c[k + 1].num();
+                for (k, want) in [x, y, z].into_iter().enumerate() {
                     assert!(
                         (mesh.nodes[i][k] - want).abs() < 1e-13,
                         "{name}: node {tag}"
@@ -117,35 +135,18 @@ fn meshes_match_what_gmsh_reported() {
                 }
             }
             // Physical groups.
-            let groups = exp.get("groups").arr();
+            let groups = &exp.groups;
             assert_eq!(mesh.groups.len(), groups.len(), "{name}");
             for g in groups {
-                let (dim, tag) = (g.get("dim").num() as u8, g.get("tag").num() as i32);
                 let mg = mesh
                     .groups
                     .iter()
-                    .find(|x| x.dim == dim && x.tag == tag)
+                    .find(|x| x.dim == g.dim && x.tag == g.tag)
                     .unwrap();
-                assert_eq!(mg.name, g.get("name").str(), "{name}");
-                let ents: Vec<i32> = g
-                    .get("entities")
-                    .arr()
-                    .iter()
-                    .map(|e| e.num() as i32)
-                    .collect();
-                assert_eq!(mg.entities, ents, "{name}: {}", mg.name);
-                assert_eq!(
-                    mg.element_count,
-                    g.get("elements").num() as usize,
-                    "{name}: {}",
-                    mg.name
-                );
-                assert_eq!(
-                    mg.nodes.len(),
-                    g.get("nodes_kept").num() as usize,
-                    "{name}: {}",
-                    mg.name
-                );
+                assert_eq!(mg.name, g.name, "{name}");
+                assert_eq!(mg.entities, g.entities, "{name}: {}", mg.name);
+                assert_eq!(mg.element_count, g.elements, "{name}: {}", mg.name);
+                assert_eq!(mg.nodes.len(), g.nodes_kept, "{name}: {}", mg.name);
             }
         }
     }

@@ -1,6 +1,7 @@
 //! `ffr-reduce info`: what is in a mesh, and its rigid-body mass properties.
 
 use crate::args::{MaterialArgs, MeshArgs};
+use crate::fmt::{g, v3};
 use anyhow::Result;
 use clap::Args;
 use ffr_reduce::fem::{self, MassProperties};
@@ -84,13 +85,12 @@ fn print_table(a: &InfoArgs, mesh: &Mesh, volume: f64, p: &MassProperties) {
             println!("  {:>3} {:>6}  {:<24} {:>9} {:>9}", g.dim, g.tag, g.name, g.element_count, g.nodes.len());
         }
     }
-    let v3 = |v: [f64; 3]| format!("[{:.6e}, {:.6e}, {:.6e}]", v[0], v[1], v[2]);
-    println!("bounding box     {} .. {} m", v3(lo), v3(hi));
-    println!("volume           {:.9e} m^3", volume);
-    println!("mass             {:.9e} kg", p.mass);
-    println!("centre of mass   {} m", v3(p.center_of_mass));
+    println!("bounding box     {} .. {} m", v3(lo, 6), v3(hi, 6));
+    println!("volume           {} m^3", g(volume, 9));
+    println!("mass             {} kg", g(p.mass, 9));
+    println!("centre of mass   {} m", v3(p.center_of_mass, 9));
     println!("inertia tensor about the centre of mass, global axes [kg m^2]");
     for row in p.inertia {
-        println!("  {:>16.9e} {:>16.9e} {:>16.9e}", row[0], row[1], row[2]);
+        println!("  {:>16} {:>16} {:>16}", g(row[0], 9), g(row[1], 9), g(row[2], 9));
     }
 }

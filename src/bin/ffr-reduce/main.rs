@@ -3,6 +3,7 @@
 
 mod args;
 mod assemble;
+mod fmt;
 mod info;
 
 use clap::{Parser, Subcommand};
