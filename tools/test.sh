@@ -69,7 +69,6 @@ if [ -f "$STAMP" ] && [ "$(cat "$STAMP")" = "$REQ_HASH" ]; then
     echo "requirements unchanged ($REQ_HASH); skipping pip install"
 else
     step "pip install -r tools/requirements.txt"
-    "$VENV/bin/python" -m pip install --disable-pip-version-check -q --upgrade pip
     "$VENV/bin/python" -m pip install --disable-pip-version-check -r "$REQ"
     echo "$REQ_HASH" > "$STAMP"
 fi

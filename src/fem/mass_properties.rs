@@ -61,10 +61,12 @@ impl MassProperties {
             }
         }
         let c = [first[0] / mass, first[1] / mass, first[2] / mass];
+        // Symmetric by construction: computed for k ≤ l and mirrored.
         let mut about_c = [[0.0; 3]; 3];
         for k in 0..3 {
-            for l in 0..3 {
+            for l in k..3 {
                 about_c[k][l] = 0.5 * (second[k][l] + second[l][k]) - mass * c[k] * c[l];
+                about_c[l][k] = about_c[k][l];
             }
         }
         let trace = about_c[0][0] + about_c[1][1] + about_c[2][2];

@@ -3,4 +3,4 @@
 mod atomic;
 pub mod mtx;
 
-pub use atomic::write_atomic;
+pub use atomic::{write_atomic, StagedFile};

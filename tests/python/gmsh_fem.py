@@ -79,19 +79,22 @@ def _basis(kind: str, pts: np.ndarray):
     return N, dN
 
 
-def matrices(mesh_path, tags, E: float, nu: float, rho: float, rule=None, kind_rule=None):
-    """K and M (3n × 3n, node-major in the order of ``tags``) of a one-kind mesh.
+def matrices(mesh_path, tags, E: float, nu: float, rho: float, rule=None, kind_rule=None,
+             kind_material=None):
+    """K and M (3n × 3n, node-major in the order of ``tags``).
 
     ``rule = (points, weights)`` on gmsh's reference element, or
-    ``kind_rule = {kind: (points, weights)}``.
+    ``kind_rule = {kind: (points, weights)}`` for meshes of several kinds;
+    ``kind_material = {kind: (E, nu, rho)}`` overrides the material per kind.
     """
     coords, elements = meshgen.read_msh(mesh_path)
     index = {int(t): i for i, t in enumerate(tags)}
     n = len(tags)
-    lam = E * nu / ((1 + nu) * (1 - 2 * nu))
-    mu = E / (2 * (1 + nu))
     rows, cols, kv, mv = [], [], [], []
     for kind, conn in elements:
+        Ek, nuk, rhok = (kind_material or {}).get(kind, (E, nu, rho))
+        lam = Ek * nuk / ((1 + nuk) * (1 - 2 * nuk))
+        mu = Ek / (2 * (1 + nuk))
         pts, w = rule if rule is not None else kind_rule[kind]
         N, dN = _basis(kind, pts)
         X = np.array([[coords[int(t)] for t in e] for e in conn])  # (ne, na, 3)
@@ -106,7 +109,7 @@ def matrices(mesh_path, tags, E: float, nu: float, rho: float, rule=None, kind_r
         Ke = (lam * np.einsum("eq,eqai,eqbj->eaibj", wd, G, G)
               + mu * np.einsum("eq,eqaj,eqbi->eaibj", wd, G, G)
               + mu * np.einsum("eq,eqak,eqbk,ij->eaibj", wd, G, G, np.eye(3)))
-        Ms = rho * np.einsum("eq,qa,qb->eab", wd, N, N)
+        Ms = rhok * np.einsum("eq,qa,qb->eab", wd, N, N)
         Me = np.einsum("eab,ij->eaibj", Ms, np.eye(3))
         idx = np.vectorize(index.__getitem__)(conn)               # (ne, na)
         dof = (3 * idx[:, :, None] + np.arange(3)[None, None, :]).reshape(len(conn), 3 * na)

@@ -21,8 +21,6 @@ is independent of ffr-reduce's reader.
 from __future__ import annotations
 
 import contextlib
-import math
-import os
 from pathlib import Path
 
 import numpy as np
@@ -316,3 +314,36 @@ def group_nodes(path, name: str) -> set[int]:
             if gmsh.model.getPhysicalName(dim, tag) == name:
                 return {int(t) for t in gmsh.model.mesh.getNodesForPhysicalGroup(dim, tag)[0]}
     raise KeyError(f"no physical group {name!r} in {path}")
+
+
+def mixed_beam(path, order: int = 1, nx: int = 10, version: float = 4.1) -> Path:
+    """A 1 × 0.1 × 0.05 beam of two physical volumes in one conformal mesh:
+    'left' (y < 0.05: structured hexes) and 'right' (y > 0.05: right prisms
+    from a triangulated section). order 1: hex8 + wedge6; order 2 (incomplete):
+    hex20 + wedge15. Surface groups 'fixed' (x = 0) and 'tip' (x = 1)."""
+    geo = gmsh.model.geo
+    with session("mixed"):
+        p = [geo.addPoint(0, y, z) for y, z in
+             ((0, 0), (0.05, 0), (0.1, 0), (0.1, 0.05), (0.05, 0.05), (0, 0.05))]
+        l = [geo.addLine(p[a], p[b]) for a, b in
+             ((0, 1), (1, 4), (4, 5), (5, 0), (1, 2), (2, 3), (3, 4))]
+        left = geo.addPlaneSurface([geo.addCurveLoop([l[0], l[1], l[2], l[3]])])
+        right = geo.addPlaneSurface([geo.addCurveLoop([l[4], l[5], l[6], -l[1]])])
+        for c in l:
+            geo.mesh.setTransfiniteCurve(c, 3)
+        geo.mesh.setTransfiniteSurface(left)
+        geo.mesh.setRecombine(2, left)
+        out = geo.extrude([(2, left), (2, right)], 1.0, 0, 0, numElements=[nx], recombine=True)
+        geo.synchronize()
+        vols = [t for d, t in out if d == 3]
+        tops = [out[i - 1][1] for i, (d, _) in enumerate(out) if d == 3]
+        gmsh.option.setNumber("Mesh.MeshSizeMax", 0.03)
+        gmsh.model.setPhysicalName(3, gmsh.model.addPhysicalGroup(3, [vols[0]]), "left")
+        gmsh.model.setPhysicalName(3, gmsh.model.addPhysicalGroup(3, [vols[1]]), "right")
+        gmsh.model.setPhysicalName(2, gmsh.model.addPhysicalGroup(2, [left, right]), "fixed")
+        gmsh.model.setPhysicalName(2, gmsh.model.addPhysicalGroup(2, tops), "tip")
+        gmsh.option.setNumber("Mesh.SecondOrderIncomplete", 1)
+        gmsh.model.mesh.generate(3)
+        if order == 2:
+            gmsh.model.mesh.setOrder(2)
+        return save(path, version=version)

@@ -159,6 +159,29 @@ def test_export_failure_leaves_no_partial_files(meshes, ffr_bin, tmp_path):
             ffr.read_mtx(out / name)
 
 
+@pytest.mark.parametrize("blocked", ["K.mtx", "M.mtx", "Ms.mtx", "nodes.txt"])
+def test_failed_export_does_not_mix_with_previous_files(blocked, meshes, ffr_bin, tmp_path):
+    """All or nothing: DIR holds a complete export of mesh A; exporting mesh B
+    into it fails on one file (`blocked` is a directory). Afterwards every file
+    in DIR must still be A's — never B's K next to A's nodes.txt."""
+    a = meshgen.beam(meshes / "err_mix_a.msh", "tet4", size=0.1)
+    b = meshgen.beam(meshes / "err_mix_b.msh", "tet4", size=0.05)
+    out = tmp_path / "out"
+    ffr.run(ffr_bin, "assemble", a, "--export-mtx", out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    (out / blocked).unlink()
+    (out / blocked).mkdir()
+    proc = ffr.run(ffr_bin, "assemble", b, "--export-mtx", out, check=False)
+    assert proc.returncode not in (0, 101) and not PANIC.search(proc.stderr), proc.stderr
+    assert blocked in proc.stderr, proc.stderr
+    for p in out.iterdir():
+        if p.is_file():
+            assert p.name in before, f"unexpected file {p.name} left behind"
+            assert p.read_bytes() == before[p.name], (
+                f"{p.name} was replaced by the failed export of another mesh while "
+                f"{blocked} could not be written: DIR now mixes two exports")
+
+
 def test_export_into_a_file_path(meshes, ffr_bin, tmp_path):
     path = meshgen.beam(meshes / "err_export2.msh", "tet4", size=0.1)
     target = tmp_path / "a_file"

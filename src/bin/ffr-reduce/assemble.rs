@@ -4,7 +4,7 @@ use crate::args::{MaterialArgs, MeshArgs};
 use anyhow::{Context, Result};
 use clap::Args;
 use ffr_reduce::fem;
-use ffr_reduce::io::{mtx, write_atomic};
+use ffr_reduce::io::{mtx, StagedFile};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -55,19 +55,27 @@ pub fn run(a: AssembleArgs) -> Result<()> {
         ("M.mtx", &mass, "consistent mass M = Ms (x) I3 [kg], DOF 3i+c = component c of node i (nodes.txt)"),
         ("Ms.mtx", &asm.scalar_mass, "scalar consistent mass Ms [kg], row i = node i (nodes.txt)"),
     ];
+    // Stage all four files, then rename them: a failure leaves the previous
+    // export of DIR, if any, whole.
+    let mut staged = Vec::with_capacity(4);
     for (name, matrix, what) in files {
         let path = dir.join(name);
-        write_atomic(&path, |w| mtx::write_symmetric(w, matrix, &[what, &source]))
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        staged.push(
+            StagedFile::write(&path, |w| mtx::write_symmetric(w, matrix, &[what, &source]))
+                .with_context(|| format!("cannot write {}", path.display()))?,
+        );
     }
     let path = dir.join("nodes.txt");
-    write_atomic(&path, |w| {
-        for t in &mesh.node_tags {
-            writeln!(w, "{t}")?;
-        }
-        Ok(())
-    })
-    .with_context(|| format!("cannot write {}", path.display()))?;
+    staged.push(
+        StagedFile::write(&path, |w| {
+            for t in &mesh.node_tags {
+                writeln!(w, "{t}")?;
+            }
+            Ok(())
+        })
+        .with_context(|| format!("cannot write {}", path.display()))?,
+    );
+    StagedFile::commit_all(staged).with_context(|| format!("export to {} failed; its previous content is unchanged", dir.display()))?;
     if !a.quiet {
         eprintln!("wrote K.mtx, M.mtx, Ms.mtx, nodes.txt to {}", dir.display());
     }
