@@ -15,34 +15,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-
-def bench_mesh(size: float, cache: Path) -> Path:
-    """The tet10 beam, generated once with gmsh into the cache directory."""
-    path = cache / f"beam_tet10_h{size:g}.msh"
-    if path.exists():
-        return path
-    import gmsh
-
-    cache.mkdir(parents=True, exist_ok=True)
-    gmsh.initialize(["", "-v", "2"])
-    try:
-        gmsh.model.add("beam")
-        gmsh.model.occ.addBox(0, 0, 0, 1.0, 0.1, 0.05)
-        gmsh.model.occ.synchronize()
-        gmsh.model.addPhysicalGroup(3, [1], name="beam")
-        gmsh.option.setNumber("Mesh.MeshSizeMin", size)
-        gmsh.option.setNumber("Mesh.MeshSizeMax", size)
-        gmsh.option.setNumber("Mesh.ElementOrder", 2)
-        gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
-        gmsh.option.setNumber("Mesh.Binary", 1)
-        gmsh.model.mesh.generate(3)
-        tmp = path.with_suffix(".tmp.msh")
-        gmsh.write(str(tmp))
-        os.replace(tmp, path)
-    finally:
-        gmsh.finalize()
-    return path
+from make_bench_mesh import bench_mesh, cache_dir  # noqa: E402
 
 
 def ours(binary: str, mesh: Path, repeat: int):
@@ -88,11 +63,11 @@ def main():
     ap.add_argument("--size", type=float, default=0.01, help="gmsh mesh size [m] (default 0.01)")
     ap.add_argument("--repeat", type=int, default=5, help="runs of ours, best taken (default 5)")
     ap.add_argument("--no-skfem", action="store_true", help="skip the scikit-fem reference")
-    ap.add_argument("--cache", type=Path, default=ROOT / "target" / "bench-meshes")
+    ap.add_argument("--cache", type=Path, default=None, help="mesh cache directory (default: target/bench-meshes)")
     args = ap.parse_args()
     binary = os.environ.get("FFR_REDUCE_BIN", str(ROOT / "target" / "release" / "ffr-reduce"))
     subprocess.run(["cargo", "build", "--release", "-q"], cwd=ROOT, check=True)
-    mesh = bench_mesh(args.size, args.cache)
+    mesh = bench_mesh(args.cache or cache_dir(), size=args.size)
     t, info = ours(binary, mesh, args.repeat)
     print(f"mesh: {mesh.name}: {info['nodes']} nodes, {info['elements']} tet10, {info['dofs']} DOF")
     print(f"ffr-reduce: K and M in {t:.3f} s (best of {args.repeat}), {info['elements'] / t:,.0f} elements/s; mesh read {info['read']:.3f} s")
