@@ -11,6 +11,9 @@
 //! [`fem`] assembles the linear elastic stiffness `K`, the consistent mass
 //! `M = M_s ⊗ I3` and the scalar mass `M_s`.
 
+pub mod body;
+pub mod eigen;
 pub mod fem;
 pub mod io;
 pub mod mesh;
+pub mod reduce;

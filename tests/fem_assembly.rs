@@ -68,3 +68,23 @@ fn vector_mass_is_scalar_mass_kron_identity() {
     assert_eq!(*counts.iter().min().unwrap(), 8);
     assert_eq!(*counts.iter().max().unwrap(), 18);
 }
+
+#[test]
+fn components_count_disconnected_parts() {
+    let mut mesh = common::box_hex8([1.0, 0.5, 0.25], [2, 1, 1], [0.0; 3]);
+    let asm = fem::assemble(&mesh, &MaterialAssignment::default()).unwrap();
+    assert_eq!(asm.pattern.components().1, 1);
+    // A second, disjoint copy of the box: two parts.
+    let other = common::box_hex8([1.0, 0.5, 0.25], [2, 1, 1], [3.0, 0.0, 0.0]);
+    let offset = mesh.nodes.len();
+    mesh.nodes.extend_from_slice(&other.nodes);
+    mesh.node_tags.extend(other.node_tags.iter().map(|t| t + 1000));
+    let b = &other.blocks[0];
+    mesh.blocks[0].connectivity.extend(b.connectivity.iter().map(|&a| a + offset));
+    mesh.blocks[0].tags.extend(b.tags.iter().map(|t| t + 1000));
+    mesh.blocks[0].entities.extend_from_slice(&b.entities);
+    let asm = fem::assemble(&mesh, &MaterialAssignment::default()).unwrap();
+    let (component, count) = asm.pattern.components();
+    assert_eq!(count, 2);
+    assert!(component[..offset].iter().all(|&c| c == 0) && component[offset..].iter().all(|&c| c == 1));
+}

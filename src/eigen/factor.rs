@@ -135,10 +135,6 @@ impl Pencil {
         Ok(Self { n, col_ptr, row_idx, k_val, m_val, symbolic, symbolic_seconds: start.elapsed().as_secs_f64() })
     }
 
-    pub(crate) fn n(&self) -> usize {
-        self.n
-    }
-
     /// Number of stored entries of the factor `L`.
     pub(crate) fn factor_nnz(&self) -> usize {
         self.symbolic.len_val()
@@ -196,16 +192,42 @@ impl Pencil {
 }
 
 impl Factor<'_> {
-    /// `X ← (K − σM)⁻¹ X` for a block of right-hand sides (one pass over the
-    /// factor for all columns: the supernodal triangular solves are BLAS-3).
+    /// `X ← (K − σM)⁻¹ X` for a block of right-hand sides.
+    ///
+    /// faer's supernodal solve is sequential over supernodes and its dense
+    /// kernels are too small to gain from threads, so the block is cut into
+    /// one group of columns per thread (`⌈b / threads⌉` columns each), each
+    /// group solved with `Par::Seq`: one pass over `L` per group, BLAS-3
+    /// within a group. Every column's result depends only on the group size,
+    /// so it is reproducible for a given thread count.
     pub(crate) fn solve_in_place(&self, x: MatMut<'_, f64>, par: Par) {
+        let threads = par.degree().max(1);
+        let cols = x.ncols();
+        if threads == 1 || cols <= 1 {
+            self.solve_group(x);
+            return;
+        }
+        let group = cols.div_ceil(threads);
+        let mut groups = Vec::new();
+        let mut rest = x;
+        while rest.ncols() > 0 {
+            let take = group.min(rest.ncols());
+            let (head, tail) = rest.split_at_col_mut(take);
+            groups.push(head);
+            rest = tail;
+        }
+        use rayon::prelude::*;
+        groups.into_par_iter().for_each(|g| self.solve_group(g));
+    }
+
+    fn solve_group(&self, x: MatMut<'_, f64>) {
         let symbolic = &self.pencil.symbolic;
-        let req = symbolic.solve_in_place_scratch::<f64>(x.ncols(), par);
+        let req = symbolic.solve_in_place_scratch::<f64>(x.ncols(), Par::Seq);
         let mut mem = MemBuffer::new(req);
         let stack = MemStack::new(&mut mem);
         match self.kind {
-            FactorKind::Llt => LltRef::new(symbolic, &self.values).solve_in_place_with_conj(Conj::No, x, par, stack),
-            FactorKind::Ldlt => LdltRef::new(symbolic, &self.values).solve_in_place_with_conj(Conj::No, x, par, stack),
+            FactorKind::Llt => LltRef::new(symbolic, &self.values).solve_in_place_with_conj(Conj::No, x, Par::Seq, stack),
+            FactorKind::Ldlt => LdltRef::new(symbolic, &self.values).solve_in_place_with_conj(Conj::No, x, Par::Seq, stack),
         }
     }
 
@@ -359,5 +381,52 @@ mod tests {
         f.solve_in_place(x.as_mut(), Par::Seq);
         let r = lap(n, 0.1) * &x - &b;
         assert!(r.norm_max() < 1e-10 * b.norm_max());
+    }
+}
+
+#[cfg(test)]
+mod perf {
+    use super::*;
+    use faer::Mat;
+    use std::time::Instant;
+
+    /// `EIGEN_PERF_MESH=beam.msh cargo test --release --lib eigen::factor::perf -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn solve_timings() {
+        let Ok(path) = std::env::var("EIGEN_PERF_MESH") else { return };
+        let mesh = crate::mesh::Mesh::read(&path).unwrap();
+        let asm = crate::fem::assemble(&mesh, &crate::fem::MaterialAssignment::default()).unwrap();
+        let k = asm.stiffness.clone();
+        let m = asm.mass();
+        let t = Instant::now();
+        let p = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
+        println!("pencil+symbolic {:.3} s, nnz(L) {}", t.elapsed().as_secs_f64(), p.factor_nnz());
+        let f = p.factor(-1e4, FactorKind::Llt, Par::rayon(0)).unwrap();
+        println!("numeric llt {:.3} s", f.seconds);
+        let n = k.nrows();
+        for b in [1usize, 4, 8, 12, 16, 24, 32] {
+            let mut best = [f64::INFINITY; 3];
+            for _ in 0..3 {
+                for (mode, slot) in best.iter_mut().enumerate() {
+                    let mut x = Mat::from_fn(n, b, |i, j| ((i * 7 + j * 13) % 17) as f64);
+                    let t = Instant::now();
+                    match mode {
+                        0 => f.solve_group(x.as_mut()),
+                        1 => f.solve_in_place(x.as_mut(), Par::rayon(0)),
+                        _ => {
+                            let symbolic = &f.pencil.symbolic;
+                            let req = symbolic.solve_in_place_scratch::<f64>(b, Par::rayon(0));
+                            let mut mem = MemBuffer::new(req);
+                            LltRef::new(symbolic, &f.values).solve_in_place_with_conj(Conj::No, x.as_mut(), Par::rayon(0), MemStack::new(&mut mem));
+                        }
+                    }
+                    *slot = slot.min(t.elapsed().as_secs_f64());
+                }
+            }
+            println!("b={b:2}: seq {:.3} s, split {:.3} s, faer-rayon {:.3} s; per column seq {:.4}", best[0], best[1], best[2], best[0] / b as f64);
+        }
+        let fl = p.factor(1e7, FactorKind::Ldlt, Par::rayon(0)).unwrap();
+        println!("numeric ldlt {:.3} s, negatives {}", fl.seconds, fl.negative_pivots());
     }
 }

@@ -107,7 +107,6 @@ pub(crate) struct Output {
 }
 
 struct State<'a> {
-    k: SparseColMatRef<'a, usize, f64>,
     m: SparseColMatRef<'a, usize, f64>,
     factor: &'a Factor<'a>,
     cfg: &'a Config,
@@ -317,7 +316,6 @@ pub(crate) fn run(
         return Err(EigenError::Capacity);
     }
     let mut st = State {
-        k,
         m,
         factor,
         cfg,
@@ -356,8 +354,8 @@ pub(crate) fn run(
             Order::Largest => order.sort_by(|&a, &c| theta[c].total_cmp(&theta[a])),
             Order::Magnitude => order.sort_by(|&a, &c| theta[c].abs().total_cmp(&theta[a].abs())),
         }
-        let coupling = st.h.as_ref().submatrix(p, 0, b, p);
-        let by = mul(coupling, y.as_ref(), Par::Seq);
+        let coupling = st.h.as_ref().submatrix(p, 0, b, p).to_owned();
+        let by = mul(coupling.as_ref(), y.as_ref(), Par::Seq);
         let est: Vec<f64> = order.iter().map(|&i| by.col(i).norm_l2() / theta[i].abs().max(f64::MIN_POSITIVE)).collect();
         let lam: Vec<f64> = order.iter().map(|&i| sigma + 1.0 / theta[i]).collect();
         let (rigid, _) = classify_rigid(&lam, cfg.lambda_diag, cfg.rigid_tolerance);
@@ -380,6 +378,9 @@ pub(crate) fn run(
             let (lambda, residuals) = true_residuals(k, m, x.as_ref(), cfg, &mut st.c);
             st.c.ritz_seconds += t.elapsed().as_secs_f64();
             let worst_true = residuals.iter().cloned().fold(0.0, f64::max);
+            if std::env::var("EIGEN_DEBUG").is_ok() {
+                eprintln!("true check: lambda {lambda:?}\n residuals {residuals:?}\n est {:?}", &est[..nev]);
+            }
             if worst_true <= cfg.tolerance {
                 let next = (nev < p).then(|| (lam[nev], est[nev]));
                 *counters = st.c;
@@ -416,7 +417,7 @@ pub(crate) fn run(
         }
         let vk = mul(st.v.as_ref().subcols(0, p), yk.as_ref(), cfg.par);
         let next = st.v.as_ref().subcols(p, b).to_owned();
-        let byk = mul(coupling, yk.as_ref(), Par::Seq);
+        let byk = mul(coupling.as_ref(), yk.as_ref(), Par::Seq);
         st.v.as_mut().subcols_mut(0, keep).copy_from(&vk);
         st.v.as_mut().subcols_mut(keep, b).copy_from(&next);
         st.h.fill(0.0);
@@ -472,7 +473,7 @@ pub(crate) fn true_residuals(
         }
     }
     let rn = col_norms(kx.as_ref());
-    let residuals = (0..cols).map(|j| rn[j] / kn[j].max(lambda_e * mn[j]).max(f64::MIN_POSITIVE)).collect();
+    let residuals = (0..cols).map(|j| rn[j] / kn[j].max(lambda_e.unwrap_or(super::AUTO_SHIFT_FRACTION * cfg.lambda_diag) * mn[j]).max(f64::MIN_POSITIVE)).collect();
     (lambda, residuals)
 }
 

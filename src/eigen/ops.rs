@@ -8,6 +8,7 @@
 
 use faer::linalg::matmul::matmul;
 use faer::sparse::SparseColMatRef;
+use faer::reborrow::ReborrowMut;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 use rayon::prelude::*;
 

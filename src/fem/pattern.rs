@@ -176,3 +176,33 @@ pub fn colour_elements(mesh: &Mesh, run: usize) -> Vec<Vec<ElementRun>> {
         return colours;
     }
 }
+
+impl NodePattern {
+    /// Connected components of the node graph: the component index of every
+    /// node (numbered in order of first appearance) and their number.
+    ///
+    /// Each component is a part that can move rigidly on its own, so a free
+    /// mesh has 6 rigid-body modes per component.
+    pub fn components(&self) -> (Vec<usize>, usize) {
+        let mut component = vec![usize::MAX; self.n];
+        let mut count = 0;
+        let mut stack = Vec::new();
+        for start in 0..self.n {
+            if component[start] != usize::MAX {
+                continue;
+            }
+            component[start] = count;
+            stack.push(start);
+            while let Some(j) = stack.pop() {
+                for &i in &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]] {
+                    if component[i] == usize::MAX {
+                        component[i] = count;
+                        stack.push(i);
+                    }
+                }
+            }
+            count += 1;
+        }
+        (component, count)
+    }
+}

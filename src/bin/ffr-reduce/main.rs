@@ -5,6 +5,8 @@ mod args;
 mod assemble;
 mod fmt;
 mod info;
+mod modes;
+mod progress;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -26,6 +28,9 @@ enum Command {
     Info(info::InfoArgs),
     /// Assemble stiffness K and consistent mass M and export them.
     Assemble(assemble::AssembleArgs),
+    /// Lowest eigenmodes (free-free or clamped) by shift-invert block Lanczos,
+    /// with residuals and a Sturm-sequence check.
+    Modes(modes::ModesArgs),
 }
 
 fn main() -> ExitCode {
@@ -33,6 +38,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info(a) => info::run(a),
         Command::Assemble(a) => assemble::run(a),
+        Command::Modes(a) => modes::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
