@@ -176,17 +176,16 @@ fn main() {
     println!("reference LLᵀ of K (faer AMD): symbolic {ref_sym:.3} s, numeric {ref_num:.3} s (best of 2), nnz(L) = {ref_nnz}");
 
     let t = Instant::now();
-    let mut log = Vec::new();
-    let sol = eigen::solve(k.as_ref(), m.as_ref(), &opts, &mut |p| log.push((t.elapsed().as_secs_f64(), p)));
-    let total = t.elapsed().as_secs_f64();
-    for (at, p) in &log {
+    let sol = eigen::solve(k.as_ref(), m.as_ref(), &opts, &mut |p| {
+        let at = t.elapsed().as_secs_f64();
         match p {
             Progress::Iteration { cycle, basis, wanted, converged, worst_estimate } => {
                 println!("  [{at:7.3} s] cycle {cycle}: basis {basis}, {converged}/{wanted} estimated converged, worst estimate {worst_estimate:.2e}")
             }
             other => println!("  [{at:7.3} s] {other:?}"),
         }
-    }
+    });
+    let total = t.elapsed().as_secs_f64();
     let sol = match sol {
         Ok(s) => s,
         Err(e) => {
@@ -201,12 +200,20 @@ fn main() {
         s.symbolic_seconds, s.factor_seconds, s.solve_seconds, s.block_solves, s.rhs_solved, s.ortho_seconds, s.ritz_seconds, s.sturm_seconds
     );
     println!(
-        "  shift {:.4e}, λ_d {:.4e}, block {}, cycles {}, factorisations {}, nnz(L) = {}, spmm columns {}",
-        s.shift, s.lambda_diag, s.block_size, s.cycles, s.factorisations, s.factor_nnz, s.spmm_columns
+        "  shift {:.4e}, λ_d {:.4e}, block {}, cycles {}, factorisations {}, nnz(L) = {}, spmm columns {}, second passes {}, deflations {}",
+        s.shift, s.lambda_diag, s.block_size, s.cycles, s.factorisations, s.factor_nnz, s.spmm_columns, s.second_passes, s.deflations
     );
-    println!("  mode   freq [Hz]        λ              residual   rigid");
+    println!("  mode   freq [Hz]        λ              residual   floor      rigid");
     for (i, (&l, &r)) in sol.eigenvalues.iter().zip(&sol.residuals).enumerate() {
-        println!("  {:4}  {:14.6}  {:14.8e}  {:9.2e}  {}", i + 1, eigen::frequency_hz(l), l, r, if sol.rigid[i] { "rigid" } else { "" });
+        println!(
+            "  {:4}  {:14.6}  {:14.8e}  {:9.2e}  {:9.2e}  {}",
+            i + 1,
+            eigen::frequency_hz(l),
+            l,
+            r,
+            sol.residual_floors[i],
+            if sol.rigid[i] { "rigid" } else { "" }
+        );
     }
     match &sol.sturm {
         Some(c) => println!(

@@ -17,3 +17,4 @@ pub mod fem;
 pub mod io;
 pub mod mesh;
 pub mod reduce;
+pub mod runtime;

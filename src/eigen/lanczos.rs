@@ -47,11 +47,17 @@
 //! (Wu & Simon's thick-restart Lanczos, the symmetric Krylov–Schur method).
 
 use super::factor::Factor;
-use super::ops::{col_norms, gram, mul, sub_mul, sym_spmm, SplitMix64};
+use super::ops::{col_norms, gram, mul, sub_mul, sym_spmm, sym_spmm_abs, SplitMix64};
 use super::{classify_rigid, EigenError, Progress};
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, MatRef, Par, Side};
 use std::time::Instant;
+
+/// The true residuals are computed once every wanted Ritz pair has an
+/// estimated relative residual in `T` below this value.
+const CHECK_ESTIMATE: f64 = 1e-6;
+/// Cycles between true-residual checks at most, once checks have started.
+const CHECK_EVERY: usize = 3;
 
 /// Which Ritz values are wanted first.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -91,6 +97,8 @@ pub(crate) struct Counters {
     pub rhs_solved: usize,
     pub spmm_columns: usize,
     pub cycles: usize,
+    pub second_passes: usize,
+    pub deflations: usize,
     pub solve_seconds: f64,
     pub ortho_seconds: f64,
     pub ritz_seconds: f64,
@@ -98,9 +106,8 @@ pub(crate) struct Counters {
 
 /// Converged wanted pairs, in preference order.
 pub(crate) struct Output {
-    pub lambda: Vec<f64>,
+    pub res: Residuals,
     pub vectors: Mat<f64>,
-    pub residuals: Vec<f64>,
     /// Ritz value following the wanted ones (in preference order) and its
     /// estimated residual in T, when available.
     pub next: Option<(f64, f64)>,
@@ -112,12 +119,23 @@ struct State<'a> {
     cfg: &'a Config,
     n: usize,
     b: usize,
+    /// Basis `V` (n × cap) and `M V`, kept up to date by the same linear
+    /// combinations, so that the Gram–Schmidt passes need no sparse product.
     v: Mat<f64>,
+    mv: Mat<f64>,
     h: Mat<f64>,
-    mv_last: Mat<f64>,
     rng: SplitMix64,
     c: Counters,
 }
+
+/// Classical Gram–Schmidt is done twice for every block ("twice is
+/// enough"): once on the raw block `W = T V_j` with a fresh `M W`, and once on
+/// the normalised block `U` with the fresh `M U` that is needed anyway for the
+/// next right-hand side. A third pass (before normalising, on a fresh `M W`)
+/// is added when the first cancelled so much (`‖W_after‖ < REORTH_RATIO
+/// ‖W_raw‖`) that its own rounding, `≈ ε ‖W_raw‖`, is no longer small
+/// relative to what is left.
+const REORTH_RATIO: f64 = 1e-6;
 
 impl State<'_> {
     fn spmm_m(&mut self, x: MatRef<'_, f64>) -> Mat<f64> {
@@ -138,43 +156,56 @@ impl State<'_> {
         self.c.solve_seconds += t.elapsed().as_secs_f64();
     }
 
-    /// Two classical Gram–Schmidt passes of `w` against `V[:, 0..q]` in the
-    /// M-inner product. Returns the coefficients, `M w` after the passes and
-    /// the largest M-norm of the columns of `w` before them.
+    /// One classical Gram–Schmidt pass of `(w, z = M w)` against
+    /// `V[:, 0..q]` in the M-inner product: `C = Vᵀz`, `w −= V C`,
+    /// `z −= (MV) C`. `z` must be accurate (a fresh product) on entry for `C`
+    /// to be; on exit it carries rounding of order `ε ‖z_entry‖`.
+    fn cgs_pass(&mut self, w: &mut Mat<f64>, z: &mut Mat<f64>, q: usize) -> Mat<f64> {
+        let t = Instant::now();
+        let vq = self.v.as_ref().subcols(0, q);
+        let c = gram(vq, z.as_ref());
+        sub_mul(w.as_mut(), vq, c.as_ref(), self.cfg.par);
+        sub_mul(z.as_mut(), self.mv.as_ref().subcols(0, q), c.as_ref(), self.cfg.par);
+        self.c.ortho_seconds += t.elapsed().as_secs_f64();
+        c
+    }
+
+    /// First Gram–Schmidt pass of `w` against `V[:, 0..q]` (plus an extra
+    /// one on a fresh `M w` after a catastrophic cancellation). Returns the
+    /// coefficients, `z ≈ M w` after the passes and the largest M-norm of
+    /// the columns before them.
     fn orthogonalise(&mut self, w: &mut Mat<f64>, q: usize) -> (Mat<f64>, Mat<f64>, f64) {
         let mut z = self.spmm_m(w.as_ref());
-        let t = Instant::now();
-        let g0 = gram(w.as_ref(), z.as_ref());
-        let raw = (0..g0.ncols()).map(|i| g0[(i, i)].max(0.0).sqrt()).fold(0.0, f64::max);
-        let mut coef = Mat::zeros(q, w.ncols());
-        self.c.ortho_seconds += t.elapsed().as_secs_f64();
-        if q > 0 {
-            for pass in 0..2 {
-                if pass > 0 {
-                    z = self.spmm_m(w.as_ref());
-                }
-                let t = Instant::now();
-                let vq = self.v.as_ref().subcols(0, q);
-                let c = gram(vq, z.as_ref());
-                sub_mul(w.as_mut(), vq, c.as_ref(), self.cfg.par);
-                coef += &c;
-                self.c.ortho_seconds += t.elapsed().as_secs_f64();
-            }
+        let before = m_norms(w.as_ref(), z.as_ref());
+        let raw = before.iter().cloned().fold(0.0, f64::max);
+        if q == 0 {
+            return (Mat::zeros(0, w.ncols()), z, raw);
+        }
+        let mut coef = self.cgs_pass(w, &mut z, q);
+        let after = m_norms(w.as_ref(), z.as_ref());
+        if after.iter().zip(&before).any(|(&a, &b)| a < REORTH_RATIO * b) {
+            self.c.second_passes += 1;
             z = self.spmm_m(w.as_ref());
+            coef += self.cgs_pass(w, &mut z, q);
         }
         (coef, z, raw)
     }
 
-    /// M-orthonormalises the block `w` (already orthogonal to `V[:, 0..q]`),
-    /// with `z = M w`. Returns `(V_new, M V_new, B = V_newᵀ M w)`.
+    /// M-orthonormalises the block `w` (orthogonalised once against
+    /// `V[:, 0..q]`), with `z ≈ M w`. Returns `(V_new, M V_new, B = V_newᵀ M w)`.
+    ///
+    /// `U = w Q Λ^{-1/2}` from the eigen-decomposition `wᵀMw = Q Λ Qᵀ`;
+    /// directions with `Λ_i ≤ (1e-10 ‖w_raw‖)²` (an invariant subspace was
+    /// reached) are replaced by random vectors. Then `M U` is computed, the
+    /// second Gram–Schmidt pass is made on `(U, M U)`, and the Gram matrix of
+    /// `U` is used once more to make the block orthonormal to rounding in the
+    /// true M-inner product.
     fn normalise(&mut self, w: &Mat<f64>, z: &Mat<f64>, q: usize, raw: f64) -> Result<(Mat<f64>, Mat<f64>, Mat<f64>), EigenError> {
         let b = w.ncols();
         let t = Instant::now();
         let (evec, eval) = sym_eig(gram(w.as_ref(), z.as_ref()))?;
         let scale = raw.max(f64::MIN_POSITIVE);
         let good: Vec<usize> = (0..b).filter(|&i| eval[i] > (1e-10 * scale).powi(2)).collect();
-        let min_good = good.iter().map(|&i| eval[i]).fold(f64::INFINITY, f64::min);
-        let ill = good.len() < b || min_good < (1e-2 * scale).powi(2);
         let mut tmat = Mat::zeros(b, good.len());
         for (c, &i) in good.iter().enumerate() {
             let s = eval[i].sqrt().recip();
@@ -183,47 +214,39 @@ impl State<'_> {
             }
         }
         let mut u = Mat::zeros(self.n, b);
-        let mut mu = Mat::zeros(self.n, b);
         u.as_mut().subcols_mut(0, good.len()).copy_from(mul(w.as_ref(), tmat.as_ref(), self.cfg.par));
-        mu.as_mut().subcols_mut(0, good.len()).copy_from(mul(z.as_ref(), tmat.as_ref(), self.cfg.par));
         self.c.ortho_seconds += t.elapsed().as_secs_f64();
-        if good.len() < b {
+        let deflated = good.len() < b;
+        if deflated {
             // Invariant subspace reached: continue with random directions.
+            self.c.deflations += 1;
             let d = b - good.len();
             let mut r = Mat::zeros(self.n, d);
             self.rng.fill(r.as_mut());
             u.as_mut().subcols_mut(good.len(), d).copy_from(&r);
         }
-        if ill {
-            // Rescaling amplified the rounding left along V: orthogonalise again.
-            for _ in 0..2 {
+        let mut mu = self.spmm_m(u.as_ref());
+        if q > 0 {
+            self.cgs_pass(&mut u, &mut mu, q);
+            if deflated {
                 mu = self.spmm_m(u.as_ref());
-                let t = Instant::now();
-                if q > 0 {
-                    let vq = self.v.as_ref().subcols(0, q);
-                    let c = gram(vq, mu.as_ref());
-                    sub_mul(u.as_mut(), vq, c.as_ref(), self.cfg.par);
-                }
-                self.c.ortho_seconds += t.elapsed().as_secs_f64();
+                self.cgs_pass(&mut u, &mut mu, q);
             }
-            mu = self.spmm_m(u.as_ref());
         }
         let t = Instant::now();
-        for _ in 0..2 {
-            let (evec, eval) = sym_eig(gram(u.as_ref(), mu.as_ref()))?;
-            if eval[0] <= 1e-14 * eval[b - 1].max(f64::MIN_POSITIVE) {
-                return Err(EigenError::Breakdown("the Lanczos block lost rank twice".into()));
-            }
-            let mut tm = evec;
-            for c in 0..b {
-                let s = eval[c].sqrt().recip();
-                for r in 0..b {
-                    tm[(r, c)] *= s;
-                }
-            }
-            u = mul(u.as_ref(), tm.as_ref(), self.cfg.par);
-            mu = mul(mu.as_ref(), tm.as_ref(), self.cfg.par);
+        let (evec, eval) = sym_eig(gram(u.as_ref(), mu.as_ref()))?;
+        if eval[0] <= 1e-14 * eval[b - 1].max(f64::MIN_POSITIVE) {
+            return Err(EigenError::Breakdown("the Lanczos block lost rank twice".into()));
         }
+        let mut tm = evec;
+        for c in 0..b {
+            let s = eval[c].sqrt().recip();
+            for r in 0..b {
+                tm[(r, c)] *= s;
+            }
+        }
+        let u = mul(u.as_ref(), tm.as_ref(), self.cfg.par);
+        let mu = mul(mu.as_ref(), tm.as_ref(), self.cfg.par);
         let bmat = gram(u.as_ref(), z.as_ref());
         self.c.ortho_seconds += t.elapsed().as_secs_f64();
         Ok((u, mu, bmat))
@@ -232,7 +255,7 @@ impl State<'_> {
     /// One expansion step from the last block `V[:, p..p+b]`.
     fn expand(&mut self, p: usize) -> Result<(), EigenError> {
         let b = self.b;
-        let mut w = self.mv_last.clone();
+        let mut w = self.mv.as_ref().subcols(p, b).to_owned();
         self.solve(w.as_mut());
         let q = p + b;
         let (coef, z, raw) = self.orthogonalise(&mut w, q);
@@ -251,7 +274,7 @@ impl State<'_> {
         }
         let (vn, mvn, bmat) = self.normalise(&w, &z, q, raw)?;
         self.v.as_mut().subcols_mut(q, b).copy_from(&vn);
-        self.mv_last = mvn;
+        self.mv.as_mut().subcols_mut(q, b).copy_from(&mvn);
         for j in 0..b {
             for i in 0..b {
                 self.h[(q + i, p + j)] = bmat[(i, j)];
@@ -265,13 +288,20 @@ impl State<'_> {
         if cap <= self.v.ncols() {
             return;
         }
-        let mut v = Mat::zeros(self.n, cap);
-        v.as_mut().subcols_mut(0, self.v.ncols()).copy_from(&self.v);
-        self.v = v;
+        for mat in [&mut self.v, &mut self.mv] {
+            let mut v = Mat::zeros(self.n, cap);
+            v.as_mut().subcols_mut(0, mat.ncols()).copy_from(&*mat);
+            *mat = v;
+        }
         let mut h = Mat::zeros(cap, cap);
         h.as_mut().submatrix_mut(0, 0, self.h.nrows(), self.h.ncols()).copy_from(&self.h);
         self.h = h;
     }
+}
+
+/// M-norms of the columns of `w` given `z = M w`.
+fn m_norms(w: MatRef<'_, f64>, z: MatRef<'_, f64>) -> Vec<f64> {
+    diag_dots(w, z).into_iter().map(|d| d.max(0.0).sqrt()).collect()
 }
 
 /// Symmetric eigen-decomposition (ascending), symmetrising the input.
@@ -322,8 +352,8 @@ pub(crate) fn run(
         n,
         b,
         v: Mat::zeros(n, p_max + b),
+        mv: Mat::zeros(n, p_max + b),
         h: Mat::zeros(p_max + b, p_max + b),
-        mv_last: Mat::zeros(n, b),
         rng: SplitMix64::new(cfg.seed),
         c: std::mem::take(counters),
     };
@@ -335,10 +365,11 @@ pub(crate) fn run(
     let (_, z, raw) = st.orthogonalise(&mut w, 0);
     let (v0, mv0, _) = st.normalise(&w, &z, 0, raw)?;
     st.v.as_mut().subcols_mut(0, b).copy_from(&v0);
-    st.mv_last = mv0;
+    st.mv.as_mut().subcols_mut(0, b).copy_from(&mv0);
 
     let mut p = 0usize;
-    let mut est_tol = cfg.tolerance;
+    let mut ratio: Option<f64> = None;
+    let mut last_check = 0usize;
     loop {
         while p + b <= p_max {
             st.expand(p)?;
@@ -363,11 +394,20 @@ pub(crate) fn run(
         nev = nev_of(n_rigid_lead).max(nev.min(target.cap));
         let new_p_max = basis_size(nev, b);
         st.c.ritz_seconds += t.elapsed().as_secs_f64();
-        let estimated = est[..nev].iter().filter(|&&e| e <= est_tol).count();
+        let estimated = est[..nev].iter().filter(|&&e| e <= cfg.tolerance).count();
         let worst = est[..nev].iter().cloned().fold(0.0, f64::max);
         progress(Progress::Iteration { cycle: st.c.cycles, basis: p, wanted: nev, converged: estimated, worst_estimate: worst });
 
-        if estimated == nev {
+        // True residuals are computed when the estimates predict success:
+        // first when all are below CHECK_ESTIMATE, then when the worst
+        // estimate times the ratio (worst failing true residual / worst
+        // estimate) seen at the last failed check is below the tolerance, and
+        // at least every CHECK_EVERY cycles.
+        let due = match ratio {
+            None => worst <= CHECK_ESTIMATE,
+            Some(r) => worst * r <= cfg.tolerance || st.c.cycles >= last_check + CHECK_EVERY,
+        };
+        if due {
             // Verify on the true residuals of the pencil.
             let t = Instant::now();
             let mut yw = Mat::zeros(p, nev);
@@ -375,28 +415,23 @@ pub(crate) fn run(
                 yw.col_mut(c).copy_from(y.col(i));
             }
             let x = mul(st.v.as_ref().subcols(0, p), yw.as_ref(), cfg.par);
-            let (lambda, residuals) = true_residuals(k, m, x.as_ref(), cfg, &mut st.c);
+            let res = true_residuals(k, m, x.as_ref(), cfg, &mut st.c);
             st.c.ritz_seconds += t.elapsed().as_secs_f64();
-            let worst_true = residuals.iter().cloned().fold(0.0, f64::max);
-            if std::env::var("EIGEN_DEBUG").is_ok() {
-                eprintln!("true check: lambda {lambda:?}\n residuals {residuals:?}\n est {:?}", &est[..nev]);
-            }
-            if worst_true <= cfg.tolerance {
+            let accepted = (0..nev).filter(|&i| res.accepted(i, cfg.tolerance)).count();
+            let worst_true = res.residuals.iter().cloned().fold(0.0, f64::max);
+            progress(Progress::Verified { cycle: st.c.cycles, accepted, wanted: nev, worst_residual: worst_true });
+            if accepted == nev {
                 let next = (nev < p).then(|| (lam[nev], est[nev]));
                 *counters = st.c;
-                return Ok(Output { lambda, vectors: x, residuals, next });
+                return Ok(Output { res, vectors: x, next });
             }
-            // Calibrate the estimate against the true residual.
-            let mut ratio: f64 = 1.0;
-            for i in 0..nev {
-                if residuals[i] > cfg.tolerance {
-                    ratio = ratio.max(residuals[i] / est[i].max(1e-300));
-                }
-            }
-            est_tol = (0.5 * cfg.tolerance / ratio).min(0.5 * est_tol).max(1e-15);
+            let failing = (0..nev).filter(|&i| !res.accepted(i, cfg.tolerance)).map(|i| res.residuals[i]).fold(0.0, f64::max);
+            let observed = (failing / worst.max(1e-300)).clamp(1.0, 1e8);
+            last_check = st.c.cycles;
+            ratio = Some(observed);
         }
         if st.c.cycles >= cfg.max_cycles {
-            let converged = est[..nev].iter().filter(|&&e| e <= est_tol).count();
+            let converged = est[..nev].iter().filter(|&&e| e <= cfg.tolerance).count();
             *counters = st.c;
             return Err(EigenError::NoConvergence { cycles: cfg.max_cycles, converged, wanted: nev, worst_residual: worst });
         }
@@ -415,11 +450,13 @@ pub(crate) fn run(
         for (c, &i) in order[..keep].iter().enumerate() {
             yk.col_mut(c).copy_from(y.col(i));
         }
-        let vk = mul(st.v.as_ref().subcols(0, p), yk.as_ref(), cfg.par);
-        let next = st.v.as_ref().subcols(p, b).to_owned();
+        for mat in [&mut st.v, &mut st.mv] {
+            let vk = mul(mat.as_ref().subcols(0, p), yk.as_ref(), cfg.par);
+            let next = mat.as_ref().subcols(p, b).to_owned();
+            mat.as_mut().subcols_mut(0, keep).copy_from(&vk);
+            mat.as_mut().subcols_mut(keep, b).copy_from(&next);
+        }
         let byk = mul(coupling.as_ref(), yk.as_ref(), Par::Seq);
-        st.v.as_mut().subcols_mut(0, keep).copy_from(&vk);
-        st.v.as_mut().subcols_mut(keep, b).copy_from(&next);
         st.h.fill(0.0);
         for (c, &i) in order[..keep].iter().enumerate() {
             st.h[(c, c)] = theta[i];
@@ -443,38 +480,67 @@ fn restart_size(nev: usize, p_max: usize, b: usize) -> usize {
     p_max.saturating_sub(free).max(nev.min(p_max - b))
 }
 
-/// Rayleigh quotients and true relative residuals of the columns of `x`.
+/// True residuals of candidate modes.
+pub(crate) struct Residuals {
+    /// Rayleigh quotients `xᵀKx / xᵀMx`.
+    pub lambda: Vec<f64>,
+    /// `‖Kx − λMx‖ / max(‖Kx‖, λ_e‖Mx‖)`.
+    pub residuals: Vec<f64>,
+    /// Rounding level of the same quantity,
+    /// `ε ‖|K||x| + |λ||M||x|‖ / max(‖Kx‖, λ_e‖Mx‖)`: no vector can do better
+    /// in double precision (≈ ε λ_d / λ for the lowest modes of fine meshes).
+    pub floors: Vec<f64>,
+}
+
+impl Residuals {
+    /// Whether mode `i` is accepted: `ρ ≤ max(tol, 10 · floor)`.
+    pub(crate) fn accepted(&self, i: usize, tol: f64) -> bool {
+        self.residuals[i] <= tol.max(10.0 * self.floors[i])
+    }
+}
+
+/// Rayleigh quotients, true relative residuals and their rounding floors.
 pub(crate) fn true_residuals(
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
     x: MatRef<'_, f64>,
     cfg: &Config,
     c: &mut Counters,
-) -> (Vec<f64>, Vec<f64>) {
+) -> Residuals {
     let n = x.nrows();
     let cols = x.ncols();
     let mut kx = Mat::zeros(n, cols);
     let mut mx = Mat::zeros(n, cols);
-    sym_spmm(k, x, kx.as_mut());
-    sym_spmm(m, x, mx.as_mut());
+    let mut kx_abs = Mat::zeros(n, cols);
+    let mut mx_abs = Mat::zeros(n, cols);
+    sym_spmm_abs(k, x, kx.as_mut(), kx_abs.as_mut());
+    sym_spmm_abs(m, x, mx.as_mut(), mx_abs.as_mut());
     c.spmm_columns += 2 * cols;
     let xkx = diag_dots(x, kx.as_ref());
     let xmx = diag_dots(x, mx.as_ref());
     let lambda: Vec<f64> = (0..cols).map(|j| xkx[j] / xmx[j]).collect();
     let (_, lambda_e) = classify_rigid(&lambda, cfg.lambda_diag, cfg.rigid_tolerance);
+    let lambda_e = lambda_e.unwrap_or(super::AUTO_SHIFT_FRACTION * cfg.lambda_diag);
     let kn = col_norms(kx.as_ref());
     let mn = col_norms(mx.as_ref());
     for j in 0..cols {
         let l = lambda[j];
         let mut col = kx.as_mut().col_mut(j);
-        let mc = mx.col(j);
+        let mut abs = kx_abs.as_mut().col_mut(j);
+        let (mc, ma) = (mx.col(j), mx_abs.col(j));
         for i in 0..n {
             col[i] -= l * mc[i];
+            abs[i] += l.abs() * ma[i];
         }
     }
     let rn = col_norms(kx.as_ref());
-    let residuals = (0..cols).map(|j| rn[j] / kn[j].max(lambda_e.unwrap_or(super::AUTO_SHIFT_FRACTION * cfg.lambda_diag) * mn[j]).max(f64::MIN_POSITIVE)).collect();
-    (lambda, residuals)
+    let an = col_norms(kx_abs.as_ref());
+    let denom: Vec<f64> = (0..cols).map(|j| kn[j].max(lambda_e * mn[j]).max(f64::MIN_POSITIVE)).collect();
+    Residuals {
+        lambda,
+        residuals: (0..cols).map(|j| rn[j] / denom[j]).collect(),
+        floors: (0..cols).map(|j| f64::EPSILON * an[j] / denom[j]).collect(),
+    }
 }
 
 /// `xⱼᵀ yⱼ` for every column.

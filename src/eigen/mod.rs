@@ -136,6 +136,10 @@ pub struct EigenStats {
     pub spmm_columns: usize,
     /// Rayleigh–Ritz cycles (restarts + 1).
     pub cycles: usize,
+    /// Expansion steps that needed a second Gram–Schmidt pass.
+    pub second_passes: usize,
+    /// Blocks completed with random directions (invariant subspace reached).
+    pub deflations: usize,
     pub symbolic_seconds: f64,
     /// Numeric factorisations for the Lanczos shift(s).
     pub factor_seconds: f64,
@@ -161,6 +165,11 @@ pub struct EigenSolution {
     pub modes: Mat<f64>,
     /// `‖Kφ − λMφ‖₂ / max(‖Kφ‖₂, λ_e‖Mφ‖₂)` per mode.
     pub residuals: Vec<f64>,
+    /// Rounding level of each residual, `ε ‖|K||φ| + |λ||M||φ|‖₂ / (same
+    /// denominator)`: a mode is accepted when `ρ ≤ max(tolerance, 10·floor)`.
+    /// The floor is `≈ ε λ_d / λ` and exceeds 1e-8 for the lowest modes of
+    /// fine meshes of slender parts.
+    pub residual_floors: Vec<f64>,
     /// Rigid-body flags (`|λ| ≤ max(τ_abs λ_d, τ_rel λ_e)`).
     pub rigid: Vec<bool>,
     pub sturm: Option<SturmCheck>,
@@ -185,8 +194,11 @@ pub enum Progress {
     Analysed { dofs: usize, factor_nnz: usize, seconds: f64 },
     /// A numeric factorisation of `K − σM` done.
     Factorised { shift: f64, ldlt: bool, seconds: f64 },
-    /// One Lanczos cycle: `converged` of `wanted` pass the residual estimate.
+    /// One Lanczos cycle: `converged` of `wanted` pass the residual estimate
+    /// `‖T x − θ x‖_M / |θ|` ≤ tolerance.
     Iteration { cycle: usize, basis: usize, wanted: usize, converged: usize, worst_estimate: f64 },
+    /// True residuals computed: `accepted` of `wanted` pass.
+    Verified { cycle: usize, accepted: usize, wanted: usize, worst_residual: f64 },
     /// A Sturm count: `negatives` eigenvalues below `shift`.
     SturmCount { shift: f64, negatives: usize },
 }
@@ -366,7 +378,7 @@ pub fn solve(
     if cap == 0 {
         stats.total_seconds = start.elapsed().as_secs_f64();
         let sturm = known_count.map(|(shift, nu)| SturmCheck { shift, negatives: nu, expected: 0, passed: nu == 0, lower: None });
-        return Ok(EigenSolution { eigenvalues: vec![], modes: Mat::zeros(n, 0), residuals: vec![], rigid: vec![], sturm, stats });
+        return Ok(EigenSolution { eigenvalues: vec![], modes: Mat::zeros(n, 0), residuals: vec![], residual_floors: vec![], rigid: vec![], sturm, stats });
     }
 
     let rigid_guess = if options.exclude_rigid { 6 * components(k) } else { 0 };
@@ -404,9 +416,9 @@ pub fn solve(
     };
 
     // Sort ascending, classify, select.
-    let mut idx: Vec<usize> = (0..output.lambda.len()).collect();
-    idx.sort_by(|&a, &c| output.lambda[a].total_cmp(&output.lambda[c]));
-    let lam_sorted: Vec<f64> = idx.iter().map(|&i| output.lambda[i]).collect();
+    let mut idx: Vec<usize> = (0..output.res.lambda.len()).collect();
+    idx.sort_by(|&a, &c| output.res.lambda[a].total_cmp(&output.res.lambda[c]));
+    let lam_sorted: Vec<f64> = idx.iter().map(|&i| output.res.lambda[i]).collect();
     let (rigid_all, _) = classify_rigid(&lam_sorted, lambda_diag, options.rigid_tolerance);
     let mut chosen = Vec::new();
     let mut elastic = 0;
@@ -421,6 +433,7 @@ pub fn solve(
     let mut modes = Mat::zeros(n, chosen.len());
     let mut eigenvalues = Vec::new();
     let mut residuals = Vec::new();
+    let mut floors = Vec::new();
     let mut rigid = Vec::new();
     for (c, &(i, r)) in chosen.iter().enumerate() {
         let col = output.vectors.col(i);
@@ -435,8 +448,9 @@ pub fn solve(
         for row in 0..n {
             modes[(row, c)] = sign * col[row];
         }
-        eigenvalues.push(output.lambda[i]);
-        residuals.push(output.residuals[i]);
+        eigenvalues.push(output.res.lambda[i]);
+        residuals.push(output.res.residuals[i]);
+        floors.push(output.res.floors[i]);
         rigid.push(r);
     }
 
@@ -457,7 +471,7 @@ pub fn solve(
         })
     };
     stats.total_seconds = start.elapsed().as_secs_f64();
-    Ok(EigenSolution { eigenvalues, modes, residuals, rigid, sturm, stats })
+    Ok(EigenSolution { eigenvalues, modes, residuals, residual_floors: floors, rigid, sturm, stats })
 }
 
 /// Factorises at the shift (automatic or given) and runs the Lanczos
@@ -533,6 +547,8 @@ fn absorb(stats: &mut EigenStats, c: &Counters) {
     stats.rhs_solved += c.rhs_solved;
     stats.spmm_columns += c.spmm_columns;
     stats.cycles += c.cycles;
+    stats.second_passes += c.second_passes;
+    stats.deflations += c.deflations;
     stats.solve_seconds += c.solve_seconds;
     stats.ortho_seconds += c.ortho_seconds;
     stats.ritz_seconds += c.ritz_seconds;
@@ -574,8 +590,8 @@ fn dense_solve(
         x.col_mut(c).copy_from(y.col(i));
     }
     let mut counters = Counters::default();
-    let (lambda, residuals) = lanczos::true_residuals(k, m, x.as_ref(), cfg, &mut counters);
+    let res = lanczos::true_residuals(k, m, x.as_ref(), cfg, &mut counters);
     absorb(stats, &counters);
     let next = (nev < n).then(|| (lam[order[nev]], 0.0));
-    Ok(lanczos::Output { lambda, vectors: x, residuals, next })
+    Ok(lanczos::Output { res, vectors: x, next })
 }

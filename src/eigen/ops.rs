@@ -27,42 +27,75 @@ const GRAM_ROWS: usize = 8192;
 /// reads column `j` only: rows are independent and are computed in parallel.
 /// `X` is copied into a row-major buffer (`SPMM_GROUP` columns at a time) so
 /// that each matrix entry touches one contiguous stretch of `X`.
-pub(crate) fn sym_spmm(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>) {
+pub(crate) fn sym_spmm(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>, y: MatMut<'_, f64>) {
+    spmm_impl(a, x, y, None);
+}
+
+/// `Y = A X` and `Y_abs = |A| |X|` (the scale of the rounding errors of `Y`)
+/// in one pass over `A`.
+pub(crate) fn sym_spmm_abs(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>, y: MatMut<'_, f64>, y_abs: MatMut<'_, f64>) {
+    spmm_impl(a, x, y, Some(y_abs));
+}
+
+fn spmm_impl(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>, mut y_abs: Option<MatMut<'_, f64>>) {
     let n = a.nrows();
     debug_assert!(a.ncols() == n && x.nrows() == n && y.nrows() == n && x.ncols() == y.ncols());
+    const G: usize = SPMM_GROUP;
+    let want_abs = y_abs.is_some();
+    let width = if want_abs { 2 * G } else { G };
     let cols = x.ncols();
-    let mut xt = vec![0.0f64; n * SPMM_GROUP];
-    let mut yt = vec![0.0f64; n * SPMM_GROUP];
+    let mut xt = vec![0.0f64; n * G];
+    let mut yt = vec![0.0f64; n * width];
     let mut c0 = 0;
     while c0 < cols {
-        let w = SPMM_GROUP.min(cols - c0);
-        xt.par_chunks_mut(SPMM_ROWS * SPMM_GROUP).enumerate().for_each(|(t, chunk)| {
+        let w = G.min(cols - c0);
+        xt.par_chunks_mut(SPMM_ROWS * G).enumerate().for_each(|(t, chunk)| {
             let r0 = t * SPMM_ROWS;
-            for (r, row) in chunk.chunks_mut(SPMM_GROUP).enumerate() {
-                for c in 0..SPMM_GROUP {
+            for (r, row) in chunk.chunks_mut(G).enumerate() {
+                for c in 0..G {
                     row[c] = if c < w { x[(r0 + r, c0 + c)] } else { 0.0 };
                 }
             }
         });
         let xt_ref = &xt;
-        yt.par_chunks_mut(SPMM_ROWS * SPMM_GROUP).enumerate().for_each(|(t, chunk)| {
+        yt.par_chunks_mut(SPMM_ROWS * width).enumerate().for_each(|(t, chunk)| {
             let r0 = t * SPMM_ROWS;
-            for (r, out) in chunk.chunks_mut(SPMM_GROUP).enumerate() {
+            for (r, out) in chunk.chunks_mut(width).enumerate() {
                 let j = r0 + r;
-                let mut acc = [0.0f64; SPMM_GROUP];
-                for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
-                    let xi = &xt_ref[i * SPMM_GROUP..i * SPMM_GROUP + SPMM_GROUP];
-                    for c in 0..SPMM_GROUP {
-                        acc[c] += v * xi[c];
+                let mut acc = [0.0f64; G];
+                let rows = a.row_idx_of_col_raw(j);
+                let vals = a.val_of_col(j);
+                if want_abs {
+                    let mut acc_abs = [0.0f64; G];
+                    for (&i, &v) in rows.iter().zip(vals) {
+                        let xi = &xt_ref[i * G..i * G + G];
+                        for c in 0..G {
+                            acc[c] += v * xi[c];
+                            acc_abs[c] += v.abs() * xi[c].abs();
+                        }
+                    }
+                    out[G..].copy_from_slice(&acc_abs);
+                } else {
+                    for (&i, &v) in rows.iter().zip(vals) {
+                        let xi = &xt_ref[i * G..i * G + G];
+                        for c in 0..G {
+                            acc[c] += v * xi[c];
+                        }
                     }
                 }
-                out.copy_from_slice(&acc);
+                out[..G].copy_from_slice(&acc);
             }
         });
         for c in 0..w {
             let mut col = y.rb_mut().col_mut(c0 + c);
             for j in 0..n {
-                col[j] = yt[j * SPMM_GROUP + c];
+                col[j] = yt[j * width + c];
+            }
+            if let Some(ya) = y_abs.as_mut() {
+                let mut col = ya.rb_mut().col_mut(c0 + c);
+                for j in 0..n {
+                    col[j] = yt[j * width + G + c];
+                }
             }
         }
         c0 += w;
@@ -204,5 +237,55 @@ mod tests {
         let g = gram(x.as_ref(), y.as_ref());
         let g_ref = x.transpose() * &y;
         assert!((&g - &g_ref).norm_max() < 1e-9 * g_ref.norm_max());
+    }
+}
+
+#[cfg(test)]
+mod perf {
+    use super::*;
+    use std::time::Instant;
+
+    /// `EIGEN_PERF_MESH=beam.msh cargo test --release --lib eigen::ops::perf -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn kernel_timings() {
+        let Ok(path) = std::env::var("EIGEN_PERF_MESH") else { return };
+        let mesh = crate::mesh::Mesh::read(&path).unwrap();
+        let asm = crate::fem::assemble(&mesh, &crate::fem::MaterialAssignment::default()).unwrap();
+        let m = asm.mass();
+        let k = asm.stiffness.clone();
+        let n = m.nrows();
+        let mut rng = SplitMix64::new(1);
+        for b in [8usize, 16] {
+            let mut x = Mat::zeros(n, b);
+            rng.fill(x.as_mut());
+            let mut y = Mat::zeros(n, b);
+            let mut best = [f64::INFINITY; 6];
+            let v = Mat::from_fn(n, 64, |i, j| ((i + 3 * j) % 11) as f64);
+            for _ in 0..3 {
+                let t = Instant::now();
+                sym_spmm(m.as_ref(), x.as_ref(), y.as_mut());
+                best[0] = best[0].min(t.elapsed().as_secs_f64());
+                let t = Instant::now();
+                sym_spmm(k.as_ref(), x.as_ref(), y.as_mut());
+                best[1] = best[1].min(t.elapsed().as_secs_f64());
+                let t = Instant::now();
+                let c = gram(v.as_ref(), y.as_ref());
+                best[2] = best[2].min(t.elapsed().as_secs_f64());
+                let t = Instant::now();
+                sub_mul(x.as_mut(), v.as_ref(), c.as_ref(), Par::rayon(0));
+                best[3] = best[3].min(t.elapsed().as_secs_f64());
+                let t = Instant::now();
+                let _c = mul(v.as_ref(), Mat::<f64>::zeros(64, 40).as_ref(), Par::rayon(0));
+                best[4] = best[4].min(t.elapsed().as_secs_f64());
+                let t = Instant::now();
+                let _g = gram(x.as_ref(), y.as_ref());
+                best[5] = best[5].min(t.elapsed().as_secs_f64());
+            }
+            println!(
+                "b={b}: M spmm {:.4} s, K spmm {:.4} s, gram(64) {:.4} s, sub_mul(64) {:.4} s, restart mul 64x40 {:.4} s, gram(b) {:.4}",
+                best[0], best[1], best[2], best[3], best[4], best[5]
+            );
+        }
     }
 }

@@ -3,8 +3,10 @@
 
 mod args;
 mod assemble;
+mod export;
 mod fmt;
 mod info;
+mod inspect;
 mod modes;
 mod progress;
 
@@ -31,6 +33,12 @@ enum Command {
     /// Lowest eigenmodes (free-free or clamped) by shift-invert block Lanczos,
     /// with residuals and a Sturm-sequence check.
     Modes(modes::ModesArgs),
+    /// Summarise a body file: mass, centre of mass, inertia tensor, mode
+    /// table, interfaces.
+    Inspect(inspect::InspectArgs),
+    /// Export a body file: SID (SIMPACK/MBSim), MBDyn .fem, gmsh .msh or
+    /// VTK .vtu mode views, JSON.
+    Export(export::ExportArgs),
 }
 
 fn main() -> ExitCode {
@@ -39,6 +47,8 @@ fn main() -> ExitCode {
         Command::Info(a) => info::run(a),
         Command::Assemble(a) => assemble::run(a),
         Command::Modes(a) => modes::run(a),
+        Command::Inspect(a) => inspect::run(a),
+        Command::Export(a) => export::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -143,6 +143,9 @@ fn describe(p: &Progress) -> String {
         Progress::Iteration { cycle, basis, wanted, converged, worst_estimate } => {
             format!("Lanczos cycle {cycle}: basis {basis}, {converged}/{wanted} converged, worst {worst_estimate:.1e}")
         }
+        Progress::Verified { cycle, accepted, wanted, worst_residual } => {
+            format!("cycle {cycle}: {accepted}/{wanted} modes accepted, worst residual {worst_residual:.1e}")
+        }
         Progress::SturmCount { shift, negatives } => format!("Sturm count at σ = {shift:.3e}: {negatives}"),
     }
 }

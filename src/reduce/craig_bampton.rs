@@ -1,0 +1,194 @@
+//! Craig–Bampton and Guyan bases.
+//!
+//! The retained coordinates `z` of the constrained model split into the
+//! boundary `b` (the interface master DOFs left by the reference condition)
+//! and the interior `i`. The basis is
+//!
+//! ```text
+//! V = [ Ψ_i  Φ_n ]      Ψ_i = −K_ii⁻¹ K_ib   (static constraint modes)
+//!     [ I    0   ]      K_ii Φ_n = M_ii Φ_n Λ_n (fixed-interface normal modes)
+//! ```
+//!
+//! * `K_ii` is factorised once (supernodal `LLᵀ`, the eigen stage's
+//!   `Pencil` with its compressed AMD ordering) and solved for all boundary
+//!   columns at once, in parallel; one step of iterative refinement brings
+//!   the static modes to working accuracy, so that Guyan condensation
+//!   reproduces the full model's static stiffness at the interfaces.
+//! * `Φ_n`: the lowest `n` (or all below `f_max`) modes of
+//!   `(K_ii, M_ii)` by the Lanczos solver. Guyan: `n = 0`.
+//! * **orthonormalize** (default): the reduced eigenproblem
+//!   `(VᵀK_zV) x = λ (VᵀM_zV) x` is solved densely and the basis replaced by
+//!   `V X`: M-orthonormal, K-diagonal; its `λ` are the reduced frequencies.
+//!   Otherwise the basis is `V` itself (kinds `Constraint`, `FixedInterface`).
+//! * **free-floating** bodies (reference `free`): the constraint modes
+//!   contain the rigid-body modes exactly (`K r = 0` ⇒ `r_i = −K_ii⁻¹ K_ib r_b`),
+//!   so the reduced problem has six zero eigenvalues. They are dropped
+//!   (reported in `dropped_rigid_hz`), the rest is projected M-orthogonal to
+//!   the exact rigid modes and re-orthonormalised (mean axes). This requires
+//!   `orthonormalize`.
+//! * **clamped**: the clamped interface's master DOFs are not coordinates
+//!   at all, so they are in neither set.
+
+use super::dense::{rayleigh_ritz, remove_rigid};
+use super::model::{ConstrainedModel, DofKind};
+use super::sparse::submatrix;
+use super::spec::{Method, Reference, ReductionConfig};
+use super::{Basis, ModeInfo, ModeKind, ReduceError, ReduceProgress, ReductionReport};
+use crate::eigen::factor::{FactorKind, Pencil};
+use crate::eigen::{self, eigenvalue_of_hz, frequency_hz, EigenOptions};
+use crate::mesh::Mesh;
+use faer::sparse::linalg::matmul::sparse_dense_matmul;
+use faer::{Accum, Mat, Par};
+use std::time::Instant;
+
+/// Builds the Craig–Bampton (or Guyan) basis in retained coordinates.
+pub(crate) fn basis(
+    mesh: &Mesh,
+    model: &ConstrainedModel,
+    config: &ReductionConfig,
+    report: &mut ReductionReport,
+    progress: &mut dyn FnMut(ReduceProgress),
+) -> Result<Basis, ReduceError> {
+    let free = config.reference == Reference::Free;
+    let nz = model.dof_count();
+    let boundary = model.boundary();
+    if boundary.is_empty() {
+        return Err(ReduceError::Invalid(format!(
+            "{} needs at least one interface whose master DOFs are not all fixed by the reference condition",
+            config.method.name()
+        )));
+    }
+    let mut new_index = vec![usize::MAX; nz];
+    let mut interior = Vec::with_capacity(nz - boundary.len());
+    let mut is_boundary = vec![false; nz];
+    for &j in &boundary {
+        is_boundary[j] = true;
+    }
+    for j in 0..nz {
+        if !is_boundary[j] {
+            new_index[j] = interior.len();
+            interior.push(j);
+        }
+    }
+    let ni = interior.len();
+    let nb = boundary.len();
+    report.boundary_dofs = nb;
+    let k_ii = submatrix(model.stiffness.as_ref(), &new_index, ni, &interior);
+    let m_ii = submatrix(model.mass.as_ref(), &new_index, ni, &interior);
+    let k_ib = submatrix(model.stiffness.as_ref(), &new_index, ni, &boundary);
+
+    // Static constraint modes Ψ_i = −K_ii⁻¹ K_ib.
+    progress(ReduceProgress::Stage { stage: "constraint modes" });
+    let t = Instant::now();
+    let pencil = Pencil::new(k_ii.as_ref(), m_ii.as_ref()).map_err(|source| ReduceError::Eigen { stage: "constraint modes", source })?;
+    let par = Par::rayon(0);
+    let factor = pencil.factor(0.0, FactorKind::Llt, par).map_err(|_| {
+        ReduceError::Factorisation(
+            "K_ii is not positive definite: the part is not fully restrained when all interface masters are fixed".into(),
+        )
+    })?;
+    let rhs = {
+        let mut r = Mat::<f64>::zeros(ni, nb);
+        sparse_dense_matmul(r.as_mut(), Accum::Replace, k_ib.as_ref(), Mat::<f64>::identity(nb, nb).as_ref(), -1.0, par);
+        r
+    };
+    let mut psi = rhs.clone();
+    factor.solve_in_place(psi.as_mut(), par);
+    // One step of iterative refinement: Ψ += K_ii⁻¹ (−K_ib − K_ii Ψ).
+    let mut res = rhs;
+    sparse_dense_matmul(res.as_mut(), Accum::Add, k_ii.as_ref(), psi.as_ref(), -1.0, par);
+    factor.solve_in_place(res.as_mut(), par);
+    psi += &res;
+    drop(factor);
+    drop(pencil);
+    report.timing("constraint modes", t.elapsed().as_secs_f64());
+
+    // Fixed-interface normal modes.
+    let count = config.mode_count();
+    let (lambda_n, phi_n) = if config.method == Method::Guyan || (count == 0 && config.fmax.is_none()) {
+        (Vec::new(), Mat::zeros(ni, 0))
+    } else {
+        let stage = "fixed-interface modes";
+        progress(ReduceProgress::Stage { stage });
+        let t = Instant::now();
+        if count > ni {
+            return Err(ReduceError::Invalid(format!("{count} normal modes requested but the interior has {ni} DOFs")));
+        }
+        let options = EigenOptions { count, max_eigenvalue: config.fmax.map(eigenvalue_of_hz), ..Default::default() };
+        let sol = eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &options, &mut |p| progress(ReduceProgress::Eigen { stage, progress: p }))
+            .map_err(|source| ReduceError::Eigen { stage, source })?;
+        report.record_eigen(stage, &sol);
+        report.timing(stage, t.elapsed().as_secs_f64());
+        (sol.eigenvalues.clone(), sol.modes)
+    };
+    drop(k_ii);
+    drop(m_ii);
+    report.normal_mode_hz = lambda_n.iter().map(|&l| frequency_hz(l)).collect();
+
+    let nn = lambda_n.len();
+    let mut bpos = vec![usize::MAX; nz];
+    for (c, &j) in boundary.iter().enumerate() {
+        bpos[j] = c;
+    }
+    let v = Mat::from_fn(nz, nb + nn, |r, c| match new_index[r] {
+        usize::MAX => f64::from(u8::from(c == bpos[r])),
+        i if c < nb => psi[(i, c)],
+        i => phi_n[(i, c - nb)],
+    });
+    drop(psi);
+    drop(phi_n);
+
+    if !config.orthonormalize {
+        let mut info = Vec::with_capacity(nb + nn);
+        let kd = diag_of_projection(model, &v, true);
+        let md = diag_of_projection(model, &v, false);
+        for (c, &j) in boundary.iter().enumerate() {
+            let DofKind::Master { interface, dof } = model.dofs[j] else { unreachable!("boundary DOFs are master DOFs") };
+            info.push(ModeInfo {
+                frequency_hz: frequency_hz(kd[c] / md[c]),
+                kind: ModeKind::Constraint { interface: model.interfaces[interface].name.clone(), dof: dof as usize },
+            });
+        }
+        for &l in &lambda_n {
+            info.push(ModeInfo { frequency_hz: frequency_hz(l), kind: ModeKind::FixedInterface });
+        }
+        return Ok(Basis { vectors: v, info });
+    }
+
+    progress(ReduceProgress::Stage { stage: "orthonormalize" });
+    let t = Instant::now();
+    let (mut lambda, mut phi) = rayleigh_ritz(model.stiffness.as_ref(), model.mass.as_ref(), v.as_ref())?;
+    drop(v);
+    if free {
+        if lambda.len() <= 6 {
+            return Err(ReduceError::Invalid(format!(
+                "the free-floating {} basis has {} vectors, all rigid-body modes; add interfaces or normal modes",
+                config.method.name(),
+                lambda.len()
+            )));
+        }
+        // The six lowest are the rigid-body modes (λ ≈ 0 to rounding).
+        let scale = lambda[6].abs();
+        if lambda[5].abs() > 1e-6 * scale {
+            report.warnings.push(format!(
+                "the 6th reduced eigenvalue {:.3e} is not small against the 7th {:.3e}; rigid-body separation is poor",
+                lambda[5], lambda[6]
+            ));
+        }
+        report.dropped_rigid_hz = lambda[..6].iter().map(|&l| frequency_hz(l.abs())).collect();
+        let elastic = phi.as_ref().subcols(6, lambda.len() - 6).to_owned();
+        let r = model.rigid_modes(mesh);
+        let projected = remove_rigid(model.mass.as_ref(), r.as_ref(), elastic.as_ref())?;
+        (lambda, phi) = rayleigh_ritz(model.stiffness.as_ref(), model.mass.as_ref(), projected.as_ref())?;
+    }
+    report.timing("orthonormalize", t.elapsed().as_secs_f64());
+    let info = lambda.iter().map(|&l| ModeInfo { frequency_hz: frequency_hz(l), kind: ModeKind::Elastic }).collect();
+    Ok(Basis { vectors: phi, info })
+}
+
+/// Diagonal of `Vᵀ K_z V` (or `Vᵀ M_z V`).
+fn diag_of_projection(model: &ConstrainedModel, v: &Mat<f64>, stiffness: bool) -> Vec<f64> {
+    let a = if stiffness { &model.stiffness } else { &model.mass };
+    let av = super::sparse::spmm(a.as_ref(), v.as_ref());
+    (0..v.ncols()).map(|c| (0..v.nrows()).map(|r| v[(r, c)] * av[(r, c)]).sum()).collect()
+}

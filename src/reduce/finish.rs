@@ -1,0 +1,144 @@
+//! From a basis in retained coordinates to the [`ReducedBasis`]: expansion
+//! to the mesh nodes, body-frame components, reduced matrices, interface
+//! shapes and the mean-axis check.
+//!
+//! * `Φ = T Φ_z`, each node's block rotated to body axes, `ū = A u`
+//!   (`A` = [`BodyFrame::axes`]); nodes `x̄ = A (x − origin)`.
+//! * Signs: each column is flipped so that its largest-magnitude nodal
+//!   component (body axes; first on ties) is positive.
+//! * `K_ff = Φ_zᵀ K_z Φ_z = Φᵀ K Φ`, `M_ff = Φ_zᵀ M_z Φ_z` (symmetrised).
+//! * Interface shapes: the master rows of `T Φ_z` — already in body axes.
+//!   For RBE2 they are the group's rigid motion, for RBE3 its weighted
+//!   least-squares rigid fit, for every kind of basis.
+
+use super::basis::{InterfaceShapes, ReducedBasis};
+use super::model::ConstrainedModel;
+use super::sparse::project;
+use super::{Basis, MeanAxisCheck};
+use crate::mesh::Mesh;
+use faer::sparse::linalg::matmul::sparse_dense_matmul;
+use faer::{Accum, Mat, Par};
+
+/// Assembles the reduced basis; returns it with the mean-axis check of its
+/// nodal shapes.
+pub(crate) fn finish(mesh: &Mesh, assembly_ms: faer::sparse::SparseColMatRef<'_, usize, f64>, model: &ConstrainedModel, basis: Basis) -> (ReducedBasis, MeanAxisCheck) {
+    let Basis { mut vectors, info } = basis;
+    let (nodal_mesh, master) = model.expand(vectors.as_ref());
+    let n = model.nodes;
+    let m = vectors.ncols();
+    let a = model.frame.axes;
+    let mut modes = Mat::<f64>::zeros(3 * n, m);
+    for j in 0..m {
+        for node in 0..n {
+            let u = [0, 1, 2].map(|c| nodal_mesh[(3 * node + c, j)]);
+            for k in 0..3 {
+                modes[(3 * node + k, j)] = a[k][0] * u[0] + a[k][1] * u[1] + a[k][2] * u[2];
+            }
+        }
+    }
+    let mut master = master;
+    for j in 0..m {
+        let mut at = 0;
+        for i in 0..3 * n {
+            if modes[(i, j)].abs() > modes[(at, j)].abs() {
+                at = i;
+            }
+        }
+        if modes[(at, j)] < 0.0 {
+            for i in 0..3 * n {
+                modes[(i, j)] = -modes[(i, j)];
+            }
+            for i in 0..master.nrows() {
+                master[(i, j)] = -master[(i, j)];
+            }
+            for i in 0..vectors.nrows() {
+                vectors[(i, j)] = -vectors[(i, j)];
+            }
+        }
+    }
+    let stiffness = project(model.stiffness.as_ref(), vectors.as_ref());
+    let mass = project(model.mass.as_ref(), vectors.as_ref());
+    let nodes: Vec<[f64; 3]> = mesh.nodes.iter().map(|&x| model.frame.to_body(x)).collect();
+    let interfaces = model
+        .interfaces
+        .iter()
+        .enumerate()
+        .map(|(k, g)| InterfaceShapes {
+            name: g.name.clone(),
+            coupling: g.coupling,
+            position: model.frame.to_body(g.master),
+            translation: master.as_ref().subrows(6 * k, 3).to_owned(),
+            rotation: master.as_ref().subrows(6 * k + 3, 3).to_owned(),
+        })
+        .collect();
+    let check = mean_axis_check(assembly_ms, &nodes, &modes);
+    let basis = ReducedBasis {
+        frame: model.frame.clone(),
+        nodes,
+        node_tags: mesh.node_tags.clone(),
+        modes,
+        stiffness,
+        mass,
+        mode_info: info,
+        interfaces,
+    };
+    (basis, check)
+}
+
+/// The linearised mean-axis residuals of each column of `modes` (body
+/// frame, nodes `x̄` about the body origin):
+///
+/// ```text
+/// ε_t = |∫ρ u dV| / √(m ∫ρ|u|² dV),   ε_r = |∫ρ x̄ × u dV| / √(∫ρ|x̄|² dV ∫ρ|u|² dV),
+/// ```
+///
+/// both ≤ 1 by Cauchy–Schwarz, computed exactly through `M_s`
+/// (`∫ρ x̄ × u dV = Σ_a x̄_a × (M_s U)_a`). Returns the largest over the modes.
+pub fn mean_axis_check(ms: faer::sparse::SparseColMatRef<'_, usize, f64>, nodes: &[[f64; 3]], modes: &Mat<f64>) -> MeanAxisCheck {
+    let n = nodes.len();
+    let m = modes.ncols();
+    let mut out = MeanAxisCheck::default();
+    if m == 0 {
+        return out;
+    }
+    let comps: Vec<Mat<f64>> = (0..3).map(|k| Mat::from_fn(n, m, |a, j| modes[(3 * a + k, j)])).collect();
+    let mut w = Vec::with_capacity(3);
+    for u in &comps {
+        let mut y = Mat::zeros(n, m);
+        sparse_dense_matmul(y.as_mut(), Accum::Replace, ms, u.as_ref(), 1.0, Par::rayon(0));
+        w.push(y);
+    }
+    let ones = Mat::<f64>::from_fn(n, 1, |_, _| 1.0);
+    let mut m1 = Mat::zeros(n, 1);
+    sparse_dense_matmul(m1.as_mut(), Accum::Replace, ms, ones.as_ref(), 1.0, Par::rayon(0));
+    let total_mass: f64 = (0..n).map(|a| m1[(a, 0)]).sum();
+    let xs: Vec<Mat<f64>> = (0..3).map(|k| Mat::from_fn(n, 1, |a, _| nodes[a][k])).collect();
+    let mut polar = 0.0;
+    for x in &xs {
+        let mut y = Mat::zeros(n, 1);
+        sparse_dense_matmul(y.as_mut(), Accum::Replace, ms, x.as_ref(), 1.0, Par::rayon(0));
+        polar += (0..n).map(|a| x[(a, 0)] * y[(a, 0)]).sum::<f64>();
+    }
+    for j in 0..m {
+        let mut lin = [0.0; 3];
+        let mut ang = [0.0; 3];
+        let mut energy = 0.0;
+        for a in 0..n {
+            let f = [w[0][(a, j)], w[1][(a, j)], w[2][(a, j)]];
+            let x = nodes[a];
+            for k in 0..3 {
+                lin[k] += f[k];
+                energy += comps[k][(a, j)] * f[k];
+            }
+            ang[0] += x[1] * f[2] - x[2] * f[1];
+            ang[1] += x[2] * f[0] - x[0] * f[2];
+            ang[2] += x[0] * f[1] - x[1] * f[0];
+        }
+        let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let et = norm(lin) / (total_mass * energy).sqrt();
+        let er = norm(ang) / (polar * energy).sqrt();
+        out.translation = out.translation.max(et);
+        out.rotation = out.rotation.max(er);
+    }
+    out
+}

@@ -1,0 +1,29 @@
+//! Runtime: simulates systems of reduced FFR bodies (TR05 eqs. 1–21).
+//!
+//! Depends only on the body file's content ([`crate::body::Body`]:
+//! invariants, interfaces, optional full modes), never on meshes or the FE
+//! code. Per body the coordinates are `q = [R, θ, q_f]` with Euler
+//! parameters θ and their normalisation as a constraint (eqs. 1–8); the
+//! mass matrix (eq. 12) and quadratic velocity vector (eqs. 14–16) come from
+//! the invariants at the current `q_f` ([`inertia`]); applied forces by
+//! eq. (20) ([`forces`]); joints by Lagrange multipliers (eq. 9,
+//! [`joints`]); generalised-α on the index-3 system ([`integrator`]).
+//! Scenario files ([`scenario`]) drive the `ffr-sim` binary.
+
+pub mod bodies;
+pub mod forces;
+pub mod inertia;
+pub mod integrator;
+pub mod joints;
+pub mod kinematics;
+pub mod linalg;
+pub mod system;
+pub mod timefn;
+
+pub use bodies::{BodyInit, SimBody};
+pub use forces::Force;
+pub use inertia::{rigid_invariants, BodyInertia};
+pub use integrator::{GenAlpha, Integrator, Options, SimError, State, Stats};
+pub use joints::{Joint, JointKind, Marker, MarkerEval};
+pub use system::{Energies, System};
+pub use timefn::{TimeFn, VecFn};

@@ -1,0 +1,433 @@
+//! A multibody system: bodies, joints and forces, and the equations of
+//! motion of eq. (21) with the constraints of eq. (9):
+//!
+//! ```text
+//! M(q) q̈ + D q̇ + K q + C_qᵀ λ = Q_a + Q_v,     C(q, t) = 0
+//! ```
+//!
+//! assembled as the residual `r = M q̈ − Q_v − Q_g − Q_a + K q + D q̇ + C_qᵀ λ`.
+//! Every body contributes its Euler-parameter normalisation `θᵀθ − 1 = 0`
+//! (first `n_bodies` constraint rows), then each joint its equations.
+
+use super::bodies::{BodyInit, SimBody};
+use super::forces::{add_marker_load, point_load, spring, Force};
+use super::inertia::InertiaAt;
+use super::joints::{Joint, Marker, MarkerEval};
+use super::kinematics::{rotation, theta_dot_from_omega, Quat, V3};
+use faer::MatMut;
+
+/// A system of bodies, joints and forces.
+#[derive(Clone, Debug)]
+pub struct System {
+    /// Bodies; body `i` owns coordinates `offset..offset + 7 + m`.
+    pub bodies: Vec<SimBody>,
+    /// Joints.
+    pub joints: Vec<Joint>,
+    /// Applied forces.
+    pub forces: Vec<Force>,
+    /// Gravity [m/s²].
+    pub gravity: V3,
+    nq: usize,
+    ws: Vec<InertiaAt>,
+    ea: MarkerEval,
+    eb: MarkerEval,
+    vals: Vec<f64>,
+    ja: Vec<f64>,
+    jb: Vec<f64>,
+    tmp: Vec<f64>,
+    tmp2: Vec<f64>,
+}
+
+/// Energies of the system [J].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Energies {
+    /// `Σ ½ q̇ᵀ M q̇`.
+    pub kinetic: f64,
+    /// `Σ ½ q_fᵀ K_ff q_f`.
+    pub strain: f64,
+    /// Gravity `−gᵀ ∫ρ r dV` plus spring potentials.
+    pub potential: f64,
+}
+
+impl Energies {
+    /// Kinetic + strain + potential.
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.strain + self.potential
+    }
+}
+
+impl System {
+    /// An empty system with gravity `g`.
+    pub fn new(gravity: [f64; 3]) -> Self {
+        System {
+            bodies: Vec::new(),
+            joints: Vec::new(),
+            forces: Vec::new(),
+            gravity: V3::from(gravity),
+            nq: 0,
+            ws: Vec::new(),
+            ea: MarkerEval::default(),
+            eb: MarkerEval::default(),
+            vals: vec![0.0; 6],
+            ja: Vec::new(),
+            jb: Vec::new(),
+            tmp: Vec::new(),
+            tmp2: Vec::new(),
+        }
+    }
+
+    /// Adds a body and returns its index.
+    pub fn add_body(&mut self, mut b: SimBody) -> usize {
+        b.offset = self.nq;
+        self.nq += b.nq();
+        self.ws.push(b.inertia.workspace());
+        let n = b.nq();
+        if self.tmp.len() < n {
+            self.tmp.resize(n, 0.0);
+            self.tmp2.resize(n, 0.0);
+            self.ja.resize(6 * n, 0.0);
+            self.jb.resize(6 * n, 0.0);
+        }
+        self.bodies.push(b);
+        self.bodies.len() - 1
+    }
+
+    /// Index of the body called `name`.
+    pub fn body_index(&self, name: &str) -> Option<usize> {
+        self.bodies.iter().position(|b| b.name == name)
+    }
+
+    fn check_marker(&self, m: &Marker) -> Result<(), String> {
+        if let Some(b) = m.body {
+            let body = self.bodies.get(b).ok_or_else(|| format!("marker {} refers to body {b}, which does not exist", m.label))?;
+            let nm = body.nm();
+            if !m.translation.is_empty() && (m.translation.len() != 3 * nm || m.rotation.len() != 3 * nm) {
+                return Err(format!("marker {}: shapes do not match the body's {nm} modes", m.label));
+            }
+        }
+        Ok(())
+    }
+
+    /// Adds a joint; marker `a` must be on a body.
+    pub fn add_joint(&mut self, j: Joint) -> Result<usize, String> {
+        if j.a.body.is_none() {
+            return Err(format!("joint '{}': its first marker must be on a body", j.name));
+        }
+        if j.a.body == j.b.body {
+            return Err(format!("joint '{}' connects body {} with itself", j.name, j.a.label));
+        }
+        self.check_marker(&j.a)?;
+        self.check_marker(&j.b)?;
+        self.joints.push(j);
+        Ok(self.joints.len() - 1)
+    }
+
+    /// Adds an applied force.
+    pub fn add_force(&mut self, f: Force) -> Result<(), String> {
+        let (a, b) = f.markers();
+        self.check_marker(a)?;
+        if let Some(b) = b {
+            self.check_marker(b)?;
+        }
+        self.forces.push(f);
+        Ok(())
+    }
+
+    /// Number of coordinates.
+    pub fn nq(&self) -> usize {
+        self.nq
+    }
+
+    /// Number of constraint equations (Euler normalisations + joints).
+    pub fn nc(&self) -> usize {
+        self.bodies.len() + self.joints.iter().map(|j| j.kind.equations()).sum::<usize>()
+    }
+
+    /// First constraint row of each joint.
+    pub fn joint_rows(&self) -> Vec<usize> {
+        let mut r = self.bodies.len();
+        self.joints
+            .iter()
+            .map(|j| {
+                let r0 = r;
+                r += j.kind.equations();
+                r0
+            })
+            .collect()
+    }
+
+    /// Coordinate range of body `i`.
+    pub fn range(&self, i: usize) -> std::ops::Range<usize> {
+        let b = &self.bodies[i];
+        b.offset..b.offset + b.nq()
+    }
+
+    /// Scale of each coordinate for norms and finite differences: body
+    /// length for R, 1 for θ, length / mode scale for q_f.
+    pub fn coordinate_scales(&self) -> Vec<f64> {
+        let mut s = vec![1.0; self.nq];
+        for b in &self.bodies {
+            for k in 0..3 {
+                s[b.offset + k] = b.length;
+            }
+            for (c, ms) in b.mode_scale.iter().enumerate() {
+                s[b.offset + 7 + c] = b.length / ms;
+            }
+        }
+        s
+    }
+
+    /// Writes body `i`'s initial conditions into `q`, `v` (θ normalised,
+    /// `θ̇ = ¼ Gᵀ ω`).
+    pub fn set_initial(&self, i: usize, init: &BodyInit, q: &mut [f64], v: &mut [f64]) -> Result<(), String> {
+        let b = &self.bodies[i];
+        let nm = b.nm();
+        let o = b.offset;
+        let n = init.orientation.norm();
+        if !(n > 0.0) {
+            return Err(format!("body '{}': orientation has zero norm", b.name));
+        }
+        let theta = init.orientation / n;
+        for (name, v) in [("modal coordinates", &init.modal), ("modal velocities", &init.modal_velocity)] {
+            if !v.is_empty() && v.len() != nm {
+                return Err(format!("body '{}': {} {name} given, the body has {nm} modes", b.name, v.len()));
+            }
+        }
+        q[o..o + 3].copy_from_slice(init.position.as_slice());
+        q[o + 3..o + 7].copy_from_slice(theta.as_slice());
+        v[o..o + 3].copy_from_slice(init.velocity.as_slice());
+        v[o + 3..o + 7].copy_from_slice(theta_dot_from_omega(&theta, &init.angular_velocity).as_slice());
+        for c in 0..nm {
+            q[o + 7 + c] = init.modal.get(c).copied().unwrap_or(0.0);
+            v[o + 7 + c] = init.modal_velocity.get(c).copied().unwrap_or(0.0);
+        }
+        Ok(())
+    }
+
+    fn eval_marker(bodies: &[SimBody], m: &Marker, q: &[f64], v: &[f64], out: &mut MarkerEval) {
+        match m.body {
+            Some(i) => {
+                let b = &bodies[i];
+                let r = b.offset..b.offset + b.nq();
+                out.update(m, Some(b), &q[r.clone()], &v[r]);
+            }
+            None => out.update(m, None, &[], &[]),
+        }
+    }
+
+    /// Evaluates a marker (position, frame, velocity and Jacobians).
+    pub fn marker(&self, m: &Marker, q: &[f64], v: &[f64]) -> MarkerEval {
+        let mut e = MarkerEval::default();
+        Self::eval_marker(&self.bodies, m, q, v, &mut e);
+        e
+    }
+
+    /// Residual of the equations of motion into `r` (length nq):
+    /// `M a − Q_v − Q_g − Q_a + C_qᵀ λ`, plus `K q_f + D v_f` if `linear`.
+    /// With `c`, the constraint values; with `cq`, the Jacobian `C_q`
+    /// (nc × nq, overwritten).
+    #[allow(clippy::too_many_arguments)]
+    pub fn residual(&mut self, t: f64, q: &[f64], v: &[f64], a: &[f64], lambda: &[f64], linear: bool, r: &mut [f64], mut c: Option<&mut [f64]>, mut cq: Option<MatMut<'_, f64>>) {
+        r[..self.nq].fill(0.0);
+        if let Some(cq) = cq.as_mut() {
+            cq.fill(0.0);
+        }
+        let g = self.gravity;
+        for (i, b) in self.bodies.iter().enumerate() {
+            let o = b.offset;
+            let n = b.nq();
+            let nm = b.nm();
+            let (qb, vb, ab) = (&q[o..o + n], &v[o..o + n], &a[o..o + n]);
+            let at = &mut self.ws[i];
+            b.inertia.eval(&qb[7..], at);
+            let theta = Quat::new(qb[3], qb[4], qb[5], qb[6]);
+            let rb = &mut r[o..o + n];
+            b.inertia.mass_times(&theta, at, ab, &mut self.tmp);
+            b.inertia.quadratic_velocity(&theta, at, vb, &mut self.tmp2);
+            for k in 0..n {
+                rb[k] += self.tmp[k] - self.tmp2[k];
+            }
+            if g != V3::zeros() {
+                b.inertia.gravity(qb, at, &g, &mut self.tmp);
+                for k in 0..n {
+                    rb[k] -= self.tmp[k];
+                }
+            }
+            if linear {
+                for k in 0..nm {
+                    let kr = &b.k_ff[k * nm..(k + 1) * nm];
+                    let dr = &b.d_ff[k * nm..(k + 1) * nm];
+                    let mut s = 0.0;
+                    for l in 0..nm {
+                        s += kr[l] * qb[7 + l] + dr[l] * vb[7 + l];
+                    }
+                    rb[7 + k] += s;
+                }
+            }
+            // Euler-parameter normalisation θᵀθ − 1 = 0, C_θ = 2θᵀ.
+            let th2 = theta.norm_squared();
+            for k in 0..4 {
+                rb[3 + k] += 2.0 * theta[k] * lambda[i];
+            }
+            if let Some(c) = c.as_deref_mut() {
+                c[i] = th2 - 1.0;
+            }
+            if let Some(cq) = cq.as_mut() {
+                for k in 0..4 {
+                    cq[(i, o + 3 + k)] = 2.0 * theta[k];
+                }
+            }
+        }
+        let mut row = self.bodies.len();
+        for j in &self.joints {
+            let ne = j.kind.equations();
+            Self::eval_marker(&self.bodies, &j.a, q, v, &mut self.ea);
+            Self::eval_marker(&self.bodies, &j.b, q, v, &mut self.eb);
+            let (na, nb) = (self.ea.dp.len(), self.eb.dp.len());
+            j.evaluate(&self.ea, &self.eb, t, &mut self.vals, &mut self.ja, &mut self.jb);
+            for (side, n, jac) in [(j.a.body, na, &self.ja), (j.b.body, nb, &self.jb)] {
+                let Some(bi) = side else { continue };
+                let o = self.bodies[bi].offset;
+                for e in 0..ne {
+                    let l = lambda[row + e];
+                    for k in 0..n {
+                        r[o + k] += jac[e * n + k] * l;
+                    }
+                    if let Some(cq) = cq.as_mut() {
+                        for k in 0..n {
+                            cq[(row + e, o + k)] += jac[e * n + k];
+                        }
+                    }
+                }
+            }
+            if let Some(c) = c.as_deref_mut() {
+                c[row..row + ne].copy_from_slice(&self.vals[..ne]);
+            }
+            row += ne;
+        }
+        for f in &self.forces {
+            match f {
+                Force::Point { marker, force, torque, follower, .. } => {
+                    Self::eval_marker(&self.bodies, marker, q, v, &mut self.ea);
+                    let Some(bi) = marker.body else { continue };
+                    let o = self.bodies[bi].offset;
+                    let rot = rotation(&Quat::new(q[o + 3], q[o + 4], q[o + 5], q[o + 6]));
+                    let (fv, tv) = point_load(force, torque, *follower, &rot, t);
+                    let n = self.ea.dp.len();
+                    self.tmp[..n].fill(0.0);
+                    add_marker_load(&self.ea, &fv, &tv, &mut self.tmp);
+                    for k in 0..n {
+                        r[o + k] -= self.tmp[k];
+                    }
+                }
+                Force::SpringDamper { a, b, stiffness, damping, length, .. } => {
+                    Self::eval_marker(&self.bodies, a, q, v, &mut self.ea);
+                    Self::eval_marker(&self.bodies, b, q, v, &mut self.eb);
+                    let (f, nvec, _) = spring(&self.ea, &self.eb, *stiffness, *damping, *length);
+                    for (m, e, sign) in [(a, &self.ea, -1.0), (b, &self.eb, 1.0)] {
+                        let Some(bi) = m.body else { continue };
+                        let o = self.bodies[bi].offset;
+                        let fv = nvec * (sign * f);
+                        for (k, d) in e.dp.iter().enumerate() {
+                            r[o + k] -= d.dot(&fv);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Adds `scale · M(q)` into the leading nq × nq block of `out`.
+    pub fn add_mass_matrix(&mut self, q: &[f64], scale: f64, mut out: MatMut<'_, f64>) {
+        let mut buf = Vec::new();
+        for (i, b) in self.bodies.iter().enumerate() {
+            let o = b.offset;
+            let n = b.nq();
+            let qb = &q[o..o + n];
+            b.inertia.eval(&qb[7..], &mut self.ws[i]);
+            buf.resize(n * n, 0.0);
+            b.inertia.mass_matrix_into(&Quat::new(qb[3], qb[4], qb[5], qb[6]), &self.ws[i], &mut buf);
+            for r in 0..n {
+                for c in 0..n {
+                    out[(o + r, o + c)] += scale * buf[r * n + c];
+                }
+            }
+        }
+    }
+
+    /// Adds `k_scale · K + d_scale · D` into the leading block of `out`.
+    pub fn add_linear_tangent(&self, k_scale: f64, d_scale: f64, mut out: MatMut<'_, f64>) {
+        for b in &self.bodies {
+            let nm = b.nm();
+            let o = b.offset + 7;
+            for r in 0..nm {
+                for c in 0..nm {
+                    out[(o + r, o + c)] += k_scale * b.k_ff[r * nm + c] + d_scale * b.d_ff[r * nm + c];
+                }
+            }
+        }
+    }
+
+    /// Constraint values at `(q, t)` (length nc).
+    pub fn constraints(&mut self, t: f64, q: &[f64]) -> Vec<f64> {
+        let n = self.nq;
+        let nc = self.nc();
+        let (v, lam) = (vec![0.0; n], vec![0.0; nc]);
+        let mut r = vec![0.0; n];
+        let mut c = vec![0.0; nc];
+        self.residual(t, q, &v, &v, &lam, false, &mut r, Some(&mut c), None);
+        c
+    }
+
+    /// Energies at `(q, v)`.
+    pub fn energies(&mut self, q: &[f64], v: &[f64]) -> Energies {
+        let mut e = Energies::default();
+        let g = self.gravity;
+        for (i, b) in self.bodies.iter().enumerate() {
+            let o = b.offset;
+            let n = b.nq();
+            let nm = b.nm();
+            let (qb, vb) = (&q[o..o + n], &v[o..o + n]);
+            b.inertia.eval(&qb[7..], &mut self.ws[i]);
+            e.kinetic += b.inertia.kinetic_energy(qb, vb, &self.ws[i]);
+            for r in 0..nm {
+                for c in 0..nm {
+                    e.strain += 0.5 * qb[7 + r] * b.k_ff[r * nm + c] * qb[7 + c];
+                }
+            }
+            e.potential += b.inertia.gravity(qb, &self.ws[i], &g, &mut self.tmp);
+        }
+        for f in &self.forces {
+            if let Force::SpringDamper { a, b, stiffness, damping, length, .. } = f {
+                Self::eval_marker(&self.bodies, a, q, v, &mut self.ea);
+                Self::eval_marker(&self.bodies, b, q, v, &mut self.eb);
+                e.potential += spring(&self.ea, &self.eb, *stiffness, *damping, *length).2;
+            }
+        }
+        e
+    }
+
+    /// Total linear momentum and angular momentum about the global origin.
+    pub fn momenta(&mut self, q: &[f64], v: &[f64]) -> (V3, V3) {
+        let (mut p, mut h) = (V3::zeros(), V3::zeros());
+        for (i, b) in self.bodies.iter().enumerate() {
+            let o = b.offset;
+            let n = b.nq();
+            b.inertia.eval(&q[o + 7..o + n], &mut self.ws[i]);
+            let (pb, hb) = b.inertia.momenta(&q[o..o + n], &v[o..o + n], &self.ws[i]);
+            p += pb;
+            h += hb;
+        }
+        (p, h)
+    }
+
+    /// Constraint violation per joint (max |C| of its equations) and per body
+    /// (|θᵀθ − 1|): `(joints, bodies)`.
+    pub fn violations(&mut self, t: f64, q: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let c = self.constraints(t, q);
+        let nb = self.bodies.len();
+        let rows = self.joint_rows();
+        let joints = self.joints.iter().zip(rows).map(|(j, r0)| c[r0..r0 + j.kind.equations()].iter().fold(0.0f64, |m, x| m.max(x.abs()))).collect();
+        (joints, c[..nb].iter().map(|x| x.abs()).collect())
+    }
+}

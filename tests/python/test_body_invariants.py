@@ -1,0 +1,169 @@
+"""Body files read with the safetensors package; every invariant recomputed
+from scikit-fem's scalar mass matrix and the stored full modes.
+
+* Same mesh, same element, exact quadrature on both sides (straight-sided
+  tets, rectangular hexes), so M_s agrees to rounding and every invariant of
+  DESIGN.md's table must match to 1e-10 (relative to its natural scale).
+* The stored body-frame positions are A (x − o) of the mesh nodes (read
+  through gmsh), and the modes are M-orthonormal: Φᵀ M Φ = I.
+* Mass, centre of mass and inertia tensor of a box (mesh frame and a
+  rotated COM frame) equal the analytic values to 1e-12.
+* K_ff = Φᵀ K Φ with scikit-fem's K (1e-10), and
+  D_ff follows the stored damping specification.
+"""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+import meshgen
+from test_body_helpers import Body, reference_ms, rel_err, write_body
+
+STEEL = dict(E=210e9, nu=0.3, rho=7850.0)
+ALU = dict(E=70e9, nu=0.33, rho=2700.0)
+
+# id: (generator, kwargs, skfem intorder, frame, material, write_body options)
+CASES = {
+    "beam-tet10-com": (meshgen.beam, dict(kind="tet10", size=0.05), 4, "com", STEEL, ["--zeta", "0.02"]),
+    "beam-hex8-rotated": (meshgen.beam, dict(kind="hex8", divisions=(10, 2, 2)), 3, "rotated", ALU,
+                          ["--rayleigh", "1.5,2e-5", "--interface", "fixed", "--interface", "tip"]),
+    "beam-hex20-mesh": (meshgen.beam, dict(kind="hex20", divisions=(6, 2, 1)), 5, "mesh", STEEL, []),
+    "beam-tet4-rotated": (meshgen.beam, dict(kind="tet4", size=0.04), 2, "rotated", STEEL, ["--modes", "8"]),
+}
+
+
+def _material_opt(mat):
+    return ["--material", f"{mat['E']!r},{mat['nu']!r},{mat['rho']!r}"]
+
+
+@pytest.fixture(scope="module", params=sorted(CASES))
+def case(request, meshes):
+    name = request.param
+    gen, kw, intorder, frame, mat, opts = CASES[name]
+    mesh = gen(meshes / f"body_{name}.msh", **kw)
+    out = write_body(mesh, meshes / f"body_{name}.ffrb", "--frame", frame, *_material_opt(mat), *opts)
+    body = Body(out)
+    Ms, K = reference_ms(mesh, body, intorder=intorder, **mat)
+    return name, mesh, body, Ms, K
+
+
+def test_header(case):
+    name, mesh, body, _, _ = case
+    assert body.metadata["format"] == "ffrb" and body.metadata["format_version"] == "1"
+    d = body.doc
+    assert d["format"] == "ffrb" and d["format_version"] == 1
+    assert d["units"] == {"length": "m", "mass": "kg", "time": "s", "angle": "rad", "frequency": "Hz"}
+    assert d["mesh"]["name"] == mesh.name
+    import hashlib
+    assert d["mesh"]["sha256"] == hashlib.sha256(mesh.read_bytes()).hexdigest()
+    assert len(d["modes"]) == body.m == body["invariants/K_ff"].shape[0]
+    freqs = [mo["frequency_hz"] for mo in d["modes"]]
+    assert all(mo["kind"] == "elastic" for mo in d["modes"])
+    assert freqs == sorted(freqs) and freqs[0] > 0
+    k, mm = np.diag(body["invariants/K_ff"]), np.diag(body["invariants/m_ff"])
+    np.testing.assert_allclose(freqs, np.sqrt(k / mm) / (2 * np.pi), rtol=1e-9)
+
+
+def test_positions_are_the_mesh_in_the_body_frame(case):
+    _, mesh, body, _, _ = case
+    coords, _ = meshgen.read_msh(mesh)
+    x_mesh = np.array([coords[int(t)] for t in body.tags])
+    A, o = body.axes, body.origin
+    np.testing.assert_allclose(A @ A.T, np.eye(3), atol=1e-14)
+    np.testing.assert_allclose(body.x, (x_mesh - o) @ A.T, rtol=0, atol=1e-13 * np.abs(x_mesh).max())
+
+
+def test_every_invariant_from_skfem_mass(case):
+    name, _, body, Ms, _ = case
+    Ms = sp.csr_matrix(Ms)
+    n, m = len(body.tags), body.m
+    one = np.ones(n)
+    X = body.x
+    P = [body.phi_k(k) for k in range(3)]
+    mass = one @ Ms @ one
+    Lc2 = np.trace(X.T @ Ms @ X) / mass  # squared radius of gyration about the origin
+
+    def check(got, want, scale, what):
+        err = rel_err(got, want, scale)
+        assert err <= 1e-10, f"{name}: {what} differs from the scikit-fem recomputation by {err:.2e} (relative)"
+
+    check(body["invariants/mass"], mass, mass, "m")
+    check(body["invariants/first_moment"], X.T @ Ms @ one, mass * np.sqrt(Lc2), "s̄")
+    check(body["invariants/second_moment"], X.T @ Ms @ X, mass * Lc2, "I_kl")
+    S_bar = np.array([one @ Ms @ P[k] for k in range(3)])
+    check(body["invariants/S_bar"], S_bar, np.sqrt(mass), "S̄")
+    I_kl = np.array([[X[:, k] @ Ms @ P[l] for l in range(3)] for k in range(3)])
+    check(body["invariants/I_kl"], I_kl, np.sqrt(mass * Lc2), "Ī_kl")
+    S_kl = np.array([[P[k].T @ Ms @ P[l] for l in range(3)] for k in range(3)])
+    check(body["invariants/S_kl"], S_kl, 1.0, "S̄_kl")
+    m_ff = sum(S_kl[k, k] for k in range(3))
+    check(body["invariants/m_ff"], m_ff, 1.0, "m_ff")
+    np.testing.assert_allclose(body["invariants/m_ff"], np.eye(m), atol=1e-9, err_msg="M-orthonormal modes")
+    # exact symmetries of the stored tensors
+    assert np.array_equal(body["invariants/S_kl"], body["invariants/S_kl"].transpose(1, 0, 3, 2))
+    assert np.array_equal(body["invariants/second_moment"], body["invariants/second_moment"].T)
+
+
+def test_stiffness_and_damping(case):
+    name, _, body, _, K = case
+    A = body.axes
+    n, m = len(body.tags), body.m
+    # modes in mesh axes: u_mesh = Aᵀ ū per node
+    phi_mesh = np.einsum("ck,ncm->nkm", A, body["modes/full"]).reshape(3 * n, m)
+    Kff = phi_mesh.T @ (sp.csr_matrix(K) @ phi_mesh)
+    kscale = np.abs(np.diag(body["invariants/K_ff"])).max()
+    assert rel_err(body["invariants/K_ff"], Kff, kscale) < 1e-10, f"{name}: K_ff ≠ ΦᵀKΦ"
+    d = body.doc["damping"]
+    D = body["invariants/D_ff"]
+    Mff, Kst = body["invariants/m_ff"], body["invariants/K_ff"]
+    if d["kind"] == "none":
+        assert not D.any()
+    elif d["kind"] == "rayleigh":
+        np.testing.assert_allclose(D, d["alpha"] * Mff + d["beta"] * Kst, rtol=1e-14, atol=1e-14 * np.abs(D).max())
+    elif d["kind"] == "uniform":
+        w = np.sqrt(np.diag(Kst))
+        np.testing.assert_allclose(np.diag(D), 2 * d["ratio"] * w * np.sqrt(np.diag(Mff)), rtol=1e-10)
+
+
+def test_interfaces_are_rigid_fits_of_the_groups(case, meshes):
+    name, mesh, body, _, _ = case
+    names = [i["name"] for i in body.doc["interfaces"]]
+    for iname in names:
+        pos, tr, rot = body.interface(iname)
+        assert tr.shape == (3, body.m) and rot.shape == (3, body.m)
+        group = meshgen.group_nodes(mesh, iname)
+        idx = np.array([i for i, t in enumerate(body.tags) if int(t) in group])
+        np.testing.assert_allclose(pos, body.x[idx].mean(axis=0), atol=1e-13)
+        # the fitted rigid motion t + θ × r reproduces the mean displacement
+        u = body["modes/full"][idx]  # (k, 3, m)
+        np.testing.assert_allclose(tr, u.mean(axis=0), atol=1e-12 * np.abs(u).max())
+
+
+BOX_ORIGIN = (0.1, -0.2, 0.3)
+BOX_DIMS = (0.3, 0.2, 0.1)
+BOX_RHO = 7850.0
+
+
+@pytest.mark.parametrize("kind,kw", [("hex8", dict(divisions=(6, 4, 2))), ("tet10", dict(size=0.06)),
+                                     ("tet4", dict(size=0.05))])
+@pytest.mark.parametrize("frame", ["mesh", "rotated"])
+def test_box_mass_properties_are_analytic(kind, kw, frame, meshes):
+    mesh = meshgen.block(meshes / f"body_box_{kind}.msh", kind, dims=BOX_DIMS, origin=BOX_ORIGIN,
+                         groups=("box", None, None), **kw)
+    body = Body(write_body(mesh, meshes / f"body_box_{kind}_{frame}.ffrb", "--frame", frame, "--modes", "3",
+                           "--no-full-modes"))
+    assert "modes/full" not in body.tensors
+    a, b, c = BOX_DIMS
+    m = BOX_RHO * a * b * c
+    J = m / 12 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])
+    com_mesh = np.asarray(BOX_ORIGIN) + np.asarray(BOX_DIMS) / 2
+    A, o = body.axes, body.origin
+    com_body = A @ (com_mesh - o)
+    J_body = A @ J @ A.T
+    mass = float(body["invariants/mass"])
+    assert mass == pytest.approx(m, rel=1e-12)
+    c_got = body["invariants/first_moment"] / mass
+    np.testing.assert_allclose(c_got, com_body, rtol=0, atol=1e-12 * np.abs(com_mesh).max())
+    I = body["invariants/second_moment"] - mass * np.outer(c_got, c_got)
+    J_got = np.trace(I) * np.eye(3) - I
+    np.testing.assert_allclose(J_got, J_body, rtol=0, atol=1e-12 * np.abs(J).max())

@@ -1,0 +1,383 @@
+#!/usr/bin/env python3
+"""Eigen-solver benchmark (issue 3): ffr-reduce against scipy/ARPACK and CalculiX.
+
+Problem: the clamped tet10 beam 1 x 0.1 x 0.05 m, mesh size 0.01 (about
+41k nodes, 122k DOF; tools/bench/make_bench_mesh.py), group 'fixed' (x = 0)
+clamped, the 20 lowest modes, steel.
+
+    tools/.venv/bin/python tools/bench/eigen.py [--size H] [--modes 20] [--big]
+                                                [--no-scipy] [--no-ccx]
+
+Methods, all on the same mesh:
+
+1. ours: `ffr-reduce modes MESH --clamp fixed -n 20 --json -v`: wall time
+   and peak RSS of the whole command (os.wait4), and its phases (read,
+   assemble, eigen = symbolic + factor + solves + orthogonalisation +
+   Rayleigh-Ritz + Sturm). The ratio eigen / factor says how many numeric
+   LLT factorisations (faer) the whole solve costs.
+2. scipy: K, M from `ffr-reduce assemble --export-mtx` (so both solve
+   exactly the same matrices), clamped by deleting the DOFs of the 'fixed'
+   nodes (nodes.txt + the gmsh group), then eigsh in shift-invert mode
+   (sigma = 0, ARPACK, tol --eigsh-tol) with a CHOLMOD supernodal Cholesky
+   (scikit-sparse) of K: symbolic analysis, numeric factorisation and ARPACK
+   timed separately. Runs in a child process so that its peak RSS is its own
+   and so that CHOLMOD can be pointed at OpenBLAS (LD_LIBRARY_PATH) when
+   Debian's libopenblas0-pthread is installed: with Debian's reference BLAS
+   the supernodal kernels are several times slower, which the output says.
+   scikit-sparse is installed into the running venv on demand (Debian
+   bookworm's SuiteSparse 5.12 needs scikit-sparse < 0.5; the build needs
+   libsuitesparse-dev, apt-get installed when missing and running as root).
+   Without scikit-sparse: eigsh + SuperLU (splu), labelled as such.
+3. CalculiX: `ccx` *FREQUENCY on the same mesh (C3D10, tests/python/
+   calculix.py writes the input), end to end (reading the input, assembly,
+   SPOOLES factorisation, ARPACK), all cores.
+
+Frequencies: ours must match eigsh to 1e-6 relative (identical matrices);
+CalculiX's C3D10 uses a 4-point rule for the mass matrix, so differences of
+~1e-4 are expected and only printed.
+
+--size H: another mesh size; --big: the ~1M-DOF variant (size 0.005): ours
+only (time and peak memory).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(ROOT / "tests" / "python"))
+
+from make_bench_mesh import bench_mesh, cache_dir  # noqa: E402
+
+E, NU, RHO = 210e9, 0.3, 7850.0
+OPENBLAS_DIRS = ["/usr/lib/x86_64-linux-gnu/openblas-pthread", "/usr/lib/x86_64-linux-gnu/openblas-openmp",
+                 "/usr/lib/x86_64-linux-gnu/openblas-serial"]
+
+
+# --- running and measuring a child ------------------------------------------
+
+def run_measured(cmd, *, env=None, cwd=None, out_path=None):
+    """Run cmd with os.wait4 (per-child rusage); returns (wall s, peak RSS MiB, stdout text, stderr text)."""
+    with tempfile.TemporaryFile("w+") as fo, tempfile.TemporaryFile("w+") as fe:
+        t0 = time.perf_counter()
+        p = subprocess.Popen(cmd, stdout=fo, stderr=fe, env=env, cwd=cwd, text=True)
+        _, status, ru = os.wait4(p.pid, 0)
+        wall = time.perf_counter() - t0
+        p.returncode = os.waitstatus_to_exitcode(status)
+        fo.seek(0)
+        fe.seek(0)
+        out, err = fo.read(), fe.read()
+    if p.returncode != 0:
+        sys.exit(f"{' '.join(map(str, cmd))} exited {p.returncode}\n{out[-3000:]}\n{err[-3000:]}")
+    return wall, ru.ru_maxrss / 1024.0, out, err
+
+
+def binary() -> str:
+    return os.environ.get("FFR_REDUCE_BIN", str(ROOT / "target" / "release" / "ffr-reduce"))
+
+
+def load_average() -> str:
+    a = os.getloadavg()
+    return f"{a[0]:.2f} {a[1]:.2f} {a[2]:.2f} (1/5/15 min) on {os.cpu_count()} CPUs"
+
+
+# --- 1. ours ----------------------------------------------------------------
+
+def ours(mesh: Path, modes: int):
+    cmd = [binary(), "modes", str(mesh), "--clamp", "fixed", "-n", str(modes), "--json", "-v", "-q"]
+    wall, rss, out, _ = run_measured(cmd)
+    return dict(wall=wall, rss=rss, json=json.loads(out), cmd=" ".join(cmd))
+
+
+# --- 2. scipy eigsh ---------------------------------------------------------
+
+def ensure_sksparse() -> bool:
+    """Import scikit-sparse, installing it (and libsuitesparse-dev) when missing."""
+    try:
+        import sksparse.cholmod  # noqa: F401
+        return True
+    except ImportError:
+        pass
+    if not Path("/usr/include/suitesparse/cholmod.h").exists():
+        if os.geteuid() != 0 or not shutil.which("apt-get"):
+            print("  (scikit-sparse needs libsuitesparse-dev: apt-get install -y libsuitesparse-dev)")
+            return False
+        print("  installing libsuitesparse-dev (apt-get) for scikit-sparse ...", flush=True)
+        env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
+        r = subprocess.run(["apt-get", "install", "-y", "-q", "--no-install-recommends", "libsuitesparse-dev"],
+                           env=env, capture_output=True, text=True)
+        if r.returncode != 0:
+            subprocess.run(["apt-get", "update", "-q"], env=env, capture_output=True)
+            r = subprocess.run(["apt-get", "install", "-y", "-q", "--no-install-recommends", "libsuitesparse-dev"],
+                               env=env, capture_output=True, text=True)
+        if r.returncode != 0:
+            print(f"  apt-get install libsuitesparse-dev failed:\n{r.stderr[-1500:]}")
+            return False
+    # SuiteSparse 7 API for scikit-sparse 0.5; Debian bookworm ships 5.x
+    spec = "scikit-sparse"
+    try:
+        hdr = Path("/usr/include/suitesparse/SuiteSparse_config.h").read_text()
+        major = int(next(l.split()[-1] for l in hdr.splitlines() if l.startswith("#define SUITESPARSE_MAIN_VERSION")))
+        if major < 7:
+            spec = "scikit-sparse<0.5"
+    except Exception:
+        pass
+    print(f"  pip install '{spec}' into {sys.prefix} ...", flush=True)
+    r = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--disable-pip-version-check", spec],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        print(f"  pip install {spec} failed:\n{r.stdout[-800:]}{r.stderr[-1500:]}")
+        return False
+    try:
+        import sksparse.cholmod  # noqa: F401
+        return True
+    except ImportError as e:
+        print(f"  scikit-sparse does not import after installing: {e}")
+        return False
+
+
+def export_matrices(mesh: Path, outdir: Path) -> float:
+    t0 = time.perf_counter()
+    subprocess.run([binary(), "assemble", str(mesh), "--export-mtx", str(outdir), "-q"], check=True)
+    return time.perf_counter() - t0
+
+
+def scipy_worker(args) -> None:
+    """Child process: read K, M, clamp, factor, eigsh; print one JSON line."""
+    import numpy as np
+    import scipy.io
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    import meshgen
+
+    t0 = time.perf_counter()
+    K = sp.csc_matrix(scipy.io.mmread(str(args.mtx / "K.mtx")))
+    M = sp.csc_matrix(scipy.io.mmread(str(args.mtx / "M.mtx")))
+    tags = np.loadtxt(args.mtx / "nodes.txt", dtype=np.int64, ndmin=1)
+    fixed = meshgen.group_nodes(args.mesh, "fixed")
+    nodes = np.array([i for i, t in enumerate(tags) if int(t) not in fixed], dtype=np.int64)
+    dofs = np.sort(np.concatenate([3 * nodes + c for c in range(3)]))
+    K = K[dofs][:, dofs].tocsc()
+    M = M[dofs][:, dofs].tocsc()
+    t_read = time.perf_counter() - t0
+    res = dict(dofs=int(K.shape[0]), read=t_read)
+
+    if args.solver == "cholmod":
+        from sksparse.cholmod import analyze
+        t = time.perf_counter()
+        f = analyze(K, mode="supernodal")
+        res["symbolic"] = time.perf_counter() - t
+        t = time.perf_counter()
+        f.cholesky_inplace(K)
+        res["factor"] = time.perf_counter() - t
+        L = f.L()
+        res["factor_nnz"] = int(L.nnz)
+        res["ordering"] = "CHOLMOD default (AMD / METIS, best of)"
+        solve = f  # f(b) solves K x = b (with the fill-reducing permutation)
+        op = spla.LinearOperator(K.shape, matvec=lambda b: solve(b), dtype=float)
+        del L
+    else:
+        t = time.perf_counter()
+        lu = spla.splu(K, permc_spec="MMD_AT_PLUS_A")
+        res["symbolic"] = 0.0
+        res["factor"] = time.perf_counter() - t  # SuperLU: symbolic + numeric together
+        res["factor_nnz"] = int(lu.L.nnz + lu.U.nnz)
+        res["ordering"] = "SuperLU MMD_AT_PLUS_A"
+        op = spla.LinearOperator(K.shape, matvec=lu.solve, dtype=float)
+
+    v0 = np.random.default_rng(1).standard_normal(K.shape[0])
+    t = time.perf_counter()
+    lam = spla.eigsh(K, k=args.modes, M=M, sigma=0.0, which="LM", OPinv=op, tol=args.eigsh_tol,
+                     v0=v0, return_eigenvectors=False)
+    res["arpack"] = time.perf_counter() - t
+    res["eigenvalues"] = sorted(float(x) for x in lam)
+    # BLAS actually loaded (CHOLMOD's supernodal kernels)
+    maps = Path("/proc/self/maps").read_text().splitlines()
+    res["blas"] = sorted({l.split()[-1] for l in maps if "libblas" in l or "openblas" in l.lower()
+                          and "scipy_openblas" not in l})
+    print(json.dumps(res))
+
+
+def openblas_dir():
+    for d in OPENBLAS_DIRS:
+        if Path(d, "libblas.so.3").exists():
+            return d
+    return None
+
+
+def scipy_eigsh(mesh: Path, mtx: Path, modes: int, tol: float):
+    solver = "cholmod" if ensure_sksparse() else "splu"
+    env = dict(os.environ)
+    ob = openblas_dir() if solver == "cholmod" else None
+    if ob:
+        env["LD_LIBRARY_PATH"] = ob + (":" + env["LD_LIBRARY_PATH"] if env.get("LD_LIBRARY_PATH") else "")
+        env.setdefault("OPENBLAS_NUM_THREADS", str(os.cpu_count()))
+    cmd = [sys.executable, __file__, "--scipy-worker", "--mesh", str(mesh), "--mtx", str(mtx),
+           "--modes", str(modes), "--eigsh-tol", repr(tol), "--solver", solver]
+    wall, rss, out, _ = run_measured(cmd, env=env)
+    res = json.loads(out.strip().splitlines()[-1])
+    res.update(wall=wall, rss=rss, solver=solver)
+    return res
+
+
+# --- 3. CalculiX --------------------------------------------------------------
+
+def calculix_run(mesh: Path, modes: int, workdir: Path):
+    import calculix
+    import meshgen
+    if not calculix.available():
+        return None
+    coords, elements = meshgen.read_msh(mesh)
+    fixed = meshgen.group_nodes(mesh, "fixed")
+    calculix.write_inp(workdir / "job.inp", coords, elements, fixed, E, NU, RHO, modes)
+    n = str(os.cpu_count())
+    env = dict(os.environ, OMP_NUM_THREADS=n, CCX_NPROC_EQUATION_SOLVER=n, CCX_NPROC_STIFFNESS=n)
+    wall, rss, out, _ = run_measured(["ccx", "-i", "job"], env=env, cwd=workdir)
+    lam = calculix.parse_eigenvalues((workdir / "job.dat").read_text())
+    return dict(wall=wall, rss=rss, eigenvalues=[float(x) for x in lam], threads=n)
+
+
+# --- report -------------------------------------------------------------------
+
+def hz(lam):
+    return [math.sqrt(max(l, 0.0)) / (2 * math.pi) for l in lam]
+
+
+def ensure_mesh(size: float, cache: Path | None) -> Path:
+    """The benchmark mesh, regenerated if a cached copy lacks the 'fixed' group."""
+    mesh = bench_mesh(cache or cache_dir(), size=size)
+    info = json.loads(subprocess.run([binary(), "info", str(mesh), "--json"], capture_output=True,
+                                     text=True, check=True).stdout)
+    names = {g["name"] for g in info.get("groups", info.get("physical_groups", []))}
+    if "fixed" not in names:
+        print(f"  cached {mesh.name} has no 'fixed' group ({sorted(names)}): regenerating")
+        mesh = bench_mesh(cache or cache_dir(), size=size, force=True)
+    return mesh
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--size", type=float, default=0.01, help="gmsh mesh size [m] (default 0.01)")
+    ap.add_argument("--big", action="store_true", help="the ~1M-DOF variant (size 0.005): ours only")
+    ap.add_argument("--modes", type=int, default=20, help="number of modes (default 20)")
+    ap.add_argument("--eigsh-tol", type=float, default=1e-10, help="ARPACK tol (default 1e-10)")
+    ap.add_argument("--no-scipy", action="store_true", help="skip scipy eigsh")
+    ap.add_argument("--no-ccx", action="store_true", help="skip CalculiX")
+    ap.add_argument("--no-build", action="store_true", help="do not run cargo build --release first")
+    ap.add_argument("--cache", type=Path, default=None, help="mesh cache directory (default: target/bench-meshes)")
+    # internal: the scipy child process
+    ap.add_argument("--scipy-worker", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--mesh", type=Path, help=argparse.SUPPRESS)
+    ap.add_argument("--mtx", type=Path, help=argparse.SUPPRESS)
+    ap.add_argument("--solver", default="cholmod", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.scipy_worker:
+        return scipy_worker(args)
+    if args.big:
+        args.size, args.no_scipy, args.no_ccx = 0.005, True, True
+
+    if not args.no_build:
+        subprocess.run(["cargo", "build", "--release", "-q"], cwd=ROOT, check=True)
+    print(f"load average before: {load_average()}")
+    t = time.perf_counter()
+    mesh = ensure_mesh(args.size, args.cache)
+    print(f"mesh: {mesh} ({time.perf_counter() - t:.1f} s to get)")
+
+    o = ours(mesh, args.modes)
+    j = o["json"]
+    tm, ph = j["timings"], j["timings"]["eigen_phases"]
+    print(f"mesh: {j['dofs']} DOF, {j['clamped_dofs']} clamped -> {j['dofs'] - j['clamped_dofs']} free; "
+          f"{args.modes} modes; load now {load_average()}")
+    lam_o = [m["eigenvalue"] for m in j["modes"]]
+    res_max = max(m["residual"] for m in j["modes"])
+    st = j.get("sturm")
+    print(f"ours: {len(lam_o)} modes, f = {hz(lam_o)[0]:.6g} .. {hz(lam_o)[-1]:.6g} Hz, max residual {res_max:.1e}, "
+          f"Sturm {'passed' if st and st['passed'] else st}; shift {j['shift']:.3e}")
+
+    rows = []  # (method, seconds, reference key for the ratio)
+    rows.append(("ours: ffr-reduce modes, whole command (wall)", o["wall"], "wall"))
+    rows.append(("ours:   read + assemble", tm["read"] + tm["assemble"], "eigen"))
+    rows.append(("ours:   eigen phase", tm["eigen"], "eigen"))
+    for k in ("symbolic", "factor", "solve", "orthogonalisation", "rayleigh_ritz", "sturm"):
+        rows.append((f"ours:     {k}{' (faer LLT, numeric)' if k == 'factor' else ''}", ph[k], "eigen"))
+    rows.append(("ours:   eigen without Sturm check", tm["eigen"] - ph["sturm"], "eigen"))
+    mem = [("ours", o["rss"])]
+
+    sc = cc = None
+    if not args.no_scipy:
+        print("scipy: exporting K, M ...", flush=True)
+        with tempfile.TemporaryDirectory(prefix="ffr-bench-") as d:
+            t_exp = export_matrices(mesh, Path(d))
+            print(f"  assemble --export-mtx {t_exp:.1f} s; reading + eigsh in a child process ...", flush=True)
+            sc = scipy_eigsh(mesh, Path(d), args.modes, args.eigsh_tol)
+        lab = "CHOLMOD" if sc["solver"] == "cholmod" else "SuperLU (FALLBACK: no scikit-sparse)"
+        rows.append((f"scipy eigsh + {lab}: symbolic", sc["symbolic"], "eigen"))
+        rows.append((f"scipy eigsh + {lab}: numeric factor", sc["factor"], "eigen"))
+        rows.append((f"scipy eigsh + {lab}: ARPACK (tol {args.eigsh_tol:g})", sc["arpack"], "eigen"))
+        rows.append((f"scipy eigsh + {lab}: factor + ARPACK", sc["symbolic"] + sc["factor"] + sc["arpack"], "eigen"))
+        mem.append((f"scipy child (incl. mmread of K, M: {sc['read']:.1f} s)", sc["rss"]))
+    if not args.no_ccx:
+        print("CalculiX: writing the input and running ccx ...", flush=True)
+        with tempfile.TemporaryDirectory(prefix="ffr-bench-ccx-") as d:
+            cc = calculix_run(mesh, args.modes, Path(d))
+        if cc is None:
+            print("  ccx not installed (apt-get install calculix-ccx): skipped")
+        else:
+            rows.append((f"CalculiX ccx C3D10 *FREQUENCY, end to end ({cc['threads']} threads)", cc["wall"], "wall"))
+            mem.append(("CalculiX ccx", cc["rss"]))
+
+    ref = {"wall": o["wall"], "eigen": tm["eigen"]}
+    print()
+    print(f"{'method':<66} {'time [s]':>9} {'ratio':>8}")
+    for name, t, key in rows:
+        print(f"{name:<66} {t:>9.3f} {t / ref[key]:>7.2f}x")
+    print("  ratio: to our whole command for end-to-end rows, to our eigen phase otherwise")
+    print(f"ours: eigen / factor = {tm['eigen'] / ph['factor']:.1f} numeric factorisations' worth "
+          f"(factor {ph['factor']:.3f} s; includes any reshift)")
+    if sc:
+        print(f"numeric factorisation: faer {ph['factor']:.3f} s vs {sc['solver']} {sc['factor']:.3f} s "
+              f"(ratio {sc['factor'] / ph['factor']:.2f}); factor nnz {sc['factor_nnz']:,} ({sc['ordering']}); "
+              f"BLAS seen by CHOLMOD: {', '.join(sc['blas']) or '?'}")
+        if sc["solver"] == "cholmod" and not any("openblas" in b for b in sc["blas"]):
+            print("  NOTE: CHOLMOD ran on the reference BLAS (no libopenblas0-pthread): its supernodal "
+                  "factorisation is slower than it would be with an optimised BLAS")
+    print("peak memory (max RSS): " + "; ".join(f"{n} {m:,.0f} MiB" for n, m in mem))
+
+    print()
+    f_o = hz(lam_o)
+    if sc:
+        lam_s = sc["eigenvalues"]
+        if sc["dofs"] != j["dofs"] - j["clamped_dofs"]:
+            print(f"!! scipy problem has {sc['dofs']} DOF, ours {j['dofs'] - j['clamped_dofs']}")
+        err = max(abs(a - b) / b for a, b in zip(f_o, hz(lam_s)))
+        print(f"frequencies ours vs eigsh: max relative difference {err:.2e} "
+              f"({'OK' if err <= 1e-6 and len(lam_s) == len(lam_o) else 'MISMATCH'} at 1e-6)")
+    if cc:
+        f_c = hz(cc["eigenvalues"])
+        d = [(a - b) / b for a, b in zip(f_o, f_c)]
+        print(f"frequencies ours vs CalculiX (C3D10 reduced-integration mass): max |rel| {max(map(abs, d)):.2e}")
+    print(f"{'mode':>4} {'ours [Hz]':>14} " + (f"{'eigsh [Hz]':>14} " if sc else "") + (f"{'ccx [Hz]':>14} {'(ccx-ours)/ours':>16}" if cc else ""))
+    for i, f in enumerate(f_o):
+        line = f"{i + 1:>4} {f:>14.8f} "
+        if sc and i < len(sc["eigenvalues"]):
+            line += f"{hz(sc['eigenvalues'])[i]:>14.8f} "
+        if cc and i < len(cc["eigenvalues"]):
+            fc = hz(cc["eigenvalues"])[i]
+            line += f"{fc:>14.6f} {(fc - f) / f:>16.2e}"
+        print(line)
+    print(f"load average after: {load_average()}")
+
+
+if __name__ == "__main__":
+    main()
