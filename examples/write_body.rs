@@ -60,7 +60,11 @@ fn run() -> Result<(), String> {
                 };
             }
             "--material" => {
-                let v: Vec<f64> = value()?.split(',').map(|x| x.parse::<f64>()).collect::<Result<_, _>>().map_err(|e| e.to_string())?;
+                let v: Vec<f64> = value()?
+                    .split(',')
+                    .map(|x| x.parse::<f64>())
+                    .collect::<Result<_, _>>()
+                    .map_err(|e| e.to_string())?;
                 let [e, nu, rho] = v[..] else { return Err("--material E,NU,RHO".into()) };
                 material = Material::try_new(e, nu, rho).map_err(|e| e.to_string())?;
             }
@@ -82,7 +86,8 @@ fn run() -> Result<(), String> {
     });
     let source = BodySource::from_mesh_file(mesh_path, config).map_err(|e| e.to_string())?;
     let elements = full.then(|| ElementSet::from_mesh(&mesh));
-    let body = Body::from_basis(&basis, asm.scalar_mass.as_ref(), source, &damping, elements).map_err(|e| e.to_string())?;
+    let body =
+        Body::from_basis(&basis, asm.scalar_mass.as_ref(), source, &damping, elements).map_err(|e| e.to_string())?;
     body.save(out).map_err(|e| e.to_string())?;
     println!("{}", out.display());
     Ok(())

@@ -12,6 +12,7 @@
 //! `M = M_s ⊗ I3` and the scalar mass `M_s`.
 
 pub mod body;
+pub mod config;
 pub mod eigen;
 pub mod fem;
 pub mod io;

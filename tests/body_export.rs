@@ -26,8 +26,14 @@ fn body(frame: body_common::Frame) -> Body {
     let mesh = mesh();
     let (asm, basis) = body_common::free_basis(&mesh, &MaterialAssignment::default(), M, frame, &["root", "tip"]);
     let source = BodySource { mesh_name: "box.msh".into(), ..Default::default() };
-    Body::from_basis(&basis, asm.scalar_mass.as_ref(), source, &Damping::Uniform(0.02), Some(ElementSet::from_mesh(&mesh)))
-        .unwrap()
+    Body::from_basis(
+        &basis,
+        asm.scalar_mass.as_ref(),
+        source,
+        &Damping::Uniform(0.02),
+        Some(ElementSet::from_mesh(&mesh)),
+    )
+    .unwrap()
 }
 
 fn render(b: &Body, f: ExportFormat, o: &ExportOptions) -> String {
@@ -194,7 +200,10 @@ fn mbdyn_record_groups() {
         let text = render(&b, ExportFormat::Mbdyn, &ExportOptions { interface_nodes_only: only, ..Default::default() });
         let g = parse_mbdyn(&text);
         let f = |v: &String| v.parse::<f64>().unwrap();
-        assert_eq!(g[&1], vec!["REV0".to_string(), count.to_string(), M.to_string(), "0".into(), "0".into(), "0".into()]);
+        assert_eq!(
+            g[&1],
+            vec!["REV0".to_string(), count.to_string(), M.to_string(), "0".into(), "0".into(), "0".into()]
+        );
         assert_eq!(g[&2].len(), count);
         for grp in 5..=7 {
             assert_eq!(g[&grp].len(), count);
@@ -270,7 +279,8 @@ fn vtu_and_json_exports() {
         assert!(vtu.contains(&format!("Name=\"mode_{j}\" NumberOfComponents=\"3\"")));
     }
     assert_eq!(vtu.matches("<DataArray").count(), vtu.matches("</DataArray>").count());
-    let json: serde_json::Value = serde_json::from_str(&render(&b, ExportFormat::Json, &ExportOptions::default())).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&render(&b, ExportFormat::Json, &ExportOptions::default())).unwrap();
     assert_eq!(json["invariants"]["mass"].as_f64().unwrap(), b.mass());
     assert_eq!(json["invariants"]["S_kl"][1][2][0][3].as_f64().unwrap(), b.invariants.s_kl(1, 2)[(0, 3)]);
     assert_eq!(json["invariants"]["I_kl"][2][0][1].as_f64().unwrap(), b.invariants.i_kl(2, 0)[1]);

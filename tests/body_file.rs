@@ -23,15 +23,21 @@ fn mesh() -> Mesh {
 
 fn body(full: bool) -> Body {
     let mesh = mesh();
-    let (asm, basis) =
-        body_common::free_basis(&mesh, &MaterialAssignment::default(), 5, body_common::Frame::CenterOfMass, &["root", "tip"]);
+    let (asm, basis) = body_common::free_basis(
+        &mesh,
+        &MaterialAssignment::default(),
+        5,
+        body_common::Frame::CenterOfMass,
+        &["root", "tip"],
+    );
     let source = BodySource {
         mesh_name: "box.msh".into(),
         mesh_sha256: "00".repeat(32),
         config: serde_json::json!({"method": "modal", "modes": 5, "a": [1, 2, {"z": null, "b": true}]}),
     };
     let elements = full.then(|| ElementSet::from_mesh(&mesh));
-    Body::from_basis(&basis, asm.scalar_mass.as_ref(), source, &Damping::Rayleigh { alpha: 0.5, beta: 2e-5 }, elements).unwrap()
+    Body::from_basis(&basis, asm.scalar_mass.as_ref(), source, &Damping::Rayleigh { alpha: 0.5, beta: 2e-5 }, elements)
+        .unwrap()
 }
 
 fn tmp(name: &str) -> PathBuf {

@@ -31,8 +31,14 @@ fn box_mesh(n: [usize; 3]) -> Mesh {
 
 fn body(mesh: &Mesh, modes: usize, frame: Frame, damping: &Damping) -> Body {
     let (asm, basis) = body_common::free_basis(mesh, &material(), modes, frame, &["left", "right"]);
-    Body::from_basis(&basis, asm.scalar_mass.as_ref(), BodySource::default(), damping, Some(ElementSet::from_mesh(mesh)))
-        .unwrap()
+    Body::from_basis(
+        &basis,
+        asm.scalar_mass.as_ref(),
+        BodySource::default(),
+        damping,
+        Some(ElementSet::from_mesh(mesh)),
+    )
+    .unwrap()
 }
 
 fn rel(a: f64, b: f64, scale: f64) -> f64 {
@@ -48,6 +54,7 @@ fn analytic_inertia(m: f64) -> [f64; 3] {
 }
 
 #[test]
+#[allow(clippy::needless_range_loop)]
 fn box_mass_properties_are_analytic_in_every_frame() {
     let mesh = box_mesh([6, 2, 2]);
     let m = RHO * L[0] * L[1] * L[2];
@@ -63,7 +70,11 @@ fn box_mass_properties_are_analytic_in_every_frame() {
             _ => [0.0; 3],
         };
         for k in 0..3 {
-            assert!((mp.center_of_mass[k] - c_expected[k]).abs() < 1e-12 * L[0], "{frame:?}: c = {:?}", mp.center_of_mass);
+            assert!(
+                (mp.center_of_mass[k] - c_expected[k]).abs() < 1e-12 * L[0],
+                "{frame:?}: c = {:?}",
+                mp.center_of_mass
+            );
         }
         let a = match frame {
             Frame::Rotated(r) => r,
@@ -84,8 +95,13 @@ fn box_mass_properties_are_analytic_in_every_frame() {
 #[test]
 fn invariants_match_dense_quadratic_forms() {
     let mesh = box_mesh([5, 2, 2]);
-    let (asm, basis) =
-        body_common::free_basis(&mesh, &material(), 5, Frame::Rotated(body_common::rotation([0.0, 1.0, 1.0], 0.3)), &[]);
+    let (asm, basis) = body_common::free_basis(
+        &mesh,
+        &material(),
+        5,
+        Frame::Rotated(body_common::rotation([0.0, 1.0, 1.0], 0.3)),
+        &[],
+    );
     let inv = Invariants::compute(&basis, asm.scalar_mass.as_ref(), &Damping::None).unwrap();
     let ms = asm.scalar_mass.as_ref().to_dense();
     let n = basis.nodes.len();

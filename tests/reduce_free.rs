@@ -37,7 +37,12 @@ fn free_modal_matches_free_free_eigen_solve_and_mean_axes() {
     for k in 0..3 {
         assert!((b.frame.origin[k] - mp.center_of_mass[k]).abs() < 1e-12);
     }
-    assert_eq!(b.frame.axes, [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+    for r in 0..3 {
+        for c in 0..3 {
+            let id = if r == c { 1.0 } else { 0.0 };
+            assert!((b.frame.axes[r][c] - id).abs() < 1e-12, "{:?}", b.frame.axes);
+        }
+    }
     // Mean-axis conditions ∫ρ u_f dV = 0, ∫ρ x̄ × u_f dV = 0 per mode, 1e-10 relative.
     let check = reduce::mean_axis_check(asm.scalar_mass.as_ref(), &b.nodes, &b.modes);
     assert!(check.translation < 1e-10 && check.rotation < 1e-10, "{check:?}");

@@ -139,3 +139,82 @@ pub fn timoshenko_corrected_hz(beta_l: f64, l: f64, h: f64) -> f64 {
     let b = beta_l / l;
     euler_bernoulli_hz(beta_l, l, h, h) * (1.0 - 0.5 * b * b * r2 * (1.0 + e_over_kg))
 }
+
+/// End condition of a Timoshenko beam.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum End {
+    Clamped,
+    Pinned,
+    Free,
+}
+
+/// The lowest `count` bending frequencies [Hz] of a Timoshenko beam (steel,
+/// square section `h`, `κ = 10(1+ν)/(12+11ν)`), solved exactly: the state
+/// `y = [w, w', ψ, ψ']` obeys `y' = A(ω) y` with
+/// `w'' = ψ' − (ρω²/κG) w`, `ψ'' = −(κGA/EI)(w' − ψ) − (ρω²/E) ψ`, so
+/// `y(L) = e^{A L} y(0)`; the frequencies are the roots of the 2 × 2
+/// boundary determinant (clamped: `w = ψ = 0`; pinned: `w = ψ' = 0`;
+/// free: `w' − ψ = ψ' = 0`), bracketed on a fine grid and bisected.
+pub fn timoshenko_hz(left: End, right: End, l: f64, h: f64, count: usize) -> Vec<f64> {
+    use nalgebra::{Matrix2, Matrix4, Vector4};
+    let mat = Material::STEEL;
+    let (e, rho, nu) = (mat.youngs_modulus, mat.density, mat.poisson_ratio);
+    let g = e / (2.0 * (1.0 + nu));
+    let kappa = 10.0 * (1.0 + nu) / (12.0 + 11.0 * nu);
+    let (a, i) = (h * h, h.powi(4) / 12.0);
+    // y(0) = B c for the two free constants c, per end condition
+    let start = |end: End| -> [Vector4<f64>; 2] {
+        match end {
+            End::Clamped => [Vector4::new(0.0, 1.0, 0.0, 0.0), Vector4::new(0.0, 0.0, 0.0, 1.0)],
+            End::Pinned => [Vector4::new(0.0, 1.0, 0.0, 0.0), Vector4::new(0.0, 0.0, 1.0, 0.0)],
+            End::Free => [Vector4::new(1.0, 0.0, 0.0, 0.0), Vector4::new(0.0, 1.0, 1.0, 0.0)],
+        }
+    };
+    // conditions at x = L as row vectors on y(L)
+    let ends = |end: End| -> [Vector4<f64>; 2] {
+        match end {
+            End::Clamped => [Vector4::new(1.0, 0.0, 0.0, 0.0), Vector4::new(0.0, 0.0, 1.0, 0.0)],
+            End::Pinned => [Vector4::new(1.0, 0.0, 0.0, 0.0), Vector4::new(0.0, 0.0, 0.0, 1.0)],
+            End::Free => [Vector4::new(0.0, 1.0, -1.0, 0.0), Vector4::new(0.0, 0.0, 0.0, 1.0)],
+        }
+    };
+    let det = |f: f64| -> f64 {
+        let w2 = (2.0 * std::f64::consts::PI * f).powi(2);
+        #[rustfmt::skip]
+        let m = Matrix4::new(
+            0.0, 1.0, 0.0, 0.0,
+            -rho * w2 / (kappa * g), 0.0, 0.0, 1.0,
+            0.0, 0.0, 0.0, 1.0,
+            0.0, -kappa * g * a / (e * i), kappa * g * a / (e * i) - rho * w2 / e, 0.0,
+        );
+        let t = (m * l).exp();
+        let (b, c) = (start(left), ends(right));
+        let d = Matrix2::from_fn(|r, k| c[r].dot(&(t * b[k])));
+        d.determinant()
+    };
+    let mut roots = Vec::new();
+    let df = 0.25;
+    let mut f0 = df;
+    let mut d0 = det(f0);
+    while roots.len() < count && f0 < 1e6 {
+        let f1 = f0 + df;
+        let d1 = det(f1);
+        if d0 == 0.0 || d0.signum() != d1.signum() {
+            let (mut lo, mut hi, mut dlo) = (f0, f1, d0);
+            for _ in 0..80 {
+                let mid = 0.5 * (lo + hi);
+                let dm = det(mid);
+                if dm.signum() == dlo.signum() {
+                    lo = mid;
+                    dlo = dm;
+                } else {
+                    hi = mid;
+                }
+            }
+            roots.push(0.5 * (lo + hi));
+        }
+        f0 = f1;
+        d0 = d1;
+    }
+    roots
+}

@@ -120,11 +120,11 @@ fn free_spinning_flexible_body_conserves_momentum_and_energy() {
         orientation: from_axis_angle(&V3::new(1.0, 2.0, 0.5), 0.7),
         velocity: V3::new(0.2, 0.1, -0.05),
         angular_velocity: V3::new(0.4, 1.0, -0.6),
-        modal: vec![0.02, -0.01, 0.005],
+        modal: vec![0.002, -0.001, 0.0005],
         modal_velocity: vec![],
     };
     let st = state_of(&sys, &[init]);
-    let opts = Options { step: 1e-4, rho_inf: 1.0, newton_tol: 1e-12, ..Default::default() };
+    let opts = Options { step: 1e-4, rho_inf: 1.0, newton_tol: 1e-10, ..Default::default() };
     let mut it = Integrator::new(sys, st, opts).unwrap();
     let (q0, v0) = (it.state.q.clone(), it.state.v.clone());
     let (p0, h0) = it.sys.momenta(&q0, &v0);

@@ -132,7 +132,10 @@ impl Damping {
             Some("rayleigh") => Ok(Damping::Rayleigh { alpha: num("alpha")?, beta: num("beta")? }),
             Some("ratios") => {
                 let r = v.get("ratios").and_then(|r| r.as_array()).ok_or("damping: missing 'ratios'")?;
-                r.iter().map(|x| x.as_f64().ok_or_else(|| "damping: ratios must be numbers".to_string())).collect::<Result<_, _>>().map(Damping::Ratios)
+                r.iter()
+                    .map(|x| x.as_f64().ok_or_else(|| "damping: ratios must be numbers".to_string()))
+                    .collect::<Result<_, _>>()
+                    .map(Damping::Ratios)
             }
             other => Err(format!("damping: unknown kind {other:?}")),
         }
@@ -164,9 +167,8 @@ fn symmetric(m: usize, f: impl Fn(usize, usize) -> f64) -> Mat<f64> {
 
 fn is_diagonal(a: MatRef<'_, f64>) -> bool {
     let m = a.nrows();
-    (0..m).all(|j| {
-        (0..m).all(|i| i == j || a[(i, j)].abs() <= DIAGONAL_TOLERANCE * (a[(i, i)] * a[(j, j)]).abs().sqrt())
-    })
+    (0..m)
+        .all(|j| (0..m).all(|i| i == j || a[(i, j)].abs() <= DIAGONAL_TOLERANCE * (a[(i, i)] * a[(j, j)]).abs().sqrt()))
 }
 
 #[cfg(test)]

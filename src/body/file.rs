@@ -126,7 +126,11 @@ fn tensors(body: &Body) -> Vec<Tensor> {
         for s in &f.elements {
             let p = format!("mesh/elements/{}", s.kind.name());
             let nn = s.kind.node_count();
-            t.push(i64_tensor(format!("{p}/connectivity"), vec![s.len(), nn], s.connectivity.iter().map(|&x| x as i64)));
+            t.push(i64_tensor(
+                format!("{p}/connectivity"),
+                vec![s.len(), nn],
+                s.connectivity.iter().map(|&x| x as i64),
+            ));
             t.push(i64_tensor(format!("{p}/tags"), vec![s.len()], s.tags.iter().map(|&x| x as i64)));
         }
     }
@@ -152,7 +156,10 @@ impl Body {
         let mut offset = 0usize;
         for t in &tensors {
             let end = offset + t.data.len();
-            head.insert(t.name.clone(), json!({"dtype": t.dtype.name(), "shape": t.shape, "data_offsets": [offset, end]}));
+            head.insert(
+                t.name.clone(),
+                json!({"dtype": t.dtype.name(), "shape": t.shape, "data_offsets": [offset, end]}),
+            );
             offset = end;
         }
         let mut json = serde_json::to_vec(&Value::Object(head)).map_err(|e| BodyError::Invalid(e.to_string()))?;
@@ -265,7 +272,8 @@ impl<'a> Reader<'a> {
         if end < have {
             return Err(corrupt(format!("{} unexpected bytes after the last tensor", have - end)));
         }
-        let st = safetensors::SafeTensors::deserialize(bytes).map_err(|e| corrupt(format!("invalid container: {e}")))?;
+        let st =
+            safetensors::SafeTensors::deserialize(bytes).map_err(|e| corrupt(format!("invalid container: {e}")))?;
         Ok(Reader { path, st, meta })
     }
 
@@ -316,8 +324,8 @@ impl<'a> Reader<'a> {
             .get("ffrb")
             .and_then(Value::as_str)
             .ok_or_else(|| self.corrupt("__metadata__ has no 'ffrb' header document"))?;
-        let doc: Value =
-            serde_json::from_str(doc_text).map_err(|e| self.corrupt(format!("the ffrb header is not valid JSON ({e})")))?;
+        let doc: Value = serde_json::from_str(doc_text)
+            .map_err(|e| self.corrupt(format!("the ffrb header is not valid JSON ({e})")))?;
         let (metadata, layout) = header::parse(&doc).map_err(|e| self.corrupt(e))?;
         let Layout { mode_count: m, interfaces: names, full } = layout;
         let mass = self.f64s("invariants/mass", &[])?[0];

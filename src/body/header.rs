@@ -120,7 +120,8 @@ fn vec3(v: &Value, what: &str) -> Result<[f64; 3], String> {
 fn mode_info(v: &Value, i: usize) -> Result<ModeInfo, String> {
     let what = format!("mode {}", i + 1);
     let o = v.as_object().ok_or_else(|| format!("{what} is not an object"))?;
-    let frequency_hz = o.get("frequency_hz").and_then(Value::as_f64).ok_or_else(|| format!("{what} has no frequency"))?;
+    let frequency_hz =
+        o.get("frequency_hz").and_then(Value::as_f64).ok_or_else(|| format!("{what} has no frequency"))?;
     let kind = match o.get("kind").and_then(Value::as_str) {
         Some("elastic") => ModeKind::Elastic,
         Some("fixed_interface") => ModeKind::FixedInterface,

@@ -58,6 +58,7 @@ impl Invariants {
     /// Rigid-body mass properties of the undeformed body, body frame:
     /// `c = s̄/m`, `I'_kl = I_kl − m c_k c_l`, inertia tensor about the
     /// centre of mass `J = tr(I') 1 − I'` (symmetric by construction).
+    #[allow(clippy::needless_range_loop)]
     pub fn mass_properties(&self) -> MassProperties {
         let (m, c) = (self.mass, self.center_of_mass());
         let mut about_c = [[0.0; 3]; 3];
@@ -86,6 +87,7 @@ impl Invariants {
 
     /// Inertia tensor about the body-frame origin, `J₀ = tr(I) 1 − I`
     /// (`∫ρ (|x|² 1 − x xᵀ) dV`), symmetric by construction.
+    #[allow(clippy::needless_range_loop)]
     pub fn inertia_about_origin(&self) -> [[f64; 3]; 3] {
         let i = &self.second_moment;
         let s = |k: usize, l: usize| 0.5 * (i[k][l] + i[l][k]);

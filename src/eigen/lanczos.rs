@@ -56,6 +56,11 @@ use std::time::Instant;
 /// The true residuals are computed once every wanted Ritz pair has an
 /// estimated relative residual in `T` below this value.
 const CHECK_ESTIMATE: f64 = 1e-6;
+/// Rigid purification is done when `|σ| < PURIFY_RATIO · λ_e`.
+const PURIFY_RATIO: f64 = 1e-2;
+/// Ritz pairs whose estimated relative residual in `T` is below this are
+/// locked at the next restart.
+const LOCK_TOLERANCE: f64 = 1e-14;
 /// Cycles between true-residual checks at most, once checks have started.
 const CHECK_EVERY: usize = 3;
 
@@ -99,6 +104,7 @@ pub(crate) struct Counters {
     pub cycles: usize,
     pub second_passes: usize,
     pub deflations: usize,
+    pub purifications: usize,
     pub solve_seconds: f64,
     pub ortho_seconds: f64,
     pub ritz_seconds: f64,
@@ -124,6 +130,8 @@ struct State<'a> {
     v: Mat<f64>,
     mv: Mat<f64>,
     h: Mat<f64>,
+    /// Leading columns of `V` that are locked (converged, deflated).
+    locked: usize,
     rng: SplitMix64,
     c: Counters,
 }
@@ -259,10 +267,14 @@ impl State<'_> {
         self.solve(w.as_mut());
         let q = p + b;
         let (coef, z, raw) = self.orthogonalise(&mut w, q);
+        // Locked vectors are eigenvectors: their coefficients are zero in
+        // exact arithmetic (deflation); what was computed is removed from W
+        // but not entered in H.
         for j in 0..b {
             for i in 0..q {
-                self.h[(i, p + j)] = coef[(i, j)];
-                self.h[(p + j, i)] = coef[(i, j)];
+                let c = if i < self.locked { 0.0 } else { coef[(i, j)] };
+                self.h[(i, p + j)] = c;
+                self.h[(p + j, i)] = c;
             }
         }
         for j in 0..b {
@@ -282,6 +294,63 @@ impl State<'_> {
             }
         }
         Ok(())
+    }
+
+    /// Rigid-mode purification, once, early in the first cycle.
+    ///
+    /// With σ tiny compared with the first elastic eigenvalue `λ_e`, the
+    /// rigid components of a block are amplified by `θ_r / θ_e = (λ_e − σ) /
+    /// |σ|` in `T`, and the solve's rounding (relative to the whole block)
+    /// lands in the elastic directions at a level `ε θ_r / θ_e`, which no
+    /// later step removes. So as soon as the rigid Ritz pairs are known
+    /// (after the first expansions), they are locked and the rest of the
+    /// basis is replaced by a fresh block `T X` with `X ⊥_M` the rigid modes.
+    /// Returns the new basis size, or `None` when there is nothing to do.
+    fn purify_rigid(&mut self, p: usize) -> Result<Option<usize>, EigenError> {
+        let b = self.b;
+        let sigma = self.factor.sigma;
+        let (y, theta) = sym_eig(self.h.as_ref().submatrix(0, 0, p, p).to_owned())?;
+        let coupling = self.h.as_ref().submatrix(p, 0, b, p).to_owned();
+        let by = mul(coupling.as_ref(), y.as_ref(), Par::Seq);
+        let lam: Vec<f64> = theta.iter().map(|&t| sigma + 1.0 / t).collect();
+        let (rigid, lambda_e) = classify_rigid(&lam, self.cfg.lambda_diag, self.cfg.rigid_tolerance);
+        let chosen: Vec<usize> =
+            (0..p).filter(|&i| rigid[i] && by.col(i).norm_l2() <= 1e-10 * theta[i].abs()).collect();
+        let far = lambda_e.is_none_or(|e| sigma.abs() < PURIFY_RATIO * e);
+        if std::env::var("EIGEN_DEBUG").is_ok() {
+            eprintln!("purify p={p} lam {lam:?} est {:?} chosen {chosen:?} far {far} lambda_e {lambda_e:?}", (0..p).map(|i| by.col(i).norm_l2() / theta[i].abs()).collect::<Vec<_>>());
+        }
+        if chosen.is_empty() || !far {
+            return Ok(None);
+        }
+        self.c.purifications += 1;
+        let r = chosen.len();
+        let mut yr = Mat::zeros(p, r);
+        for (c, &i) in chosen.iter().enumerate() {
+            yr.col_mut(c).copy_from(y.col(i));
+        }
+        for mat in [&mut self.v, &mut self.mv] {
+            let vr = mul(mat.as_ref().subcols(0, p), yr.as_ref(), self.cfg.par);
+            mat.as_mut().subcols_mut(0, r).copy_from(&vr);
+        }
+        self.h.fill(0.0);
+        for (c, &i) in chosen.iter().enumerate() {
+            self.h[(c, c)] = theta[i];
+        }
+        self.locked = r;
+        // Fresh start block T X, X ⊥_M rigid, orthogonalised again after T.
+        let mut x = Mat::zeros(self.n, b);
+        self.rng.fill(x.as_mut());
+        let (_, z, raw) = self.orthogonalise(&mut x, r);
+        let (x, mx, _) = self.normalise(&x, &z, r, raw)?;
+        let mut w = mx;
+        self.solve(w.as_mut());
+        let _ = x;
+        let (_, z, raw) = self.orthogonalise(&mut w, r);
+        let (vn, mvn, _) = self.normalise(&w, &z, r, raw)?;
+        self.v.as_mut().subcols_mut(r, b).copy_from(&vn);
+        self.mv.as_mut().subcols_mut(r, b).copy_from(&mvn);
+        Ok(Some(r))
     }
 
     fn grow(&mut self, cap: usize) {
@@ -354,6 +423,7 @@ pub(crate) fn run(
         v: Mat::zeros(n, p_max + b),
         mv: Mat::zeros(n, p_max + b),
         h: Mat::zeros(p_max + b, p_max + b),
+        locked: 0,
         rng: SplitMix64::new(cfg.seed),
         c: std::mem::take(counters),
     };
@@ -370,16 +440,35 @@ pub(crate) fn run(
     let mut p = 0usize;
     let mut ratio: Option<f64> = None;
     let mut last_check = 0usize;
-    loop {
+    let mut probed = false;
+    'cycles: loop {
         while p + b <= p_max {
             st.expand(p)?;
             p += b;
+            if !probed && p >= b.max(initial_rigid.max(6)).min(p_max) {
+                probed = true;
+                if let Some(r) = st.purify_rigid(p)? {
+                    p = r;
+                    continue 'cycles;
+                }
+            }
         }
         st.c.cycles += 1;
         let t = Instant::now();
         // Rayleigh–Ritz.
-        let hp = st.h.as_ref().submatrix(0, 0, p, p).to_owned();
-        let (y, theta) = sym_eig(hp)?;
+        // Locked pairs are exact eigenpairs of H (decoupled): only the
+        // active block is decomposed, which keeps the large θ of converged
+        // (e.g. rigid) modes out of the dense eigensolver.
+        let lk = st.locked;
+        let (ya, theta_a) = sym_eig(st.h.as_ref().submatrix(lk, lk, p - lk, p - lk).to_owned())?;
+        let mut y = Mat::zeros(p, p);
+        let mut theta = vec![0.0; p];
+        for i in 0..lk {
+            y[(i, i)] = 1.0;
+            theta[i] = st.h[(i, i)];
+        }
+        y.as_mut().submatrix_mut(lk, lk, p - lk, p - lk).copy_from(&ya);
+        theta[lk..].copy_from_slice(&theta_a);
         let mut order: Vec<usize> = (0..p).collect();
         match cfg.order {
             Order::Largest => order.sort_by(|&a, &c| theta[c].total_cmp(&theta[a])),
@@ -419,6 +508,9 @@ pub(crate) fn run(
             st.c.ritz_seconds += t.elapsed().as_secs_f64();
             let accepted = (0..nev).filter(|&i| res.accepted(i, cfg.tolerance)).count();
             let worst_true = res.residuals.iter().cloned().fold(0.0, f64::max);
+            if std::env::var("EIGEN_DEBUG").is_ok() {
+                eprintln!("lambda {:?}\nres {:?}\nfloor {:?}\nest {:?}", res.lambda, res.residuals, res.floors, &est[..nev]);
+            }
             progress(Progress::Verified { cycle: st.c.cycles, accepted, wanted: nev, worst_residual: worst_true });
             if accepted == nev {
                 let next = (nev < p).then(|| (lam[nev], est[nev]));
@@ -446,8 +538,22 @@ pub(crate) fn run(
         }
         let t = Instant::now();
         let keep = restart_size(nev, p_max, b);
+        // Kept pairs in preference order (all locked ones included), the
+        // converged ones (estimate ≤ LOCK_TOLERANCE) moved to the front and
+        // locked.
+        let mut kept: Vec<usize> = order[..keep].to_vec();
+        for pos in keep..p {
+            if order[pos] < lk {
+                kept.push(order[pos]);
+            }
+        }
+        let lockable = |i: usize| i < lk || by.col(i).norm_l2() <= LOCK_TOLERANCE * theta[i].abs();
+        let mut sel: Vec<usize> = kept.iter().cloned().filter(|&i| lockable(i)).collect();
+        let new_locked = sel.len();
+        sel.extend(kept.iter().cloned().filter(|&i| !lockable(i)));
+        let keep = sel.len();
         let mut yk = Mat::zeros(p, keep);
-        for (c, &i) in order[..keep].iter().enumerate() {
+        for (c, &i) in sel.iter().enumerate() {
             yk.col_mut(c).copy_from(y.col(i));
         }
         for mat in [&mut st.v, &mut st.mv] {
@@ -458,15 +564,16 @@ pub(crate) fn run(
         }
         let byk = mul(coupling.as_ref(), yk.as_ref(), Par::Seq);
         st.h.fill(0.0);
-        for (c, &i) in order[..keep].iter().enumerate() {
+        for (c, &i) in sel.iter().enumerate() {
             st.h[(c, c)] = theta[i];
         }
-        for j in 0..keep {
+        for j in new_locked..keep {
             for i in 0..b {
                 st.h[(keep + i, j)] = byk[(i, j)];
                 st.h[(j, keep + i)] = byk[(i, j)];
             }
         }
+        st.locked = new_locked;
         p = keep;
         st.c.ortho_seconds += t.elapsed().as_secs_f64();
     }

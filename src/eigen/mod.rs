@@ -68,6 +68,8 @@ pub const RESHIFT_RATIO: f64 = 0.2;
 pub const RESHIFT_FRACTION: f64 = 0.01;
 /// `τ_abs`: `|λ| ≤ τ_abs λ_d` is zero at double precision for any FE mesh.
 pub const RIGID_ABSOLUTE: f64 = 1e-12;
+/// Largest block size chosen automatically to hold the rigid modes.
+pub const MAX_RIGID_BLOCK: usize = 24;
 /// Problems with at most this many DOFs fall back to a dense solve when the
 /// Krylov basis would not fit (`nev` close to `n`).
 pub const DENSE_LIMIT: usize = 3000;
@@ -140,6 +142,9 @@ pub struct EigenStats {
     pub second_passes: usize,
     /// Blocks completed with random directions (invariant subspace reached).
     pub deflations: usize,
+    /// Restarts that locked the rigid modes and discarded the rest (see
+    /// the `lanczos` module).
+    pub purifications: usize,
     pub symbolic_seconds: f64,
     /// Numeric factorisations for the Lanczos shift(s).
     pub factor_seconds: f64,
@@ -381,8 +386,12 @@ pub fn solve(
         return Ok(EigenSolution { eigenvalues: vec![], modes: Mat::zeros(n, 0), residuals: vec![], residual_floors: vec![], rigid: vec![], sturm, stats });
     }
 
-    let rigid_guess = if options.exclude_rigid { 6 * components(k) } else { 0 };
-    let b = options.block_size.min(n);
+    // At most 6 rigid modes per connected part; the block holds them all
+    // (up to MAX_RIGID_BLOCK) so that the first block captures the whole
+    // rigid eigenspace (a block Krylov space holds at most b copies of an
+    // eigenvalue).
+    let rigid_guess = 6 * components(k);
+    let b = options.block_size.max(rigid_guess.min(MAX_RIGID_BLOCK)).min(n);
     stats.block_size = b;
     let mut cfg = Config {
         block: b,
@@ -549,6 +558,7 @@ fn absorb(stats: &mut EigenStats, c: &Counters) {
     stats.cycles += c.cycles;
     stats.second_passes += c.second_passes;
     stats.deflations += c.deflations;
+    stats.purifications += c.purifications;
     stats.solve_seconds += c.solve_seconds;
     stats.ortho_seconds += c.ortho_seconds;
     stats.ritz_seconds += c.ritz_seconds;

@@ -29,9 +29,9 @@
 //! * **clamped**: the clamped interface's master DOFs are not coordinates
 //!   at all, so they are in neither set.
 
-use super::dense::{rayleigh_ritz, remove_rigid};
+use super::dense::{mul, remove_rigid, ritz, triple};
 use super::model::{ConstrainedModel, DofKind};
-use super::sparse::submatrix;
+use super::sparse::{project, submatrix, symmetrize};
 use super::spec::{Method, Reference, ReductionConfig};
 use super::{Basis, ModeInfo, ModeKind, ReduceError, ReduceProgress, ReductionReport};
 use crate::eigen::factor::{FactorKind, Pencil};
@@ -101,6 +101,13 @@ pub(crate) fn basis(
     psi += &res;
     drop(factor);
     drop(pencil);
+    // Reduced stiffness of the constraint modes, one-sided (no Ψᵀ K_ii Ψ):
+    // K_bb + K_bi Ψ_i, the Schur complement.
+    let k_bb = Mat::from_fn(nb, nb, |r, c| entry(model, boundary[r], boundary[c]));
+    let mut schur = k_bb;
+    sparse_dense_matmul(schur.as_mut(), Accum::Add, k_ib.as_ref().transpose(), psi.as_ref(), 1.0, par);
+    let schur = symmetrize(&schur);
+    drop(k_ib);
     report.timing("constraint modes", t.elapsed().as_secs_f64());
 
     // Fixed-interface normal modes.
@@ -121,11 +128,17 @@ pub(crate) fn basis(
         report.timing(stage, t.elapsed().as_secs_f64());
         (sol.eigenvalues.clone(), sol.modes)
     };
+    report.normal_mode_hz = lambda_n.iter().map(|&l| frequency_hz(l)).collect();
+    let nn = lambda_n.len();
+    // K_r = [[K_bb + K_bi Ψ, 0], [0, Φ_nᵀ K_ii Φ_n]]: the coupling Ψᵀ K Φ_n =
+    // (K_ib + K_ii Ψ)ᵀ Φ_n is the static residual, zero by construction.
+    let k_nn = project(k_ii.as_ref(), phi_n.as_ref());
     drop(k_ii);
     drop(m_ii);
-    report.normal_mode_hz = lambda_n.iter().map(|&l| frequency_hz(l)).collect();
+    let mut k_r = Mat::<f64>::zeros(nb + nn, nb + nn);
+    k_r.as_mut().submatrix_mut(0, 0, nb, nb).copy_from(&schur);
+    k_r.as_mut().submatrix_mut(nb, nb, nn, nn).copy_from(&k_nn);
 
-    let nn = lambda_n.len();
     let mut bpos = vec![usize::MAX; nz];
     for (c, &j) in boundary.iter().enumerate() {
         bpos[j] = c;
@@ -137,29 +150,27 @@ pub(crate) fn basis(
     });
     drop(psi);
     drop(phi_n);
+    let m_r = project(model.mass.as_ref(), v.as_ref());
 
     if !config.orthonormalize {
         let mut info = Vec::with_capacity(nb + nn);
-        let kd = diag_of_projection(model, &v, true);
-        let md = diag_of_projection(model, &v, false);
         for (c, &j) in boundary.iter().enumerate() {
             let DofKind::Master { interface, dof } = model.dofs[j] else { unreachable!("boundary DOFs are master DOFs") };
             info.push(ModeInfo {
-                frequency_hz: frequency_hz(kd[c] / md[c]),
+                frequency_hz: frequency_hz(k_r[(c, c)] / m_r[(c, c)]),
                 kind: ModeKind::Constraint { interface: model.interfaces[interface].name.clone(), dof: dof as usize },
             });
         }
-        for &l in &lambda_n {
-            info.push(ModeInfo { frequency_hz: frequency_hz(l), kind: ModeKind::FixedInterface });
+        for c in nb..nb + nn {
+            info.push(ModeInfo { frequency_hz: frequency_hz(k_r[(c, c)] / m_r[(c, c)]), kind: ModeKind::FixedInterface });
         }
-        return Ok(Basis { vectors: v, info });
+        return Ok(Basis { vectors: v, info, stiffness: k_r, mass: m_r });
     }
 
     progress(ReduceProgress::Stage { stage: "orthonormalize" });
     let t = Instant::now();
-    let (mut lambda, mut phi) = rayleigh_ritz(model.stiffness.as_ref(), model.mass.as_ref(), v.as_ref())?;
-    drop(v);
-    if free {
+    let (mut lambda, x, mut k_ff, mut m_ff) = ritz(&k_r, &m_r)?;
+    let vectors = if free {
         if lambda.len() <= 6 {
             return Err(ReduceError::Invalid(format!(
                 "the free-floating {} basis has {} vectors, all rigid-body modes; add interfaces or normal modes",
@@ -168,27 +179,34 @@ pub(crate) fn basis(
             )));
         }
         // The six lowest are the rigid-body modes (λ ≈ 0 to rounding).
-        let scale = lambda[6].abs();
-        if lambda[5].abs() > 1e-6 * scale {
+        if lambda[5].abs() > 1e-6 * lambda[6].abs() {
             report.warnings.push(format!(
                 "the 6th reduced eigenvalue {:.3e} is not small against the 7th {:.3e}; rigid-body separation is poor",
                 lambda[5], lambda[6]
             ));
         }
         report.dropped_rigid_hz = lambda[..6].iter().map(|&l| frequency_hz(l.abs())).collect();
-        let elastic = phi.as_ref().subcols(6, lambda.len() - 6).to_owned();
+        let xe = x.as_ref().subcols(6, lambda.len() - 6);
+        let elastic = mul(v.as_ref(), xe);
+        drop(v);
         let r = model.rigid_modes(mesh);
         let projected = remove_rigid(model.mass.as_ref(), r.as_ref(), elastic.as_ref())?;
-        (lambda, phi) = rayleigh_ritz(model.stiffness.as_ref(), model.mass.as_ref(), projected.as_ref())?;
-    }
+        // K R = 0: the stiffness of the projected vectors is X_eᵀ K_r X_e.
+        let k_p = triple(xe, &k_r);
+        let m_p = project(model.mass.as_ref(), projected.as_ref());
+        let (l2, y, k2, m2) = ritz(&k_p, &m_p)?;
+        (lambda, k_ff, m_ff) = (l2, k2, m2);
+        mul(projected.as_ref(), y.as_ref())
+    } else {
+        mul(v.as_ref(), x.as_ref())
+    };
     report.timing("orthonormalize", t.elapsed().as_secs_f64());
     let info = lambda.iter().map(|&l| ModeInfo { frequency_hz: frequency_hz(l), kind: ModeKind::Elastic }).collect();
-    Ok(Basis { vectors: phi, info })
+    Ok(Basis { vectors, info, stiffness: k_ff, mass: m_ff })
 }
 
-/// Diagonal of `Vᵀ K_z V` (or `Vᵀ M_z V`).
-fn diag_of_projection(model: &ConstrainedModel, v: &Mat<f64>, stiffness: bool) -> Vec<f64> {
-    let a = if stiffness { &model.stiffness } else { &model.mass };
-    let av = super::sparse::spmm(a.as_ref(), v.as_ref());
-    (0..v.ncols()).map(|c| (0..v.nrows()).map(|r| v[(r, c)] * av[(r, c)]).sum()).collect()
+/// `K_z[i, j]` (summing duplicates).
+fn entry(model: &ConstrainedModel, i: usize, j: usize) -> f64 {
+    let k = model.stiffness.as_ref();
+    k.row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)).filter(|(&r, _)| r == i).map(|(_, &v)| v).sum()
 }

@@ -1,7 +1,7 @@
 //! Small dense problems: the reduced (Rayleigh–Ritz) eigenproblem and the
 //! projection onto the M-orthogonal complement of the rigid-body modes.
 
-use super::sparse::{gram, project, spmm};
+use super::sparse::{gram, spmm, symmetrize};
 use super::ReduceError;
 use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
 use faer::sparse::SparseColMatRef;
@@ -49,17 +49,19 @@ pub(crate) fn generalized_eigen(k: &Mat<f64>, m: &Mat<f64>) -> Result<(Vec<f64>,
     Ok((lambda, x))
 }
 
-/// Rayleigh–Ritz on the span of `v`: returns `(λ, V X)` with the Ritz
-/// vectors M-orthonormal and K-diagonal, `λ` ascending.
-pub(crate) fn rayleigh_ritz(
-    k: SparseColMatRef<'_, usize, f64>,
-    m: SparseColMatRef<'_, usize, f64>,
-    v: MatRef<'_, f64>,
-) -> Result<(Vec<f64>, Mat<f64>), ReduceError> {
-    let kr = project(k, v);
-    let mr = project(m, v);
-    let (lambda, x) = generalized_eigen(&kr, &mr)?;
-    Ok((lambda, mul(v, x.as_ref())))
+/// Rayleigh–Ritz in given reduced matrices: `(λ, X, Xᵀ K X, Xᵀ M X)` with
+/// the columns of `X` M-orthonormal and K-diagonal, `λ` ascending.
+pub(crate) fn ritz(k: &Mat<f64>, m: &Mat<f64>) -> Result<(Vec<f64>, Mat<f64>, Mat<f64>, Mat<f64>), ReduceError> {
+    let (lambda, x) = generalized_eigen(k, m)?;
+    let kx = triple(x.as_ref(), k);
+    let mx = triple(x.as_ref(), m);
+    Ok((lambda, x, kx, mx))
+}
+
+/// `Xᵀ A X` (dense, symmetrised).
+pub(crate) fn triple(x: MatRef<'_, f64>, a: &Mat<f64>) -> Mat<f64> {
+    let ax = mul(a.as_ref(), x);
+    symmetrize(&mul(x.transpose(), ax.as_ref()))
 }
 
 /// `A B` (dense), parallel.

@@ -5,24 +5,30 @@
 //! * `Φ = T Φ_z`, each node's block rotated to body axes, `ū = A u`
 //!   (`A` = [`BodyFrame::axes`]); nodes `x̄ = A (x − origin)`.
 //! * Signs: each column is flipped so that its largest-magnitude nodal
-//!   component (body axes; first on ties) is positive.
-//! * `K_ff = Φ_zᵀ K_z Φ_z = Φᵀ K Φ`, `M_ff = Φ_zᵀ M_z Φ_z` (symmetrised).
+//!   component (body axes) is positive; components within a relative
+//!   [`SIGN_TIE`] of the largest count as ties, and the first in DOF order
+//!   wins (symmetric parts have ± extremes equal up to rounding).
+//!   Constraint modes keep the sign of their unit master DOF.
+//! * `K_ff = Φ_zᵀ K_z Φ_z = Φᵀ K Φ`, `M_ff = Φ_zᵀ M_z Φ_z` come with the
+//!   basis (sign flips applied).
 //! * Interface shapes: the master rows of `T Φ_z` — already in body axes.
 //!   For RBE2 they are the group's rigid motion, for RBE3 its weighted
 //!   least-squares rigid fit, for every kind of basis.
 
-use super::basis::{InterfaceShapes, ReducedBasis};
+use super::basis::{InterfaceShapes, ModeKind, ReducedBasis};
 use super::model::ConstrainedModel;
-use super::sparse::project;
 use super::{Basis, MeanAxisCheck};
 use crate::mesh::Mesh;
 use faer::sparse::linalg::matmul::sparse_dense_matmul;
 use faer::{Accum, Mat, Par};
 
+/// Relative tolerance of the sign convention's tie-break.
+pub const SIGN_TIE: f64 = 1e-6;
+
 /// Assembles the reduced basis; returns it with the mean-axis check of its
 /// nodal shapes.
 pub(crate) fn finish(mesh: &Mesh, assembly_ms: faer::sparse::SparseColMatRef<'_, usize, f64>, model: &ConstrainedModel, basis: Basis) -> (ReducedBasis, MeanAxisCheck) {
-    let Basis { mut vectors, info } = basis;
+    let Basis { vectors, info, mut stiffness, mut mass } = basis;
     let (nodal_mesh, master) = model.expand(vectors.as_ref());
     let n = model.nodes;
     let m = vectors.ncols();
@@ -38,12 +44,11 @@ pub(crate) fn finish(mesh: &Mesh, assembly_ms: faer::sparse::SparseColMatRef<'_,
     }
     let mut master = master;
     for j in 0..m {
-        let mut at = 0;
-        for i in 0..3 * n {
-            if modes[(i, j)].abs() > modes[(at, j)].abs() {
-                at = i;
-            }
+        if matches!(info[j].kind, ModeKind::Constraint { .. }) {
+            continue; // the sign is that of the unit master DOF
         }
+        let big = (0..3 * n).map(|i| modes[(i, j)].abs()).fold(0.0, f64::max);
+        let at = (0..3 * n).find(|&i| modes[(i, j)].abs() >= (1.0 - SIGN_TIE) * big).unwrap_or(0);
         if modes[(at, j)] < 0.0 {
             for i in 0..3 * n {
                 modes[(i, j)] = -modes[(i, j)];
@@ -51,13 +56,16 @@ pub(crate) fn finish(mesh: &Mesh, assembly_ms: faer::sparse::SparseColMatRef<'_,
             for i in 0..master.nrows() {
                 master[(i, j)] = -master[(i, j)];
             }
-            for i in 0..vectors.nrows() {
-                vectors[(i, j)] = -vectors[(i, j)];
+            for i in 0..m {
+                if i != j {
+                    stiffness[(i, j)] = -stiffness[(i, j)];
+                    stiffness[(j, i)] = -stiffness[(j, i)];
+                    mass[(i, j)] = -mass[(i, j)];
+                    mass[(j, i)] = -mass[(j, i)];
+                }
             }
         }
     }
-    let stiffness = project(model.stiffness.as_ref(), vectors.as_ref());
-    let mass = project(model.mass.as_ref(), vectors.as_ref());
     let nodes: Vec<[f64; 3]> = mesh.nodes.iter().map(|&x| model.frame.to_body(x)).collect();
     let interfaces = model
         .interfaces

@@ -10,7 +10,8 @@
 //! conditions `∫ρ u_f dV = 0`, `∫ρ x̄ × u_f dV = 0` hold to rounding
 //! (TR05 §3.3; `Rᵀ M φ` is exactly these six integrals).
 
-use super::dense::{rayleigh_ritz, remove_rigid};
+use super::dense::{mul, remove_rigid, ritz};
+use super::sparse::project;
 use super::model::ConstrainedModel;
 use super::spec::{Reference, ReductionConfig};
 use super::{Basis, ModeInfo, ModeKind, ReduceError, ReduceProgress, ReductionReport};
@@ -62,13 +63,18 @@ pub(crate) fn basis(
         return Err(ReduceError::Invalid("no elastic mode was found (fmax below the first elastic frequency?)".into()));
     }
     let phi = Mat::from_fn(nz, elastic.len(), |i, j| sol.modes[(i, elastic[j])]);
-    let (lambda, phi) = if free {
+    let k_phi = project(model.stiffness.as_ref(), phi.as_ref());
+    let (lambda, vectors, stiffness, mass) = if free {
+        // K R = 0: the stiffness of the projected vectors is that of Φ.
         let r = model.rigid_modes(mesh);
         let projected = remove_rigid(model.mass.as_ref(), r.as_ref(), phi.as_ref())?;
-        rayleigh_ritz(model.stiffness.as_ref(), model.mass.as_ref(), projected.as_ref())?
+        let m_p = project(model.mass.as_ref(), projected.as_ref());
+        let (lambda, x, k_ff, m_ff) = ritz(&k_phi, &m_p)?;
+        (lambda, mul(projected.as_ref(), x.as_ref()), k_ff, m_ff)
     } else {
-        (elastic.iter().map(|&j| sol.eigenvalues[j]).collect(), phi)
+        let m_phi = project(model.mass.as_ref(), phi.as_ref());
+        (elastic.iter().map(|&j| sol.eigenvalues[j]).collect(), phi, k_phi, m_phi)
     };
     let info = lambda.iter().map(|&l| ModeInfo { frequency_hz: frequency_hz(l), kind: ModeKind::Elastic }).collect();
-    Ok(Basis { vectors: phi, info })
+    Ok(Basis { vectors, info, stiffness, mass })
 }

@@ -63,9 +63,13 @@ pub struct Options {
     pub step: f64,
     /// Spectral radius at infinite frequency ρ∞ ∈ [0, 1].
     pub rho_inf: f64,
-    /// Newton tolerance on the weighted increment (coordinates divided by
-    /// their scale: body length, 1 for θ).
+    /// Newton tolerance: the residual of the equations of motion, each row
+    /// times its coordinate's scale (virtual work of a characteristic
+    /// displacement), relative to the largest such magnitude of its terms.
     pub newton_tol: f64,
+    /// Newton tolerance on the constraint residual (max |C|, metres for
+    /// positions, radians for orientations).
+    pub constraint_tol: f64,
     /// Maximum Newton iterations per step (per Jacobian).
     pub max_iterations: usize,
     /// Rebuild the Newton matrix at every iteration (full Newton).
@@ -74,7 +78,7 @@ pub struct Options {
 
 impl Default for Options {
     fn default() -> Self {
-        Options { step: 1e-3, rho_inf: 0.8, newton_tol: 1e-10, max_iterations: 25, full_newton: false }
+        Options { step: 1e-3, rho_inf: 0.8, newton_tol: 1e-8, constraint_tol: 1e-12, max_iterations: 25, full_newton: false }
     }
 }
 
@@ -115,9 +119,8 @@ pub enum SimError {
         t: f64,
         /// Iterations done.
         iterations: usize,
-        /// Weighted increment of the last iteration.
-        increment: f64,
-        /// Max |r| of the equations of motion (scaled by βh²) at the last iterate.
+        /// Residual of the equations of motion relative to its terms (see
+        /// [`Options::newton_tol`]) at the last iterate.
         residual: f64,
         /// Max |C| at the last iterate.
         constraint: f64,
@@ -137,10 +140,10 @@ pub enum SimError {
 impl fmt::Display for SimError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            SimError::NoConvergence { t, iterations, increment, residual, constraint } => write!(
+            SimError::NoConvergence { t, iterations, residual, constraint } => write!(
                 f,
-                "Newton iteration did not converge at t = {t:.9} s after {iterations} iterations: weighted increment {increment:.3e}, \
-                 residual of the equations of motion {residual:.3e}, constraint residual {constraint:.3e} \
+                "Newton iteration did not converge at t = {t:.9} s after {iterations} iterations: \
+                 relative residual of the equations of motion {residual:.3e}, constraint residual {constraint:.3e} \
                  (try a smaller step, a smaller rho_inf, or check the model)"
             ),
             SimError::Singular { t, pivot_ratio } => write!(
@@ -175,6 +178,7 @@ pub struct Integrator {
     scales: Vec<f64>,
     r: Vec<f64>,
     r0: Vec<f64>,
+    rfd: Vec<f64>,
     rhs: Vec<f64>,
     c: Vec<f64>,
     cq: Mat<f64>,
@@ -223,6 +227,7 @@ impl Integrator {
             have_matrix: false,
             r: vec![0.0; nq],
             r0: vec![0.0; nq],
+            rfd: vec![0.0; nq],
             rhs: vec![0.0; n],
             c: vec![0.0; nc],
             cq: Mat::zeros(nc, nq),
@@ -381,11 +386,11 @@ impl Integrator {
                 let (q0, v0) = (trial.q[j], trial.v[j]);
                 trial.q[j] = q0 + e;
                 trial.v[j] = v0 + gp * e;
-                self.sys.residual(t, &trial.q, &trial.v, &trial.qdd, &trial.lambda, false, &mut self.r, None, None);
+                self.sys.residual(t, &trial.q, &trial.v, &trial.qdd, &trial.lambda, false, &mut self.rfd, None, None);
                 trial.q[j] = q0;
                 trial.v[j] = v0;
                 for i in 0..nq {
-                    let d = self.r[i] - self.r0[i];
+                    let d = self.rfd[i] - self.r0[i];
                     if d != 0.0 {
                         m[(i, j)] += bh2 * d / e;
                     }
@@ -440,28 +445,43 @@ impl Integrator {
             let mut last = f64::INFINITY;
             let mut iters = 0usize;
             loop {
-                iters += 1;
-                self.stats.iterations += 1;
                 // Residual at the scaled multipliers: λ = λ̃ / βh².
                 let lam: Vec<f64> = trial.lambda.iter().map(|l| l / bh2).collect();
                 self.sys.residual(t1, &trial.q, &trial.v, &trial.qdd, &lam, true, &mut self.r, Some(&mut self.c), None);
+                let (res, reference) = self.r.iter().zip(&self.sys.absr).zip(&self.scales).fold((0.0f64, 0.0f64), |(m, f), ((r, a), s)| {
+                    (if r.is_nan() { f64::INFINITY } else { m.max((r * s).abs()) }, f.max(a * s))
+                });
+                let res_c = max_abs(&self.c);
+                let err = (res / (self.opts.newton_tol * reference).max(1e-300)).max(res_c / self.opts.constraint_tol);
+                if res <= self.opts.newton_tol * reference && res_c <= self.opts.constraint_tol {
+                    self.stats.max_step_iterations = self.stats.max_step_iterations.max(iters);
+                    break;
+                }
+                if std::env::var("FFR_DEBUG").is_ok() && (self.stats.steps % 10000 < 3 || iters > 8) {
+                    eprintln!("step {} it {iters} res {res:.3e} ref {reference:.3e} c {res_c:.3e} fresh {fresh}", self.stats.steps);
+                }
+                if !err.is_finite() || iters >= self.opts.max_iterations {
+                    if !fresh && fresh_tries == 0 {
+                        // Retry the step from the predictor with a new matrix.
+                        fresh_tries += 1;
+                        continue 'attempt;
+                    }
+                    return Err(SimError::NoConvergence { t: t1, iterations: iters, residual: res / reference.max(1e-300), constraint: res_c });
+                }
+                if iters > 0 && (err > 0.25 * last || self.opts.full_newton) {
+                    self.build_scaled(t1, &mut trial)?;
+                    fresh = true;
+                }
+                last = err;
                 for j in 0..nq {
                     self.rhs[j] = -bh2 * self.r[j];
                 }
                 for i in 0..nc {
                     self.rhs[nq + i] = -self.c[i];
                 }
-                let res_dyn = max_abs(&self.rhs[..nq]);
-                let res_c = max_abs(&self.rhs[nq..]);
-                if !(res_dyn.is_finite() && res_c.is_finite()) {
-                    if !fresh {
-                        fresh_tries += 1;
-                        continue 'attempt;
-                    }
-                    return Err(SimError::NoConvergence { t: t1, iterations: iters, increment: f64::INFINITY, residual: res_dyn, constraint: res_c });
-                }
                 self.lu.solve_in_place(&mut self.rhs);
-                let inc = self.weighted(&self.rhs[..nq]);
+                iters += 1;
+                self.stats.iterations += 1;
                 for j in 0..nq {
                     let d = self.rhs[j];
                     trial.q[j] += d;
@@ -471,23 +491,6 @@ impl Integrator {
                 for i in 0..nc {
                     trial.lambda[i] += self.rhs[nq + i];
                 }
-                if inc <= self.opts.newton_tol {
-                    self.stats.max_step_iterations = self.stats.max_step_iterations.max(iters);
-                    break;
-                }
-                if !inc.is_finite() || iters >= self.opts.max_iterations {
-                    if !fresh && fresh_tries == 0 {
-                        // Retry the step from the predictor with a new matrix.
-                        fresh_tries += 1;
-                        continue 'attempt;
-                    }
-                    return Err(SimError::NoConvergence { t: t1, iterations: iters, increment: inc, residual: res_dyn, constraint: res_c });
-                }
-                if inc > 0.25 * last || self.opts.full_newton {
-                    self.build_scaled(t1, &mut trial)?;
-                    fresh = true;
-                }
-                last = inc;
             }
             // Accept.
             for j in 0..nq {
@@ -500,7 +503,35 @@ impl Integrator {
             self.state = trial;
             self.state.t = t1;
             self.stats.steps = n_step;
+            self.project_euler();
             return Ok(());
+        }
+    }
+
+    /// Removes the radial parts of the Euler-parameter velocities and sets
+    /// those of the accelerations to their hidden-constraint values,
+    /// `θᵀθ̇ = 0`, `θᵀθ̈ = −|θ̇|²` (both `θ̈` and the generalised-α `a`). The
+    /// radial direction carries no motion (`Ḡθ = 0`, so `ω̄`, `T` and the
+    /// momenta are unchanged); without this the trapezoidal case ρ∞ = 1
+    /// lets `θᵀθ̇` alternate and grow (the weak instability of the
+    /// index-3 system at ρ∞ = 1).
+    fn project_euler(&mut self) {
+        for b in &self.sys.bodies {
+            let o = b.offset + 3;
+            let th = &self.state.q[o..o + 4];
+            let n2: f64 = th.iter().map(|x| x * x).sum();
+            let pv: f64 = (0..4).map(|k| th[k] * self.state.v[o + k]).sum::<f64>() / n2;
+            for k in 0..4 {
+                self.state.v[o + k] -= pv * th[k];
+            }
+            let vv: f64 = (0..4).map(|k| self.state.v[o + k] * self.state.v[o + k]).sum();
+            for acc in [&mut self.state.qdd, &mut self.acc] {
+                let pa: f64 = (0..4).map(|k| th[k] * acc[o + k]).sum::<f64>();
+                let d = (-vv - pa) / n2;
+                for k in 0..4 {
+                    acc[o + k] += d * th[k];
+                }
+            }
         }
     }
 

@@ -36,6 +36,9 @@ pub struct System {
     jb: Vec<f64>,
     tmp: Vec<f64>,
     tmp2: Vec<f64>,
+    /// Per coordinate, the sum of the magnitudes of the terms of the last
+    /// residual (a scale for convergence tests).
+    pub(crate) absr: Vec<f64>,
 }
 
 /// Energies of the system [J].
@@ -73,6 +76,7 @@ impl System {
             jb: Vec::new(),
             tmp: Vec::new(),
             tmp2: Vec::new(),
+            absr: Vec::new(),
         }
     }
 
@@ -80,6 +84,7 @@ impl System {
     pub fn add_body(&mut self, mut b: SimBody) -> usize {
         b.offset = self.nq;
         self.nq += b.nq();
+        self.absr.resize(self.nq, 0.0);
         self.ws.push(b.inertia.workspace());
         let n = b.nq();
         if self.tmp.len() < n {
@@ -229,6 +234,8 @@ impl System {
     #[allow(clippy::too_many_arguments)]
     pub fn residual(&mut self, t: f64, q: &[f64], v: &[f64], a: &[f64], lambda: &[f64], linear: bool, r: &mut [f64], mut c: Option<&mut [f64]>, mut cq: Option<MatMut<'_, f64>>) {
         r[..self.nq].fill(0.0);
+        let absr = &mut self.absr;
+        absr.fill(0.0);
         if let Some(cq) = cq.as_mut() {
             cq.fill(0.0);
         }
@@ -246,11 +253,13 @@ impl System {
             b.inertia.quadratic_velocity(&theta, at, vb, &mut self.tmp2);
             for k in 0..n {
                 rb[k] += self.tmp[k] - self.tmp2[k];
+                absr[o + k] += self.tmp[k].abs() + self.tmp2[k].abs();
             }
             if g != V3::zeros() {
                 b.inertia.gravity(qb, at, &g, &mut self.tmp);
                 for k in 0..n {
                     rb[k] -= self.tmp[k];
+                    absr[o + k] += self.tmp[k].abs();
                 }
             }
             if linear {
@@ -262,12 +271,14 @@ impl System {
                         s += kr[l] * qb[7 + l] + dr[l] * vb[7 + l];
                     }
                     rb[7 + k] += s;
+                    absr[o + 7 + k] += s.abs();
                 }
             }
             // Euler-parameter normalisation θᵀθ − 1 = 0, C_θ = 2θᵀ.
             let th2 = theta.norm_squared();
             for k in 0..4 {
                 rb[3 + k] += 2.0 * theta[k] * lambda[i];
+                absr[o + 3 + k] += (2.0 * theta[k] * lambda[i]).abs();
             }
             if let Some(c) = c.as_deref_mut() {
                 c[i] = th2 - 1.0;
@@ -292,6 +303,7 @@ impl System {
                     let l = lambda[row + e];
                     for k in 0..n {
                         r[o + k] += jac[e * n + k] * l;
+                        absr[o + k] += (jac[e * n + k] * l).abs();
                     }
                     if let Some(cq) = cq.as_mut() {
                         for k in 0..n {
@@ -318,6 +330,7 @@ impl System {
                     add_marker_load(&self.ea, &fv, &tv, &mut self.tmp);
                     for k in 0..n {
                         r[o + k] -= self.tmp[k];
+                        absr[o + k] += self.tmp[k].abs();
                     }
                 }
                 Force::SpringDamper { a, b, stiffness, damping, length, .. } => {
@@ -330,6 +343,7 @@ impl System {
                         let fv = nvec * (sign * f);
                         for (k, d) in e.dp.iter().enumerate() {
                             r[o + k] -= d.dot(&fv);
+                            absr[o + k] += d.dot(&fv).abs();
                         }
                     }
                 }

@@ -52,8 +52,14 @@ pub fn free_basis(
         dense_modes(&asm, modes)
     } else {
         let opts = EigenOptions { count: modes, exclude_rigid: true, ..Default::default() };
-        let s = eigen::solve(asm.stiffness.as_ref(), m.as_ref(), &opts, &mut |_| {}).expect("eigen");
-        Modes { eigenvalues: s.eigenvalues, modes: s.modes, rigid: s.rigid }
+        match eigen::solve(asm.stiffness.as_ref(), m.as_ref(), &opts, &mut |_| {}) {
+            Ok(s) => Modes { eigenvalues: s.eigenvalues, modes: s.modes, rigid: s.rigid },
+            Err(e) if asm.dof_count() <= DENSE_FALLBACK_DOFS => {
+                eprintln!("body_common: eigen::solve failed ({e}); dense fallback");
+                dense_modes(&asm, modes)
+            }
+            Err(e) => panic!("eigen: {e}"),
+        }
     };
     let elastic: Vec<usize> = (0..sol.eigenvalues.len()).filter(|&j| !sol.rigid[j]).take(modes).collect();
     assert_eq!(elastic.len(), modes, "not enough elastic modes");
@@ -105,7 +111,14 @@ pub fn free_basis(
 /// `Φ K Φ`-products of a sparse matrix: `Aᵀ S A` (symmetrised).
 fn project(s: faer::sparse::SparseColMatRef<'_, usize, f64>, a: &Mat<f64>) -> Mat<f64> {
     let mut y = Mat::zeros(a.nrows(), a.ncols());
-    faer::sparse::linalg::matmul::sparse_dense_matmul(y.as_mut(), faer::Accum::Replace, s, a.as_ref(), 1.0, faer::Par::Seq);
+    faer::sparse::linalg::matmul::sparse_dense_matmul(
+        y.as_mut(),
+        faer::Accum::Replace,
+        s,
+        a.as_ref(),
+        1.0,
+        faer::Par::Seq,
+    );
     let p = a.transpose() * &y;
     Mat::from_fn(a.ncols(), a.ncols(), |i, j| 0.5 * (p[(i, j)] + p[(j, i)]))
 }
@@ -142,7 +155,9 @@ pub fn rayleigh_ritz(asm: &Assembly, phi: Mat<f64>) -> Mat<f64> {
 
 /// Problems up to this size are solved densely (exact and independent of
 /// the iterative solver); larger ones with `eigen::solve`.
-pub const DENSE_DOFS: usize = 1500;
+pub const DENSE_DOFS: usize = 1800;
+/// Dense fallback when `eigen::solve` fails, up to this size.
+pub const DENSE_FALLBACK_DOFS: usize = 4000;
 
 pub struct Modes {
     pub eigenvalues: Vec<f64>,

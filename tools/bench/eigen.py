@@ -36,6 +36,7 @@ Frequencies: ours must match eigsh to 1e-6 relative (identical matrices);
 CalculiX's C3D10 uses a 4-point rule for the mass matrix, so differences of
 ~1e-4 are expected and only printed.
 
+--repeat N: best of N runs for ours and scipy (the machine may be shared).
 --size H: another mesh size; --big: the ~1M-DOF variant (size 0.005): ours
 only (time and peak memory).
 """
@@ -93,10 +94,17 @@ def load_average() -> str:
 
 # --- 1. ours ----------------------------------------------------------------
 
-def ours(mesh: Path, modes: int):
+def ours(mesh: Path, modes: int, repeat: int = 1):
+    """Best (by eigen phase) of `repeat` runs; peak RSS is the largest seen."""
     cmd = [binary(), "modes", str(mesh), "--clamp", "fixed", "-n", str(modes), "--json", "-v", "-q"]
-    wall, rss, out, _ = run_measured(cmd)
-    return dict(wall=wall, rss=rss, json=json.loads(out), cmd=" ".join(cmd))
+    best, rss_max = None, 0.0
+    for _ in range(repeat):
+        wall, rss, out, _ = run_measured(cmd)
+        j = json.loads(out)
+        rss_max = max(rss_max, rss)
+        if best is None or j["timings"]["eigen"] < best["json"]["timings"]["eigen"]:
+            best = dict(wall=wall, json=j)
+    return dict(best, rss=rss_max, cmd=" ".join(cmd))
 
 
 # --- 2. scipy eigsh ---------------------------------------------------------
@@ -152,6 +160,22 @@ def export_matrices(mesh: Path, outdir: Path) -> float:
     return time.perf_counter() - t0
 
 
+def set_blas_threads(n: int) -> bool:
+    """Threads of the system OpenBLAS that CHOLMOD calls (not scipy's own).
+
+    The child runs with OPENBLAS_NUM_THREADS=1, so scipy's bundled OpenBLAS
+    (ARPACK's small BLAS-2 work) stays sequential: two multithreaded OpenBLAS
+    pools spinning against each other made ARPACK ~10x slower on 2 cores.
+    CHOLMOD's supernodal factorisation gets all cores through this call."""
+    import ctypes
+    for line in Path("/proc/self/maps").read_text().splitlines():
+        lib = line.split()[-1]
+        if "libopenblas" in lib and "scipy_openblas" not in lib:
+            ctypes.CDLL(lib).openblas_set_num_threads(int(n))
+            return True
+    return False
+
+
 def scipy_worker(args) -> None:
     """Child process: read K, M, clamp, factor, eigsh; print one JSON line."""
     import numpy as np
@@ -175,17 +199,19 @@ def scipy_worker(args) -> None:
 
     if args.solver == "cholmod":
         from sksparse.cholmod import analyze
+        # all cores for the factorisation (like ours); see set_blas_threads
+        res["factor_threads"] = os.cpu_count() if set_blas_threads(os.cpu_count()) else "?"
         t = time.perf_counter()
         f = analyze(K, mode="supernodal")
         res["symbolic"] = time.perf_counter() - t
         t = time.perf_counter()
         f.cholesky_inplace(K)
         res["factor"] = time.perf_counter() - t
+        set_blas_threads(1)
         L = f.L()
         res["factor_nnz"] = int(L.nnz)
         res["ordering"] = "CHOLMOD default (AMD / METIS, best of)"
         solve = f  # f(b) solves K x = b (with the fill-reducing permutation)
-        op = spla.LinearOperator(K.shape, matvec=lambda b: solve(b), dtype=float)
         del L
     else:
         t = time.perf_counter()
@@ -194,18 +220,26 @@ def scipy_worker(args) -> None:
         res["factor"] = time.perf_counter() - t  # SuperLU: symbolic + numeric together
         res["factor_nnz"] = int(lu.L.nnz + lu.U.nnz)
         res["ordering"] = "SuperLU MMD_AT_PLUS_A"
-        op = spla.LinearOperator(K.shape, matvec=lu.solve, dtype=float)
+        solve = lu.solve
 
+    calls = [0]
+
+    def apply(b):
+        calls[0] += 1
+        return solve(b)
+
+    op = spla.LinearOperator(K.shape, matvec=apply, dtype=float)
     v0 = np.random.default_rng(1).standard_normal(K.shape[0])
     t = time.perf_counter()
     lam = spla.eigsh(K, k=args.modes, M=M, sigma=0.0, which="LM", OPinv=op, tol=args.eigsh_tol,
                      v0=v0, return_eigenvectors=False)
     res["arpack"] = time.perf_counter() - t
     res["eigenvalues"] = sorted(float(x) for x in lam)
+    res["solves"] = calls[0]
     # BLAS actually loaded (CHOLMOD's supernodal kernels)
     maps = Path("/proc/self/maps").read_text().splitlines()
-    res["blas"] = sorted({l.split()[-1] for l in maps if "libblas" in l or "openblas" in l.lower()
-                          and "scipy_openblas" not in l})
+    res["blas"] = sorted({l.split()[-1] for l in maps
+                          if ("libblas" in l or "openblas" in l.lower()) and "scipy_openblas" not in l})
     print(json.dumps(res))
 
 
@@ -216,19 +250,24 @@ def openblas_dir():
     return None
 
 
-def scipy_eigsh(mesh: Path, mtx: Path, modes: int, tol: float):
+def scipy_eigsh(mesh: Path, mtx: Path, modes: int, tol: float, repeat: int = 1):
     solver = "cholmod" if ensure_sksparse() else "splu"
     env = dict(os.environ)
     ob = openblas_dir() if solver == "cholmod" else None
     if ob:
         env["LD_LIBRARY_PATH"] = ob + (":" + env["LD_LIBRARY_PATH"] if env.get("LD_LIBRARY_PATH") else "")
-        env.setdefault("OPENBLAS_NUM_THREADS", str(os.cpu_count()))
+    env["OPENBLAS_NUM_THREADS"] = "1"  # raised for CHOLMOD's factorisation only (set_blas_threads)
     cmd = [sys.executable, __file__, "--scipy-worker", "--mesh", str(mesh), "--mtx", str(mtx),
            "--modes", str(modes), "--eigsh-tol", repr(tol), "--solver", solver]
-    wall, rss, out, _ = run_measured(cmd, env=env)
-    res = json.loads(out.strip().splitlines()[-1])
-    res.update(wall=wall, rss=rss, solver=solver)
-    return res
+    best = None
+    for _ in range(repeat):
+        wall, rss, out, _ = run_measured(cmd, env=env)
+        res = json.loads(out.strip().splitlines()[-1])
+        res.update(wall=wall, rss=rss, solver=solver)
+        total = res["symbolic"] + res["factor"] + res["arpack"]
+        if best is None or total < best["symbolic"] + best["factor"] + best["arpack"]:
+            best = res
+    return best
 
 
 # --- 3. CalculiX --------------------------------------------------------------
@@ -272,6 +311,8 @@ def main():
     ap.add_argument("--big", action="store_true", help="the ~1M-DOF variant (size 0.005): ours only")
     ap.add_argument("--modes", type=int, default=20, help="number of modes (default 20)")
     ap.add_argument("--eigsh-tol", type=float, default=1e-10, help="ARPACK tol (default 1e-10)")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="runs of ours and of scipy, best taken (default 1; CalculiX runs once)")
     ap.add_argument("--no-scipy", action="store_true", help="skip scipy eigsh")
     ap.add_argument("--no-ccx", action="store_true", help="skip CalculiX")
     ap.add_argument("--no-build", action="store_true", help="do not run cargo build --release first")
@@ -289,12 +330,12 @@ def main():
 
     if not args.no_build:
         subprocess.run(["cargo", "build", "--release", "-q"], cwd=ROOT, check=True)
-    print(f"load average before: {load_average()}")
+    print(f"load average before: {load_average()}; binary {binary()}")
     t = time.perf_counter()
     mesh = ensure_mesh(args.size, args.cache)
     print(f"mesh: {mesh} ({time.perf_counter() - t:.1f} s to get)")
 
-    o = ours(mesh, args.modes)
+    o = ours(mesh, args.modes, args.repeat)
     j = o["json"]
     tm, ph = j["timings"], j["timings"]["eigen_phases"]
     print(f"mesh: {j['dofs']} DOF, {j['clamped_dofs']} clamped -> {j['dofs'] - j['clamped_dofs']} free; "
@@ -320,11 +361,13 @@ def main():
         with tempfile.TemporaryDirectory(prefix="ffr-bench-") as d:
             t_exp = export_matrices(mesh, Path(d))
             print(f"  assemble --export-mtx {t_exp:.1f} s; reading + eigsh in a child process ...", flush=True)
-            sc = scipy_eigsh(mesh, Path(d), args.modes, args.eigsh_tol)
+            sc = scipy_eigsh(mesh, Path(d), args.modes, args.eigsh_tol, args.repeat)
         lab = "CHOLMOD" if sc["solver"] == "cholmod" else "SuperLU (FALLBACK: no scikit-sparse)"
         rows.append((f"scipy eigsh + {lab}: symbolic", sc["symbolic"], "eigen"))
-        rows.append((f"scipy eigsh + {lab}: numeric factor", sc["factor"], "eigen"))
-        rows.append((f"scipy eigsh + {lab}: ARPACK (tol {args.eigsh_tol:g})", sc["arpack"], "eigen"))
+        rows.append((f"scipy eigsh + {lab}: numeric factor ({sc.get('factor_threads', 1)} threads)",
+                     sc["factor"], "eigen"))
+        rows.append((f"scipy eigsh + {lab}: ARPACK (tol {args.eigsh_tol:g}, {sc['solves']} solves)",
+                     sc["arpack"], "eigen"))
         rows.append((f"scipy eigsh + {lab}: factor + ARPACK", sc["symbolic"] + sc["factor"] + sc["arpack"], "eigen"))
         mem.append((f"scipy child (incl. mmread of K, M: {sc['read']:.1f} s)", sc["rss"]))
     if not args.no_ccx:

@@ -31,7 +31,12 @@ fn print_table(a: &InspectArgs, body: &Body) {
     let md = &body.metadata;
     let mp = body.invariants.mass_properties();
     println!("body file        {}", a.body.display());
-    println!("format           {} {} (written by ffr-reduce {})", header::FORMAT, header::FORMAT_VERSION, md.tool_version);
+    println!(
+        "format           {} {} (written by ffr-reduce {})",
+        header::FORMAT,
+        header::FORMAT_VERSION,
+        md.tool_version
+    );
     println!("mesh             {} (sha256 {})", md.mesh_name, md.mesh_sha256);
     println!("body frame       origin {} m in mesh coordinates", v3(md.frame_origin, 9));
     for (k, axis) in md.frame_axes.iter().enumerate() {
@@ -63,7 +68,11 @@ fn print_table(a: &InspectArgs, body: &Body) {
         None => println!("full modes       not stored"),
         Some(f) => {
             let blocks: Vec<String> = f.elements.iter().map(|s| format!("{} {}", s.len(), s.kind)).collect();
-            println!("full modes       {} nodes, elements: {}", f.node_count(), if blocks.is_empty() { "none".into() } else { blocks.join(", ") });
+            println!(
+                "full modes       {} nodes, elements: {}",
+                f.node_count(),
+                if blocks.is_empty() { "none".into() } else { blocks.join(", ") }
+            );
         }
     }
 }

@@ -99,7 +99,9 @@ pub fn export(body: &Body, format: ExportFormat, path: &Path, options: &ExportOp
         )));
     }
     if format.needs_full_modes() && body.full_modes.as_ref().is_some_and(|f| f.elements.is_empty()) {
-        return Err(BodyError::Export(format!("the {format} export needs element connectivity, which this body file does not hold")));
+        return Err(BodyError::Export(format!(
+            "the {format} export needs element connectivity, which this body file does not hold"
+        )));
     }
     crate::io::write_atomic(path, |w| write(body, format, options, w))
         .map_err(|source| BodyError::Io { path: path.to_path_buf(), source })
@@ -132,7 +134,10 @@ impl FrameMap {
             OutputFrame::Body => FrameMap { origin: [0.0; 3], at: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] },
             OutputFrame::Mesh => {
                 let a = body.metadata.frame_axes;
-                FrameMap { origin: body.metadata.frame_origin, at: std::array::from_fn(|i| std::array::from_fn(|j| a[j][i])) }
+                FrameMap {
+                    origin: body.metadata.frame_origin,
+                    at: std::array::from_fn(|i| std::array::from_fn(|j| a[j][i])),
+                }
             }
         }
     }

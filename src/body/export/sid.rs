@@ -74,7 +74,15 @@ struct Taylor {
 }
 
 impl Taylor {
-    fn new(name: &'static str, indent: &'static str, order: u8, nrow: usize, ncol: usize, nq: usize, structure: u8) -> Self {
+    fn new(
+        name: &'static str,
+        indent: &'static str,
+        order: u8,
+        nrow: usize,
+        ncol: usize,
+        nq: usize,
+        structure: u8,
+    ) -> Self {
         let m1 = if order == 1 { vec![0.0; nq * nrow * ncol] } else { Vec::new() };
         Taylor { name, indent, order, nrow, ncol, nq, structure, m0: vec![0.0; nrow * ncol], m1 }
     }
@@ -91,7 +99,9 @@ impl Taylor {
         let zero = self.m0.iter().chain(&self.m1).all(|&v| v == 0.0);
         let structure = if zero { 0 } else { self.structure };
         writeln!(w, "{}{}", self.indent, self.name)?;
-        for (key, v) in [("order", self.order as usize), ("nrow", self.nrow), ("ncol", self.ncol), ("nq", self.nq), ("nqn", 0)] {
+        for (key, v) in
+            [("order", self.order as usize), ("nrow", self.nrow), ("ncol", self.ncol), ("nq", self.nq), ("nqn", 0)]
+        {
             writeln!(w, "{FIELD}{key:<22}={v:>5}")?;
         }
         writeln!(w, "{FIELD}{:<22}={structure:>5}", "structure")?;
@@ -109,7 +119,12 @@ impl Taylor {
                     for q in 0..self.nq {
                         let v = self.m1[(q * self.nrow + r) * self.ncol + c];
                         if v != 0.0 {
-                            writeln!(w, "{FIELD}{:<22}={}", format!("m1( {}, {}, {})", r + 1, q + 1, c + 1), fortran(v))?;
+                            writeln!(
+                                w,
+                                "{FIELD}{:<22}={}",
+                                format!("m1( {}, {}, {})", r + 1, q + 1, c + 1),
+                                fortran(v)
+                            )?;
                         }
                     }
                 }
@@ -130,6 +145,7 @@ pub fn fortran(v: f64) -> String {
 }
 
 /// Writes the SID_FEM file of `body`.
+#[allow(clippy::needless_range_loop)]
 pub fn write(body: &Body, w: &mut dyn Write) -> io::Result<()> {
     let inv = &body.invariants;
     let m = inv.mode_count();
@@ -142,7 +158,8 @@ pub fn write(body: &Body, w: &mut dyn Write) -> io::Result<()> {
         -s(a, b, i, j) + s(a, b, j, i)
     };
 
-    let names: Vec<String> = body.interfaces.iter().enumerate().map(|(k, i)| format!("{} = {}", k + 1, i.name)).collect();
+    let names: Vec<String> =
+        body.interfaces.iter().enumerate().map(|(k, i)| format!("{} = {}", k + 1, i.name)).collect();
     writeln!(
         w,
         "{:>5}{:>4}    :No. nodes, No. modes:ffr-reduce {} SID_FEM of {}; frame nodes: {}",
@@ -230,8 +247,9 @@ pub fn write(body: &Body, w: &mut dyn Write) -> io::Result<()> {
     for j in 0..m {
         let rj: [[f64; 3]; 3] = std::array::from_fn(|a| std::array::from_fn(|b| r(j, a, b)));
         let tr = rj[0][0] + rj[1][1] + rj[2][2];
-        let sym: [[f64; 3]; 3] =
-            std::array::from_fn(|a| std::array::from_fn(|b| if a == b { 2.0 * tr } else { 0.0 } - (rj[a][b] + rj[b][a])));
+        let sym: [[f64; 3]; 3] = std::array::from_fn(|a| {
+            std::array::from_fn(|b| if a == b { 2.0 * tr } else { 0.0 } - (rj[a][b] + rj[b][a]))
+        });
         for (c, v) in voigt(sym).into_iter().enumerate() {
             jt.set1(c, j, 0, v);
         }

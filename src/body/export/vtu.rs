@@ -17,11 +17,17 @@ pub fn write(body: &Body, frame: OutputFrame, w: &mut dyn Write) -> io::Result<(
     let n = f.node_count();
     let cells: usize = f.elements.iter().map(|s| s.len()).sum();
     writeln!(w, "<?xml version=\"1.0\"?>")?;
-    writeln!(w, "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">")?;
+    writeln!(
+        w,
+        "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">"
+    )?;
     writeln!(w, "  <UnstructuredGrid>")?;
     writeln!(w, "    <FieldData>")?;
     let m = body.mode_count();
-    writeln!(w, "      <DataArray type=\"Float64\" Name=\"mode_frequencies_hz\" NumberOfTuples=\"{m}\" format=\"ascii\">")?;
+    writeln!(
+        w,
+        "      <DataArray type=\"Float64\" Name=\"mode_frequencies_hz\" NumberOfTuples=\"{m}\" format=\"ascii\">"
+    )?;
     for mode in &body.metadata.modes {
         writeln!(w, "        {:e}", mode.frequency_hz)?;
     }
@@ -30,7 +36,11 @@ pub fn write(body: &Body, frame: OutputFrame, w: &mut dyn Write) -> io::Result<(
     writeln!(w, "    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{cells}\">")?;
     writeln!(w, "      <PointData{}>", if m > 0 { " Vectors=\"mode_1\"" } else { "" })?;
     for j in 0..m {
-        writeln!(w, "        <DataArray type=\"Float64\" Name=\"mode_{}\" NumberOfComponents=\"3\" format=\"ascii\">", j + 1)?;
+        writeln!(
+            w,
+            "        <DataArray type=\"Float64\" Name=\"mode_{}\" NumberOfComponents=\"3\" format=\"ascii\">",
+            j + 1
+        )?;
         for i in 0..n {
             let d = map.vector(f.displacement(i, j));
             writeln!(w, "          {:e} {:e} {:e}", d[0], d[1], d[2])?;

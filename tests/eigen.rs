@@ -1,0 +1,377 @@
+//! Shift-invert block Lanczos (`ffr_reduce::eigen`) against dense references:
+//! eigenvalues, residuals, M-orthonormality, rigid modes, multiplicities,
+//! cutoffs, Sturm verdicts and input errors.
+
+mod common;
+
+use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
+use faer::{Mat, MatRef, Side};
+use ffr_reduce::eigen::{self, EigenError, EigenOptions, EigenSolution};
+use ffr_reduce::fem::{self, MaterialAssignment};
+
+// ---------------------------------------------------------------- helpers
+
+/// All eigenvalues of `K φ = λ M φ`, ascending (dense: `M = LLᵀ`,
+/// `L⁻¹KL⁻ᵀ`).
+fn dense_eigenvalues(k: SparseColMatRef<'_, usize, f64>, m: SparseColMatRef<'_, usize, f64>) -> Vec<f64> {
+    use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
+    let (kd, md) = (k.to_dense(), m.to_dense());
+    let l = md.llt(Side::Lower).expect("M SPD");
+    let l = l.L();
+    let mut c = kd.clone();
+    solve_lower_triangular_in_place(l, c.as_mut(), faer::Par::Seq);
+    let mut ct = c.transpose().to_owned();
+    solve_lower_triangular_in_place(l, ct.as_mut(), faer::Par::Seq);
+    let s = Mat::from_fn(ct.nrows(), ct.ncols(), |i, j| 0.5 * (ct[(i, j)] + ct[(j, i)]));
+    s.self_adjoint_eigenvalues(Side::Lower).unwrap()
+}
+
+fn spmm(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>) -> Mat<f64> {
+    let mut y = Mat::zeros(a.nrows(), x.ncols());
+    faer::sparse::linalg::matmul::sparse_dense_matmul(y.as_mut(), faer::Accum::Replace, a, x, 1.0, faer::Par::Seq);
+    y
+}
+
+/// `‖ΦᵀMΦ − I‖_max`.
+fn orthonormality(m: SparseColMatRef<'_, usize, f64>, phi: MatRef<'_, f64>) -> f64 {
+    let g = phi.transpose() * spmm(m, phi);
+    let mut e: f64 = 0.0;
+    for i in 0..g.nrows() {
+        for j in 0..g.ncols() {
+            e = e.max((g[(i, j)] - if i == j { 1.0 } else { 0.0 }).abs());
+        }
+    }
+    e
+}
+
+/// Independent residuals `‖Kφ − λMφ‖ / ‖Kφ‖` (elastic modes).
+fn residual(k: SparseColMatRef<'_, usize, f64>, m: SparseColMatRef<'_, usize, f64>, phi: MatRef<'_, f64>, lambda: f64) -> f64 {
+    let kp = spmm(k, phi);
+    let mp = spmm(m, phi);
+    (&kp - faer::Scale(lambda) * &mp).norm_l2() / kp.norm_l2()
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1e-300)
+}
+
+fn assemble(mesh: &ffr_reduce::mesh::Mesh) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
+    let asm = fem::assemble(mesh, &MaterialAssignment::default()).unwrap();
+    let m = asm.mass();
+    (asm.stiffness, m)
+}
+
+/// Keep mask fixing the nodes with `x = x_min` (3 DOFs each).
+fn clamp_x0(mesh: &ffr_reduce::mesh::Mesh) -> Vec<bool> {
+    let xmin = mesh.nodes.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
+    mesh.nodes.iter().flat_map(|p| [(p[0] - xmin).abs() > 1e-12; 3]).collect()
+}
+
+/// Block-diagonal `diag(A, B)`.
+fn block_diag(a: SparseColMatRef<'_, usize, f64>, b: SparseColMatRef<'_, usize, f64>) -> SparseColMat<usize, f64> {
+    let n = a.nrows();
+    let mut t: Vec<Triplet<usize, usize, f64>> = a.triplet_iter().map(|e| Triplet::new(e.row, e.col, *e.val)).collect();
+    t.extend(b.triplet_iter().map(|e| Triplet::new(e.row + n, e.col + n, *e.val)));
+    SparseColMat::try_new_from_triplets(n + b.nrows(), n + b.ncols(), &t).unwrap()
+}
+
+fn solve(k: &SparseColMat<usize, f64>, m: &SparseColMat<usize, f64>, o: &EigenOptions) -> EigenSolution {
+    eigen::solve(k.as_ref(), m.as_ref(), o, &mut |_| {}).unwrap()
+}
+
+/// The checks every solution must pass against the dense reference `exact`
+/// (sorted): eigenvalues to 1e-10 relative (rigid ones to 1e-8 of the first
+/// elastic one), residuals accepted, M-orthonormal modes.
+fn check_against(sol: &EigenSolution, k: &SparseColMat<usize, f64>, m: &SparseColMat<usize, f64>, exact: &[f64], offset: usize) {
+    let lambda_e = exact.iter().cloned().find(|&l| l > 1e-6 * exact[exact.len() - 1]).unwrap();
+    for (i, &l) in sol.eigenvalues.iter().enumerate() {
+        let e = exact[offset + i];
+        if sol.rigid[i] {
+            assert!(l.abs() < 1e-8 * lambda_e, "rigid λ_{i} = {l:e}");
+        } else {
+            assert!(rel(l, e) < 1e-10, "λ_{i} = {l} vs {e} (rel {:e})", rel(l, e));
+            let r = residual(k.as_ref(), m.as_ref(), sol.modes.as_ref().subcols(i, 1), l);
+            assert!(r <= 1e-8, "residual of mode {i}: {r:e}");
+        }
+        assert!(sol.residuals[i] <= 1e-8_f64.max(10.0 * sol.residual_floors[i]), "reported residual {i}: {:e}", sol.residuals[i]);
+    }
+    let o = orthonormality(m.as_ref(), sol.modes.as_ref());
+    assert!(o <= 1e-10, "‖ΦᵀMΦ − I‖ = {o:e}");
+}
+
+// ------------------------------------------------------------------ tests
+
+#[test]
+fn spring_mass_chain_matches_analytic_and_dense() {
+    // Fixed–free chain of n unit masses and unit springs, lumped mass:
+    // λ_k = 2 − 2 cos((2k − 1)π / (2n + 1)).
+    let n = 600;
+    let mut tk = Vec::new();
+    let mut tm = Vec::new();
+    for i in 0..n {
+        let d = if i + 1 < n { 2.0 } else { 1.0 };
+        tk.push(Triplet::new(i, i, d));
+        if i + 1 < n {
+            tk.push(Triplet::new(i, i + 1, -1.0));
+            tk.push(Triplet::new(i + 1, i, -1.0));
+        }
+        tm.push(Triplet::new(i, i, 1.0));
+    }
+    let k = SparseColMat::try_new_from_triplets(n, n, &tk).unwrap();
+    let m = SparseColMat::try_new_from_triplets(n, n, &tm).unwrap();
+    let sol = solve(&k, &m, &EigenOptions { count: 12, ..Default::default() });
+    let exact: Vec<f64> =
+        (1..=n).map(|j| 2.0 - 2.0 * ((2 * j - 1) as f64 * std::f64::consts::PI / (2 * n + 1) as f64).cos()).collect();
+    assert_eq!(sol.eigenvalues.len(), 12);
+    assert_eq!(sol.rigid_count(), 0);
+    for i in 0..12 {
+        assert!(rel(sol.eigenvalues[i], exact[i]) < 1e-9, "{i}: {} vs {}", sol.eigenvalues[i], exact[i]);
+    }
+    assert!(orthonormality(m.as_ref(), sol.modes.as_ref()) < 1e-10);
+    let sturm = sol.sturm.unwrap();
+    assert!(sturm.passed, "{sturm:?}");
+    assert_eq!(sturm.negatives, 12);
+}
+
+#[test]
+fn clamped_beam_matches_dense_reference() {
+    let mesh = common::box_hex8([1.0, 0.15, 0.1], [10, 2, 2], [0.0; 3]);
+    let (k, m) = assemble(&mesh);
+    let keep = clamp_x0(&mesh);
+    let kr = eigen::restrict(k.as_ref(), &keep).unwrap();
+    let mr = eigen::restrict(m.as_ref(), &keep).unwrap();
+    let exact = dense_eigenvalues(kr.as_ref(), mr.as_ref());
+    let sol = solve(&kr, &mr, &EigenOptions { count: 15, ..Default::default() });
+    assert_eq!(sol.eigenvalues.len(), 15);
+    assert_eq!(sol.rigid_count(), 0);
+    check_against(&sol, &kr, &mr, &exact, 0);
+    assert!(sol.sturm.as_ref().unwrap().passed);
+    // Expanded modes vanish on the clamped DOFs.
+    let full = eigen::expand(sol.modes.as_ref(), &keep).unwrap();
+    assert_eq!(full.nrows(), k.nrows());
+    for (i, &kept) in keep.iter().enumerate() {
+        if !kept {
+            assert_eq!(full[(i, 0)], 0.0);
+        }
+    }
+}
+
+#[test]
+fn free_beam_has_six_rigid_modes() {
+    let mesh = common::box_hex8([1.2, 0.2, 0.12], [12, 3, 2], [0.3, -0.1, 0.05]);
+    let (k, m) = assemble(&mesh);
+    let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
+    let sol = solve(&k, &m, &EigenOptions { count: 10, exclude_rigid: true, ..Default::default() });
+    assert_eq!(sol.rigid_count(), 6, "{:?}", sol.eigenvalues);
+    assert_eq!(sol.eigenvalues.len(), 16);
+    assert!(sol.rigid[..6].iter().all(|&r| r) && sol.rigid[6..].iter().all(|&r| !r));
+    check_against(&sol, &k, &m, &exact, 0);
+    assert!(sol.stats.shift < 0.0);
+    let sturm = sol.sturm.as_ref().unwrap();
+    assert!(sturm.passed, "{sturm:?}");
+    assert_eq!(sturm.negatives, 16);
+
+    // Without exclusion, `count` includes the rigid modes.
+    let sol = solve(&k, &m, &EigenOptions { count: 8, ..Default::default() });
+    assert_eq!(sol.eigenvalues.len(), 8);
+    assert_eq!(sol.rigid_count(), 6);
+    check_against(&sol, &k, &m, &exact, 0);
+}
+
+#[test]
+fn symmetric_cube_multiplicities() {
+    let mesh = common::box_hex8([1.0; 3], [4, 4, 4], [0.0; 3]);
+    let (k, m) = assemble(&mesh);
+    let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
+    let sol = solve(&k, &m, &EigenOptions { count: 24, exclude_rigid: true, block_size: 6, ..Default::default() });
+    assert_eq!(sol.rigid_count(), 6);
+    // Compare the whole cluster structure with the dense reference: every
+    // returned eigenvalue matches, in order, so multiplicities agree.
+    check_against(&sol, &k, &m, &exact, 0);
+    let count_cluster = |v: &[f64], x: f64| v.iter().filter(|&&l| rel(l, x) < 1e-7).count();
+    let last = *sol.eigenvalues.last().unwrap();
+    let mut clusters = 0;
+    let mut i = 6;
+    while i < sol.eigenvalues.len() {
+        let x = sol.eigenvalues[i];
+        let ours = count_cluster(&sol.eigenvalues, x);
+        let theirs = count_cluster(&exact, x);
+        // A cluster cut by the count may be incomplete only at the end.
+        if rel(x, last) > 1e-7 {
+            assert_eq!(ours, theirs, "multiplicity of λ = {x}");
+        }
+        if ours > 1 {
+            clusters += 1;
+        }
+        i += ours;
+    }
+    assert!(clusters >= 3, "a cube has degenerate modes");
+    // Eigenspace bases are M-orthonormal (checked above) and complete: the
+    // Sturm count sees no missing copy.
+    let sturm = sol.sturm.as_ref().unwrap();
+    assert!(sturm.passed, "{sturm:?}");
+}
+
+#[test]
+fn two_bodies_have_twelve_rigid_modes() {
+    let a = common::box_hex8([0.8, 0.2, 0.1], [8, 2, 2], [0.0; 3]);
+    let b = common::box_hex8([0.5, 0.3, 0.3], [5, 3, 3], [2.0, 0.0, 0.0]);
+    let (ka, ma) = assemble(&a);
+    let (kb, mb) = assemble(&b);
+    let k = block_diag(ka.as_ref(), kb.as_ref());
+    let m = block_diag(ma.as_ref(), mb.as_ref());
+    let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
+    let sol = solve(&k, &m, &EigenOptions { count: 6, exclude_rigid: true, ..Default::default() });
+    assert_eq!(sol.rigid_count(), 12, "{:?}", sol.eigenvalues);
+    assert_eq!(sol.eigenvalues.len(), 18);
+    check_against(&sol, &k, &m, &exact, 0);
+    assert!(sol.sturm.as_ref().unwrap().passed);
+}
+
+#[test]
+fn sturm_verdict_detects_a_dropped_mode() {
+    let mesh = common::box_hex8([1.0, 0.2, 0.1], [10, 2, 2], [0.0; 3]);
+    let (k, m) = assemble(&mesh);
+    let keep = clamp_x0(&mesh);
+    let (k, m) = (eigen::restrict(k.as_ref(), &keep).unwrap(), eigen::restrict(m.as_ref(), &keep).unwrap());
+    let sol = solve(&k, &m, &EigenOptions { count: 10, ..Default::default() });
+    let ok = eigen::sturm_check(k.as_ref(), m.as_ref(), &sol.eigenvalues, None).unwrap();
+    assert!(ok.passed && ok.negatives == 10 && ok.expected == 10, "{ok:?}");
+    let mut corrupted = sol.eigenvalues.clone();
+    corrupted.remove(4);
+    let bad = eigen::sturm_check(k.as_ref(), m.as_ref(), &corrupted, None).unwrap();
+    assert!(!bad.passed, "{bad:?}");
+    assert_eq!((bad.negatives, bad.expected), (10, 9));
+    assert_eq!(eigen::count_below(k.as_ref(), m.as_ref(), 0.5 * (sol.eigenvalues[2] + sol.eigenvalues[3])).unwrap(), 3);
+}
+
+#[test]
+fn frequency_cutoff_returns_exactly_the_modes_below() {
+    let mesh = common::box_hex8([1.0, 0.2, 0.1], [10, 2, 2], [0.0; 3]);
+    let (k, m) = assemble(&mesh);
+    let keep = clamp_x0(&mesh);
+    let (k, m) = (eigen::restrict(k.as_ref(), &keep).unwrap(), eigen::restrict(m.as_ref(), &keep).unwrap());
+    let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
+    let fmax = 0.5 * (eigen::frequency_hz(exact[6]) + eigen::frequency_hz(exact[7]));
+    let lmax = eigen::eigenvalue_of_hz(fmax);
+    let sol = solve(&k, &m, &EigenOptions { count: 0, max_eigenvalue: Some(lmax), ..Default::default() });
+    assert_eq!(sol.eigenvalues.len(), 7);
+    check_against(&sol, &k, &m, &exact, 0);
+    assert!(sol.eigenvalues.iter().all(|&l| l <= lmax));
+    assert!(sol.sturm.as_ref().unwrap().passed);
+    // Both given: count is an upper bound.
+    let sol = solve(&k, &m, &EigenOptions { count: 4, max_eigenvalue: Some(lmax), ..Default::default() });
+    assert_eq!(sol.eigenvalues.len(), 4);
+    assert!(sol.sturm.as_ref().unwrap().passed);
+    let sol = solve(&k, &m, &EigenOptions { count: 30, max_eigenvalue: Some(lmax), ..Default::default() });
+    assert_eq!(sol.eigenvalues.len(), 7);
+    // A cutoff below the first mode gives nothing, and says so.
+    let sol = solve(&k, &m, &EigenOptions { count: 0, max_eigenvalue: Some(0.5 * exact[0]), ..Default::default() });
+    assert!(sol.eigenvalues.is_empty());
+    assert!(sol.sturm.unwrap().passed);
+}
+
+#[test]
+fn interior_shift_returns_the_modes_nearest_it() {
+    let mesh = common::box_hex8([1.0, 0.2, 0.1], [10, 2, 2], [0.0; 3]);
+    let (k, m) = assemble(&mesh);
+    let keep = clamp_x0(&mesh);
+    let (k, m) = (eigen::restrict(k.as_ref(), &keep).unwrap(), eigen::restrict(m.as_ref(), &keep).unwrap());
+    let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
+    let sigma = 0.5 * (exact[9] + exact[10]);
+    let sol = solve(&k, &m, &EigenOptions { count: 6, shift: Some(sigma), ..Default::default() });
+    let mut nearest: Vec<f64> = exact.clone();
+    nearest.sort_by(|a, b| (a - sigma).abs().total_cmp(&(b - sigma).abs()));
+    let mut want = nearest[..6].to_vec();
+    want.sort_by(f64::total_cmp);
+    let first = exact.iter().position(|&l| l == want[0]).unwrap();
+    check_against(&sol, &k, &m, &exact, first);
+    let sturm = sol.sturm.as_ref().unwrap();
+    assert!(sturm.passed && sturm.lower.is_some(), "{sturm:?}");
+}
+
+#[test]
+fn larger_problem_with_restarts_is_deterministic() {
+    let mesh = common::box_hex8([2.0, 0.2, 0.2], [24, 3, 3], [0.0; 3]);
+    let (k, m) = assemble(&mesh);
+    let o = EigenOptions { count: 20, exclude_rigid: true, block_size: 4, ..Default::default() };
+    let a = solve(&k, &m, &o);
+    let b = solve(&k, &m, &o);
+    assert!(a.stats.cycles > 1, "expected restarts, got {:?}", a.stats);
+    assert_eq!(a.eigenvalues, b.eigenvalues);
+    assert_eq!(a.modes, b.modes);
+    assert_eq!(a.rigid_count(), 6);
+    let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
+    check_against(&a, &k, &m, &exact, 0);
+    assert!(a.sturm.as_ref().unwrap().passed);
+}
+
+#[test]
+fn bad_inputs_are_errors() {
+    let mesh = common::box_hex8([1.0, 0.2, 0.1], [4, 1, 1], [0.0; 3]);
+    let (k, m) = assemble(&mesh);
+    let n = k.nrows();
+    let opts = EigenOptions { count: 3, ..Default::default() };
+    let run = |k: &SparseColMat<usize, f64>, m: &SparseColMat<usize, f64>, o: &EigenOptions| eigen::solve(k.as_ref(), m.as_ref(), o, &mut |_| {});
+
+    let small = eigen::restrict(m.as_ref(), &(0..n).map(|i| i > 2).collect::<Vec<_>>()).unwrap();
+    assert!(matches!(run(&k, &small, &opts), Err(EigenError::Dimension(_))));
+    assert!(matches!(run(&k, &m, &EigenOptions { count: n + 1, ..Default::default() }), Err(EigenError::CountTooLarge { .. })));
+    assert!(matches!(run(&k, &m, &EigenOptions { count: 0, ..Default::default() }), Err(EigenError::InvalidOption(_))));
+    assert!(matches!(run(&k, &m, &EigenOptions { tolerance: 0.0, ..opts.clone() }), Err(EigenError::InvalidOption(_))));
+    assert!(matches!(run(&k, &m, &EigenOptions { block_size: 0, ..opts.clone() }), Err(EigenError::InvalidOption(_))));
+    assert!(matches!(run(&k, &m, &EigenOptions { shift: Some(f64::NAN), ..opts.clone() }), Err(EigenError::InvalidOption(_))));
+
+    let mut kn = k.clone();
+    kn.val_mut()[5] = f64::NAN;
+    assert!(matches!(run(&kn, &m, &opts), Err(EigenError::NonFinite { matrix: "K", .. })));
+    let tz: Vec<Triplet<usize, usize, f64>> =
+        m.triplet_iter().map(|e| Triplet::new(e.row, e.col, if e.row == 7 && e.col == 7 { 0.0 } else { *e.val })).collect();
+    let mz = SparseColMat::try_new_from_triplets(n, n, &tz).unwrap();
+    assert!(matches!(run(&k, &mz, &opts), Err(EigenError::MassNotPositive { dof: 7, .. })));
+    // K negative definite: no shift below the spectrum makes K − σM SPD.
+    let mut kneg = k.clone();
+    for v in kneg.val_mut() {
+        *v = -*v;
+    }
+    let e = run(&kneg, &m, &opts).unwrap_err();
+    assert!(matches!(e, EigenError::NotPositiveDefinite { .. }), "{e}");
+    assert!(e.to_string().contains("positive"));
+    // Non-square.
+    let rect = SparseColMat::<usize, f64>::try_new_from_triplets(3, 4, &[Triplet::new(0, 0, 1.0)]).unwrap();
+    assert!(matches!(run(&rect, &rect, &opts), Err(EigenError::Dimension(_))));
+    // Constraint helpers.
+    assert!(eigen::restrict(k.as_ref(), &[true; 3]).is_err());
+    assert!(eigen::expand(Mat::<f64>::zeros(4, 1).as_ref(), &[true; 3]).is_err());
+}
+
+#[test]
+fn frequency_conversions() {
+    assert_eq!(eigen::frequency_hz(-1.0), 0.0);
+    let f = 123.4;
+    assert!(rel(eigen::frequency_hz(eigen::eigenvalue_of_hz(f)), f) < 1e-15);
+}
+
+#[test]
+#[ignore]
+fn tmp_shift_scan() {
+    let a = common::box_hex8([0.8, 0.2, 0.1], [8, 2, 2], [0.0; 3]);
+    let b = common::box_hex8([0.5, 0.3, 0.3], [5, 3, 3], [2.0, 0.0, 0.0]);
+    let (ka, ma) = assemble(&a);
+    let (kb, mb) = assemble(&b);
+    let k = block_diag(ka.as_ref(), kb.as_ref());
+    let m = block_diag(ma.as_ref(), mb.as_ref());
+    let ld = {
+        let mut r: Vec<f64> = (0..k.nrows()).map(|j| k.to_dense()[(j, j)] / m.to_dense()[(j, j)]).collect();
+        r.sort_by(f64::total_cmp);
+        r[r.len() / 2]
+    };
+    for eps in [1e-12, 1e-10, 1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4] {
+        let r = eigen::solve(k.as_ref(), m.as_ref(), &EigenOptions { count: 6, exclude_rigid: true, shift: Some(-eps * ld), max_iterations: 8, ..Default::default() }, &mut |p| {
+            if let eigen::Progress::Verified { worst_residual, .. } = p {
+                eprintln!("eps {eps:e}: worst {worst_residual:e}");
+            }
+        });
+        eprintln!("eps {eps:e}: {:?}", r.map(|s| s.residuals.iter().cloned().fold(0.0, f64::max)).map_err(|e| e.to_string()));
+    }
+}
