@@ -15,7 +15,9 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, CholeskySymbolicParams, SymmetricOrdering};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, SymmetricOrdering,
+};
 use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 use faer::{Par, Side};
 use ffr_reduce::eigen::{self, EigenOptions, Progress};
@@ -35,7 +37,10 @@ fn read_mtx(path: &std::path::Path) -> Result<SparseColMat<usize, f64>, String> 
         }
         let f: Vec<&str> = line.split_whitespace().collect();
         if size.is_none() {
-            size = Some((f[0].parse::<usize>().map_err(|e| e.to_string())?, f[1].parse::<usize>().map_err(|e| e.to_string())?));
+            size = Some((
+                f[0].parse::<usize>().map_err(|e| e.to_string())?,
+                f[1].parse::<usize>().map_err(|e| e.to_string())?,
+            ));
             continue;
         }
         let i = f[0].parse::<usize>().map_err(|e| e.to_string())? - 1;
@@ -53,7 +58,15 @@ fn read_mtx(path: &std::path::Path) -> Result<SparseColMat<usize, f64>, String> 
 fn vm_hwm_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("VmHWM")).map(|l| l.split_whitespace().nth(1).unwrap_or("0").parse::<f64>().unwrap_or(0.0)))
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmHWM")).map(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .unwrap_or("0")
+                    .parse::<f64>()
+                    .unwrap_or(0.0)
+            })
+        })
         .unwrap_or(0.0)
         / 1024.0
 }
@@ -79,16 +92,31 @@ fn reference_llt(k: SparseColMatRef<'_, usize, f64>) -> (f64, f64, usize) {
     }
     let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &t).unwrap();
     let ts = Instant::now();
-    let sym = factorize_symbolic_cholesky(a.symbolic(), Side::Lower, SymmetricOrdering::Amd, CholeskySymbolicParams::default()).unwrap();
+    let sym = factorize_symbolic_cholesky(
+        a.symbolic(),
+        Side::Lower,
+        SymmetricOrdering::Amd,
+        CholeskySymbolicParams::default(),
+    )
+    .unwrap();
     let symbolic = ts.elapsed().as_secs_f64();
     let par = Par::rayon(0);
     let mut values = vec![0.0; sym.len_val()];
     let mut best = f64::INFINITY;
     for _ in 0..2 {
-        let mut mem = MemBuffer::new(sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()));
+        let mut mem =
+            MemBuffer::new(sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()));
         let tn = Instant::now();
-        sym.factorize_numeric_llt(&mut values, a.as_ref(), Side::Lower, LltRegularization::default(), par, MemStack::new(&mut mem), Default::default())
-            .expect("K + δI should be SPD");
+        sym.factorize_numeric_llt(
+            &mut values,
+            a.as_ref(),
+            Side::Lower,
+            LltRegularization::default(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        )
+        .expect("K + δI should be SPD");
         best = best.min(tn.elapsed().as_secs_f64());
     }
     (symbolic, best, sym.len_val())
@@ -98,7 +126,10 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut mesh_path = None;
     let mut mtx_dir = None;
-    let mut opts = EigenOptions { count: 20, ..Default::default() };
+    let mut opts = EigenOptions {
+        count: 20,
+        ..Default::default()
+    };
     let mut clamp = false;
     let mut threads = 0usize;
     let mut i = 0;
@@ -114,7 +145,8 @@ fn main() {
             }
             "--fmax" => {
                 i += 1;
-                opts.max_eigenvalue = Some(eigen::eigenvalue_of_hz(args[i].parse().expect("--fmax HZ")));
+                opts.max_eigenvalue =
+                    Some(eigen::eigenvalue_of_hz(args[i].parse().expect("--fmax HZ")));
             }
             "--threads" => {
                 i += 1;
@@ -132,7 +164,10 @@ fn main() {
         i += 1;
     }
     if threads > 0 {
-        rayon::ThreadPoolBuilder::new().num_threads(threads).build_global().unwrap();
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build_global()
+            .unwrap();
     }
     let t_load = Instant::now();
     let (k, m, keep) = if let Some(dir) = mtx_dir {
@@ -142,14 +177,21 @@ fn main() {
     } else {
         let path = mesh_path.expect("usage: eigen_bench MESH.msh | --mtx DIR");
         let mesh = ffr_reduce::mesh::Mesh::read(&path).expect("mesh");
-        let asm = ffr_reduce::fem::assemble(&mesh, &ffr_reduce::fem::MaterialAssignment::default()).expect("assembly");
+        let asm = ffr_reduce::fem::assemble(&mesh, &ffr_reduce::fem::MaterialAssignment::default())
+            .expect("assembly");
         let k = asm.stiffness.clone();
         let m = asm.mass();
         if clamp {
             // Assembly node a is mesh node a (the reader drops unused nodes).
             let used = &asm.pattern;
-            assert_eq!(used.n, mesh.nodes.len(), "assembly and mesh node counts differ");
-            let xmin = (0..used.n).map(|a| mesh.nodes[a][0]).fold(f64::INFINITY, f64::min);
+            assert_eq!(
+                used.n,
+                mesh.nodes.len(),
+                "assembly and mesh node counts differ"
+            );
+            let xmin = (0..used.n)
+                .map(|a| mesh.nodes[a][0])
+                .fold(f64::INFINITY, f64::min);
             let (lo, hi) = mesh.bounding_box();
             let tol = 1e-6 * (hi[0] - lo[0]).abs().max(1e-30);
             let mut keep = vec![true; 3 * used.n];
@@ -166,9 +208,17 @@ fn main() {
         }
     };
     let n = k.nrows();
-    println!("problem: {n} DOFs, nnz(K) = {}, nnz(M) = {}, loaded in {:.2} s", k.compute_nnz(), m.compute_nnz(), t_load.elapsed().as_secs_f64());
+    println!(
+        "problem: {n} DOFs, nnz(K) = {}, nnz(M) = {}, loaded in {:.2} s",
+        k.compute_nnz(),
+        m.compute_nnz(),
+        t_load.elapsed().as_secs_f64()
+    );
     if let Some(keep) = &keep {
-        println!("clamped: {} DOFs fixed", keep.iter().filter(|&&x| !x).count());
+        println!(
+            "clamped: {} DOFs fixed",
+            keep.iter().filter(|&&x| !x).count()
+        );
     }
     println!("threads: {}", rayon::current_num_threads());
 
@@ -179,7 +229,13 @@ fn main() {
     let sol = eigen::solve(k.as_ref(), m.as_ref(), &opts, &mut |p| {
         let at = t.elapsed().as_secs_f64();
         match p {
-            Progress::Iteration { cycle, basis, wanted, converged, worst_estimate } => {
+            Progress::Iteration {
+                cycle,
+                basis,
+                wanted,
+                converged,
+                worst_estimate,
+            } => {
                 println!("  [{at:7.3} s] cycle {cycle}: basis {basis}, {converged}/{wanted} estimated converged, worst estimate {worst_estimate:.2e}")
             }
             other => println!("  [{at:7.3} s] {other:?}"),
@@ -194,7 +250,10 @@ fn main() {
         }
     };
     let s = &sol.stats;
-    println!("ours: total {total:.3} s = {:.2} × reference numeric LLᵀ", total / ref_num);
+    println!(
+        "ours: total {total:.3} s = {:.2} × reference numeric LLᵀ",
+        total / ref_num
+    );
     println!(
         "  symbolic {:.3} s, factor {:.3} s, solves {:.3} s ({} block solves, {} RHS), ortho {:.3} s, ritz {:.3} s, sturm {:.3} s",
         s.symbolic_seconds, s.factor_seconds, s.solve_seconds, s.block_solves, s.rhs_solved, s.ortho_seconds, s.ritz_seconds, s.sturm_seconds
@@ -227,4 +286,3 @@ fn main() {
     }
     println!("peak RSS (VmHWM): {:.1} MB", vm_hwm_mb());
 }
-

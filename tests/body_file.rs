@@ -190,6 +190,10 @@ fn wrong_shapes_dtypes_and_missing_tensors() {
     });
     let msg = load_err(&bad_doc).to_string();
     assert!(msg.contains("mode table has 5 entries, mode_count is 4"), "{msg}");
+    let mut damaged = bytes.clone();
+    damaged[9] = b'x'; // {"__metadata__" → {x__metadata__"
+    let e = load_err(&damaged);
+    assert!(matches!(e, BodyError::Corrupt { .. }) && e.to_string().contains("not valid JSON"), "{e}");
 }
 
 #[test]

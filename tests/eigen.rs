@@ -13,7 +13,10 @@ use ffr_reduce::fem::{self, MaterialAssignment};
 
 /// All eigenvalues of `K φ = λ M φ`, ascending (dense: `M = LLᵀ`,
 /// `L⁻¹KL⁻ᵀ`).
-fn dense_eigenvalues(k: SparseColMatRef<'_, usize, f64>, m: SparseColMatRef<'_, usize, f64>) -> Vec<f64> {
+fn dense_eigenvalues(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+) -> Vec<f64> {
     use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
     let (kd, md) = (k.to_dense(), m.to_dense());
     let l = md.llt(Side::Lower).expect("M SPD");
@@ -22,13 +25,22 @@ fn dense_eigenvalues(k: SparseColMatRef<'_, usize, f64>, m: SparseColMatRef<'_, 
     solve_lower_triangular_in_place(l, c.as_mut(), faer::Par::Seq);
     let mut ct = c.transpose().to_owned();
     solve_lower_triangular_in_place(l, ct.as_mut(), faer::Par::Seq);
-    let s = Mat::from_fn(ct.nrows(), ct.ncols(), |i, j| 0.5 * (ct[(i, j)] + ct[(j, i)]));
+    let s = Mat::from_fn(ct.nrows(), ct.ncols(), |i, j| {
+        0.5 * (ct[(i, j)] + ct[(j, i)])
+    });
     s.self_adjoint_eigenvalues(Side::Lower).unwrap()
 }
 
 fn spmm(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>) -> Mat<f64> {
     let mut y = Mat::zeros(a.nrows(), x.ncols());
-    faer::sparse::linalg::matmul::sparse_dense_matmul(y.as_mut(), faer::Accum::Replace, a, x, 1.0, faer::Par::Seq);
+    faer::sparse::linalg::matmul::sparse_dense_matmul(
+        y.as_mut(),
+        faer::Accum::Replace,
+        a,
+        x,
+        1.0,
+        faer::Par::Seq,
+    );
     y
 }
 
@@ -45,7 +57,12 @@ fn orthonormality(m: SparseColMatRef<'_, usize, f64>, phi: MatRef<'_, f64>) -> f
 }
 
 /// Independent residuals `‖Kφ − λMφ‖ / ‖Kφ‖` (elastic modes).
-fn residual(k: SparseColMatRef<'_, usize, f64>, m: SparseColMatRef<'_, usize, f64>, phi: MatRef<'_, f64>, lambda: f64) -> f64 {
+fn residual(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    phi: MatRef<'_, f64>,
+    lambda: f64,
+) -> f64 {
     let kp = spmm(k, phi);
     let mp = spmm(m, phi);
     (&kp - faer::Scale(lambda) * &mp).norm_l2() / kp.norm_l2()
@@ -63,37 +80,75 @@ fn assemble(mesh: &ffr_reduce::mesh::Mesh) -> (SparseColMat<usize, f64>, SparseC
 
 /// Keep mask fixing the nodes with `x = x_min` (3 DOFs each).
 fn clamp_x0(mesh: &ffr_reduce::mesh::Mesh) -> Vec<bool> {
-    let xmin = mesh.nodes.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
-    mesh.nodes.iter().flat_map(|p| [(p[0] - xmin).abs() > 1e-12; 3]).collect()
+    let xmin = mesh
+        .nodes
+        .iter()
+        .map(|p| p[0])
+        .fold(f64::INFINITY, f64::min);
+    mesh.nodes
+        .iter()
+        .flat_map(|p| [(p[0] - xmin).abs() > 1e-12; 3])
+        .collect()
 }
 
 /// Block-diagonal `diag(A, B)`.
-fn block_diag(a: SparseColMatRef<'_, usize, f64>, b: SparseColMatRef<'_, usize, f64>) -> SparseColMat<usize, f64> {
+fn block_diag(
+    a: SparseColMatRef<'_, usize, f64>,
+    b: SparseColMatRef<'_, usize, f64>,
+) -> SparseColMat<usize, f64> {
     let n = a.nrows();
-    let mut t: Vec<Triplet<usize, usize, f64>> = a.triplet_iter().map(|e| Triplet::new(e.row, e.col, *e.val)).collect();
-    t.extend(b.triplet_iter().map(|e| Triplet::new(e.row + n, e.col + n, *e.val)));
+    let mut t: Vec<Triplet<usize, usize, f64>> = a
+        .triplet_iter()
+        .map(|e| Triplet::new(e.row, e.col, *e.val))
+        .collect();
+    t.extend(
+        b.triplet_iter()
+            .map(|e| Triplet::new(e.row + n, e.col + n, *e.val)),
+    );
     SparseColMat::try_new_from_triplets(n + b.nrows(), n + b.ncols(), &t).unwrap()
 }
 
-fn solve(k: &SparseColMat<usize, f64>, m: &SparseColMat<usize, f64>, o: &EigenOptions) -> EigenSolution {
+fn solve(
+    k: &SparseColMat<usize, f64>,
+    m: &SparseColMat<usize, f64>,
+    o: &EigenOptions,
+) -> EigenSolution {
     eigen::solve(k.as_ref(), m.as_ref(), o, &mut |_| {}).unwrap()
 }
 
 /// The checks every solution must pass against the dense reference `exact`
 /// (sorted): eigenvalues to 1e-10 relative (rigid ones to 1e-8 of the first
 /// elastic one), residuals accepted, M-orthonormal modes.
-fn check_against(sol: &EigenSolution, k: &SparseColMat<usize, f64>, m: &SparseColMat<usize, f64>, exact: &[f64], offset: usize) {
-    let lambda_e = exact.iter().cloned().find(|&l| l > 1e-6 * exact[exact.len() - 1]).unwrap();
+fn check_against(
+    sol: &EigenSolution,
+    k: &SparseColMat<usize, f64>,
+    m: &SparseColMat<usize, f64>,
+    exact: &[f64],
+    offset: usize,
+) {
+    let lambda_e = exact
+        .iter()
+        .cloned()
+        .find(|&l| l > 1e-6 * exact[exact.len() - 1])
+        .unwrap();
     for (i, &l) in sol.eigenvalues.iter().enumerate() {
         let e = exact[offset + i];
         if sol.rigid[i] {
             assert!(l.abs() < 1e-8 * lambda_e, "rigid λ_{i} = {l:e}");
         } else {
-            assert!(rel(l, e) < 1e-10, "λ_{i} = {l} vs {e} (rel {:e})", rel(l, e));
+            assert!(
+                rel(l, e) < 1e-10,
+                "λ_{i} = {l} vs {e} (rel {:e})",
+                rel(l, e)
+            );
             let r = residual(k.as_ref(), m.as_ref(), sol.modes.as_ref().subcols(i, 1), l);
             assert!(r <= 1e-8, "residual of mode {i}: {r:e}");
         }
-        assert!(sol.residuals[i] <= 1e-8_f64.max(10.0 * sol.residual_floors[i]), "reported residual {i}: {:e}", sol.residuals[i]);
+        assert!(
+            sol.residuals[i] <= 1e-8_f64.max(10.0 * sol.residual_floors[i]),
+            "reported residual {i}: {:e}",
+            sol.residuals[i]
+        );
     }
     let o = orthonormality(m.as_ref(), sol.modes.as_ref());
     assert!(o <= 1e-10, "‖ΦᵀMΦ − I‖ = {o:e}");
@@ -119,13 +174,26 @@ fn spring_mass_chain_matches_analytic_and_dense() {
     }
     let k = SparseColMat::try_new_from_triplets(n, n, &tk).unwrap();
     let m = SparseColMat::try_new_from_triplets(n, n, &tm).unwrap();
-    let sol = solve(&k, &m, &EigenOptions { count: 12, ..Default::default() });
-    let exact: Vec<f64> =
-        (1..=n).map(|j| 2.0 - 2.0 * ((2 * j - 1) as f64 * std::f64::consts::PI / (2 * n + 1) as f64).cos()).collect();
+    let sol = solve(
+        &k,
+        &m,
+        &EigenOptions {
+            count: 12,
+            ..Default::default()
+        },
+    );
+    let exact: Vec<f64> = (1..=n)
+        .map(|j| 2.0 - 2.0 * ((2 * j - 1) as f64 * std::f64::consts::PI / (2 * n + 1) as f64).cos())
+        .collect();
     assert_eq!(sol.eigenvalues.len(), 12);
     assert_eq!(sol.rigid_count(), 0);
-    for i in 0..12 {
-        assert!(rel(sol.eigenvalues[i], exact[i]) < 1e-9, "{i}: {} vs {}", sol.eigenvalues[i], exact[i]);
+    for (i, &e) in exact.iter().enumerate().take(12) {
+        assert!(
+            rel(sol.eigenvalues[i], e) < 1e-9,
+            "{i}: {} vs {}",
+            sol.eigenvalues[i],
+            e
+        );
     }
     assert!(orthonormality(m.as_ref(), sol.modes.as_ref()) < 1e-10);
     let sturm = sol.sturm.unwrap();
@@ -141,7 +209,14 @@ fn clamped_beam_matches_dense_reference() {
     let kr = eigen::restrict(k.as_ref(), &keep).unwrap();
     let mr = eigen::restrict(m.as_ref(), &keep).unwrap();
     let exact = dense_eigenvalues(kr.as_ref(), mr.as_ref());
-    let sol = solve(&kr, &mr, &EigenOptions { count: 15, ..Default::default() });
+    let sol = solve(
+        &kr,
+        &mr,
+        &EigenOptions {
+            count: 15,
+            ..Default::default()
+        },
+    );
     assert_eq!(sol.eigenvalues.len(), 15);
     assert_eq!(sol.rigid_count(), 0);
     check_against(&sol, &kr, &mr, &exact, 0);
@@ -161,7 +236,15 @@ fn free_beam_has_six_rigid_modes() {
     let mesh = common::box_hex8([1.2, 0.2, 0.12], [12, 3, 2], [0.3, -0.1, 0.05]);
     let (k, m) = assemble(&mesh);
     let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
-    let sol = solve(&k, &m, &EigenOptions { count: 10, exclude_rigid: true, ..Default::default() });
+    let sol = solve(
+        &k,
+        &m,
+        &EigenOptions {
+            count: 10,
+            exclude_rigid: true,
+            ..Default::default()
+        },
+    );
     assert_eq!(sol.rigid_count(), 6, "{:?}", sol.eigenvalues);
     assert_eq!(sol.eigenvalues.len(), 16);
     assert!(sol.rigid[..6].iter().all(|&r| r) && sol.rigid[6..].iter().all(|&r| !r));
@@ -172,7 +255,14 @@ fn free_beam_has_six_rigid_modes() {
     assert_eq!(sturm.negatives, 16);
 
     // Without exclusion, `count` includes the rigid modes.
-    let sol = solve(&k, &m, &EigenOptions { count: 8, ..Default::default() });
+    let sol = solve(
+        &k,
+        &m,
+        &EigenOptions {
+            count: 8,
+            ..Default::default()
+        },
+    );
     assert_eq!(sol.eigenvalues.len(), 8);
     assert_eq!(sol.rigid_count(), 6);
     check_against(&sol, &k, &m, &exact, 0);
@@ -183,7 +273,21 @@ fn symmetric_cube_multiplicities() {
     let mesh = common::box_hex8([1.0; 3], [4, 4, 4], [0.0; 3]);
     let (k, m) = assemble(&mesh);
     let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
-    let sol = solve(&k, &m, &EigenOptions { count: 24, exclude_rigid: true, block_size: 6, ..Default::default() });
+    // 24 elastic modes or a little more, so that no eigenspace is cut.
+    let mut count = 24;
+    while rel(exact[6 + count], exact[5 + count]) < 1e-6 {
+        count += 1;
+    }
+    let sol = solve(
+        &k,
+        &m,
+        &EigenOptions {
+            count,
+            exclude_rigid: true,
+            block_size: 6,
+            ..Default::default()
+        },
+    );
     assert_eq!(sol.rigid_count(), 6);
     // Compare the whole cluster structure with the dense reference: every
     // returned eigenvalue matches, in order, so multiplicities agree.
@@ -210,6 +314,22 @@ fn symmetric_cube_multiplicities() {
     // Sturm count sees no missing copy.
     let sturm = sol.sturm.as_ref().unwrap();
     assert!(sturm.passed, "{sturm:?}");
+    // A count that cuts a multiple eigenvalue is flagged by the Sturm check
+    // (the returned modes do not span the eigenspace).
+    let cut = (7..count)
+        .find(|&c| rel(exact[6 + c], exact[5 + c]) < 1e-9)
+        .expect("a cluster to cut");
+    let sol = solve(
+        &k,
+        &m,
+        &EigenOptions {
+            count: cut,
+            exclude_rigid: true,
+            block_size: 6,
+            ..Default::default()
+        },
+    );
+    assert!(!sol.sturm.as_ref().unwrap().passed, "{:?}", sol.sturm);
 }
 
 #[test]
@@ -221,7 +341,15 @@ fn two_bodies_have_twelve_rigid_modes() {
     let k = block_diag(ka.as_ref(), kb.as_ref());
     let m = block_diag(ma.as_ref(), mb.as_ref());
     let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
-    let sol = solve(&k, &m, &EigenOptions { count: 6, exclude_rigid: true, ..Default::default() });
+    let sol = solve(
+        &k,
+        &m,
+        &EigenOptions {
+            count: 6,
+            exclude_rigid: true,
+            ..Default::default()
+        },
+    );
     assert_eq!(sol.rigid_count(), 12, "{:?}", sol.eigenvalues);
     assert_eq!(sol.eigenvalues.len(), 18);
     check_against(&sol, &k, &m, &exact, 0);
@@ -233,16 +361,37 @@ fn sturm_verdict_detects_a_dropped_mode() {
     let mesh = common::box_hex8([1.0, 0.2, 0.1], [10, 2, 2], [0.0; 3]);
     let (k, m) = assemble(&mesh);
     let keep = clamp_x0(&mesh);
-    let (k, m) = (eigen::restrict(k.as_ref(), &keep).unwrap(), eigen::restrict(m.as_ref(), &keep).unwrap());
-    let sol = solve(&k, &m, &EigenOptions { count: 10, ..Default::default() });
+    let (k, m) = (
+        eigen::restrict(k.as_ref(), &keep).unwrap(),
+        eigen::restrict(m.as_ref(), &keep).unwrap(),
+    );
+    let sol = solve(
+        &k,
+        &m,
+        &EigenOptions {
+            count: 10,
+            ..Default::default()
+        },
+    );
     let ok = eigen::sturm_check(k.as_ref(), m.as_ref(), &sol.eigenvalues, None).unwrap();
-    assert!(ok.passed && ok.negatives == 10 && ok.expected == 10, "{ok:?}");
+    assert!(
+        ok.passed && ok.negatives == 10 && ok.expected == 10,
+        "{ok:?}"
+    );
     let mut corrupted = sol.eigenvalues.clone();
     corrupted.remove(4);
     let bad = eigen::sturm_check(k.as_ref(), m.as_ref(), &corrupted, None).unwrap();
     assert!(!bad.passed, "{bad:?}");
     assert_eq!((bad.negatives, bad.expected), (10, 9));
-    assert_eq!(eigen::count_below(k.as_ref(), m.as_ref(), 0.5 * (sol.eigenvalues[2] + sol.eigenvalues[3])).unwrap(), 3);
+    assert_eq!(
+        eigen::count_below(
+            k.as_ref(),
+            m.as_ref(),
+            0.5 * (sol.eigenvalues[2] + sol.eigenvalues[3])
+        )
+        .unwrap(),
+        3
+    );
 }
 
 #[test]
@@ -250,23 +399,58 @@ fn frequency_cutoff_returns_exactly_the_modes_below() {
     let mesh = common::box_hex8([1.0, 0.2, 0.1], [10, 2, 2], [0.0; 3]);
     let (k, m) = assemble(&mesh);
     let keep = clamp_x0(&mesh);
-    let (k, m) = (eigen::restrict(k.as_ref(), &keep).unwrap(), eigen::restrict(m.as_ref(), &keep).unwrap());
+    let (k, m) = (
+        eigen::restrict(k.as_ref(), &keep).unwrap(),
+        eigen::restrict(m.as_ref(), &keep).unwrap(),
+    );
     let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
     let fmax = 0.5 * (eigen::frequency_hz(exact[6]) + eigen::frequency_hz(exact[7]));
     let lmax = eigen::eigenvalue_of_hz(fmax);
-    let sol = solve(&k, &m, &EigenOptions { count: 0, max_eigenvalue: Some(lmax), ..Default::default() });
+    let sol = solve(
+        &k,
+        &m,
+        &EigenOptions {
+            count: 0,
+            max_eigenvalue: Some(lmax),
+            ..Default::default()
+        },
+    );
     assert_eq!(sol.eigenvalues.len(), 7);
     check_against(&sol, &k, &m, &exact, 0);
     assert!(sol.eigenvalues.iter().all(|&l| l <= lmax));
     assert!(sol.sturm.as_ref().unwrap().passed);
     // Both given: count is an upper bound.
-    let sol = solve(&k, &m, &EigenOptions { count: 4, max_eigenvalue: Some(lmax), ..Default::default() });
+    let sol = solve(
+        &k,
+        &m,
+        &EigenOptions {
+            count: 4,
+            max_eigenvalue: Some(lmax),
+            ..Default::default()
+        },
+    );
     assert_eq!(sol.eigenvalues.len(), 4);
     assert!(sol.sturm.as_ref().unwrap().passed);
-    let sol = solve(&k, &m, &EigenOptions { count: 30, max_eigenvalue: Some(lmax), ..Default::default() });
+    let sol = solve(
+        &k,
+        &m,
+        &EigenOptions {
+            count: 30,
+            max_eigenvalue: Some(lmax),
+            ..Default::default()
+        },
+    );
     assert_eq!(sol.eigenvalues.len(), 7);
     // A cutoff below the first mode gives nothing, and says so.
-    let sol = solve(&k, &m, &EigenOptions { count: 0, max_eigenvalue: Some(0.5 * exact[0]), ..Default::default() });
+    let sol = solve(
+        &k,
+        &m,
+        &EigenOptions {
+            count: 0,
+            max_eigenvalue: Some(0.5 * exact[0]),
+            ..Default::default()
+        },
+    );
     assert!(sol.eigenvalues.is_empty());
     assert!(sol.sturm.unwrap().passed);
 }
@@ -276,10 +460,21 @@ fn interior_shift_returns_the_modes_nearest_it() {
     let mesh = common::box_hex8([1.0, 0.2, 0.1], [10, 2, 2], [0.0; 3]);
     let (k, m) = assemble(&mesh);
     let keep = clamp_x0(&mesh);
-    let (k, m) = (eigen::restrict(k.as_ref(), &keep).unwrap(), eigen::restrict(m.as_ref(), &keep).unwrap());
+    let (k, m) = (
+        eigen::restrict(k.as_ref(), &keep).unwrap(),
+        eigen::restrict(m.as_ref(), &keep).unwrap(),
+    );
     let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
     let sigma = 0.5 * (exact[9] + exact[10]);
-    let sol = solve(&k, &m, &EigenOptions { count: 6, shift: Some(sigma), ..Default::default() });
+    let sol = solve(
+        &k,
+        &m,
+        &EigenOptions {
+            count: 6,
+            shift: Some(sigma),
+            ..Default::default()
+        },
+    );
     let mut nearest: Vec<f64> = exact.clone();
     nearest.sort_by(|a, b| (a - sigma).abs().total_cmp(&(b - sigma).abs()));
     let mut want = nearest[..6].to_vec();
@@ -294,7 +489,12 @@ fn interior_shift_returns_the_modes_nearest_it() {
 fn larger_problem_with_restarts_is_deterministic() {
     let mesh = common::box_hex8([2.0, 0.2, 0.2], [24, 3, 3], [0.0; 3]);
     let (k, m) = assemble(&mesh);
-    let o = EigenOptions { count: 20, exclude_rigid: true, block_size: 4, ..Default::default() };
+    let o = EigenOptions {
+        count: 20,
+        exclude_rigid: true,
+        block_size: 4,
+        ..Default::default()
+    };
     let a = solve(&k, &m, &o);
     let b = solve(&k, &m, &o);
     assert!(a.stats.cycles > 1, "expected restarts, got {:?}", a.stats);
@@ -311,24 +511,100 @@ fn bad_inputs_are_errors() {
     let mesh = common::box_hex8([1.0, 0.2, 0.1], [4, 1, 1], [0.0; 3]);
     let (k, m) = assemble(&mesh);
     let n = k.nrows();
-    let opts = EigenOptions { count: 3, ..Default::default() };
-    let run = |k: &SparseColMat<usize, f64>, m: &SparseColMat<usize, f64>, o: &EigenOptions| eigen::solve(k.as_ref(), m.as_ref(), o, &mut |_| {});
+    let opts = EigenOptions {
+        count: 3,
+        ..Default::default()
+    };
+    let run = |k: &SparseColMat<usize, f64>, m: &SparseColMat<usize, f64>, o: &EigenOptions| {
+        eigen::solve(k.as_ref(), m.as_ref(), o, &mut |_| {})
+    };
 
     let small = eigen::restrict(m.as_ref(), &(0..n).map(|i| i > 2).collect::<Vec<_>>()).unwrap();
-    assert!(matches!(run(&k, &small, &opts), Err(EigenError::Dimension(_))));
-    assert!(matches!(run(&k, &m, &EigenOptions { count: n + 1, ..Default::default() }), Err(EigenError::CountTooLarge { .. })));
-    assert!(matches!(run(&k, &m, &EigenOptions { count: 0, ..Default::default() }), Err(EigenError::InvalidOption(_))));
-    assert!(matches!(run(&k, &m, &EigenOptions { tolerance: 0.0, ..opts.clone() }), Err(EigenError::InvalidOption(_))));
-    assert!(matches!(run(&k, &m, &EigenOptions { block_size: 0, ..opts.clone() }), Err(EigenError::InvalidOption(_))));
-    assert!(matches!(run(&k, &m, &EigenOptions { shift: Some(f64::NAN), ..opts.clone() }), Err(EigenError::InvalidOption(_))));
+    assert!(matches!(
+        run(&k, &small, &opts),
+        Err(EigenError::Dimension(_))
+    ));
+    assert!(matches!(
+        run(
+            &k,
+            &m,
+            &EigenOptions {
+                count: n + 1,
+                ..Default::default()
+            }
+        ),
+        Err(EigenError::CountTooLarge { .. })
+    ));
+    assert!(matches!(
+        run(
+            &k,
+            &m,
+            &EigenOptions {
+                count: 0,
+                ..Default::default()
+            }
+        ),
+        Err(EigenError::InvalidOption(_))
+    ));
+    assert!(matches!(
+        run(
+            &k,
+            &m,
+            &EigenOptions {
+                tolerance: 0.0,
+                ..opts.clone()
+            }
+        ),
+        Err(EigenError::InvalidOption(_))
+    ));
+    assert!(matches!(
+        run(
+            &k,
+            &m,
+            &EigenOptions {
+                block_size: 0,
+                ..opts.clone()
+            }
+        ),
+        Err(EigenError::InvalidOption(_))
+    ));
+    assert!(matches!(
+        run(
+            &k,
+            &m,
+            &EigenOptions {
+                shift: Some(f64::NAN),
+                ..opts.clone()
+            }
+        ),
+        Err(EigenError::InvalidOption(_))
+    ));
 
     let mut kn = k.clone();
     kn.val_mut()[5] = f64::NAN;
-    assert!(matches!(run(&kn, &m, &opts), Err(EigenError::NonFinite { matrix: "K", .. })));
-    let tz: Vec<Triplet<usize, usize, f64>> =
-        m.triplet_iter().map(|e| Triplet::new(e.row, e.col, if e.row == 7 && e.col == 7 { 0.0 } else { *e.val })).collect();
+    assert!(matches!(
+        run(&kn, &m, &opts),
+        Err(EigenError::NonFinite { matrix: "K", .. })
+    ));
+    let tz: Vec<Triplet<usize, usize, f64>> = m
+        .triplet_iter()
+        .map(|e| {
+            Triplet::new(
+                e.row,
+                e.col,
+                if e.row == 7 && e.col == 7 {
+                    0.0
+                } else {
+                    *e.val
+                },
+            )
+        })
+        .collect();
     let mz = SparseColMat::try_new_from_triplets(n, n, &tz).unwrap();
-    assert!(matches!(run(&k, &mz, &opts), Err(EigenError::MassNotPositive { dof: 7, .. })));
+    assert!(matches!(
+        run(&k, &mz, &opts),
+        Err(EigenError::MassNotPositive { dof: 7, .. })
+    ));
     // K negative definite: no shift below the spectrum makes K − σM SPD.
     let mut kneg = k.clone();
     for v in kneg.val_mut() {
@@ -338,8 +614,12 @@ fn bad_inputs_are_errors() {
     assert!(matches!(e, EigenError::NotPositiveDefinite { .. }), "{e}");
     assert!(e.to_string().contains("positive"));
     // Non-square.
-    let rect = SparseColMat::<usize, f64>::try_new_from_triplets(3, 4, &[Triplet::new(0, 0, 1.0)]).unwrap();
-    assert!(matches!(run(&rect, &rect, &opts), Err(EigenError::Dimension(_))));
+    let rect = SparseColMat::<usize, f64>::try_new_from_triplets(3, 4, &[Triplet::new(0, 0, 1.0)])
+        .unwrap();
+    assert!(matches!(
+        run(&rect, &rect, &opts),
+        Err(EigenError::Dimension(_))
+    ));
     // Constraint helpers.
     assert!(eigen::restrict(k.as_ref(), &[true; 3]).is_err());
     assert!(eigen::expand(Mat::<f64>::zeros(4, 1).as_ref(), &[true; 3]).is_err());
@@ -362,16 +642,33 @@ fn tmp_shift_scan() {
     let k = block_diag(ka.as_ref(), kb.as_ref());
     let m = block_diag(ma.as_ref(), mb.as_ref());
     let ld = {
-        let mut r: Vec<f64> = (0..k.nrows()).map(|j| k.to_dense()[(j, j)] / m.to_dense()[(j, j)]).collect();
+        let mut r: Vec<f64> = (0..k.nrows())
+            .map(|j| k.to_dense()[(j, j)] / m.to_dense()[(j, j)])
+            .collect();
         r.sort_by(f64::total_cmp);
         r[r.len() / 2]
     };
     for eps in [1e-12, 1e-10, 1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4] {
-        let r = eigen::solve(k.as_ref(), m.as_ref(), &EigenOptions { count: 6, exclude_rigid: true, shift: Some(-eps * ld), max_iterations: 8, ..Default::default() }, &mut |p| {
-            if let eigen::Progress::Verified { worst_residual, .. } = p {
-                eprintln!("eps {eps:e}: worst {worst_residual:e}");
-            }
-        });
-        eprintln!("eps {eps:e}: {:?}", r.map(|s| s.residuals.iter().cloned().fold(0.0, f64::max)).map_err(|e| e.to_string()));
+        let r = eigen::solve(
+            k.as_ref(),
+            m.as_ref(),
+            &EigenOptions {
+                count: 6,
+                exclude_rigid: true,
+                shift: Some(-eps * ld),
+                max_iterations: 8,
+                ..Default::default()
+            },
+            &mut |p| {
+                if let eigen::Progress::Verified { worst_residual, .. } = p {
+                    eprintln!("eps {eps:e}: worst {worst_residual:e}");
+                }
+            },
+        );
+        eprintln!(
+            "eps {eps:e}: {:?}",
+            r.map(|s| s.residuals.iter().cloned().fold(0.0, f64::max))
+                .map_err(|e| e.to_string())
+        );
     }
 }

@@ -100,7 +100,9 @@ impl Damping {
         let eig = c
             .self_adjoint_eigen(Side::Lower)
             .map_err(|e| BodyError::Invalid(format!("damping: reduced eigenproblem failed: {e:?}")))?;
-        let lq = l * eig.U();
+        // L as a dense lower-triangular matrix (only that triangle is the factor).
+        let lower = Mat::from_fn(m, m, |i, j| if i >= j { l[(i, j)] } else { 0.0 });
+        let lq = &lower * eig.U();
         let mut scaled = lq.clone();
         for i in 0..m {
             let w = 2.0 * ratios[i] * eig.S()[i].max(0.0).sqrt();

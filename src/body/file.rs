@@ -229,8 +229,14 @@ impl<'a> Reader<'a> {
             )));
         }
         let text = &bytes[8..8 + hlen as usize];
-        let head: Value =
-            serde_json::from_slice(text).map_err(|e| not_body(format!("the header is not valid JSON ({e})")))?;
+        let head: Value = serde_json::from_slice(text).map_err(|e| {
+            // A damaged header of one of ours still names the format.
+            if text.windows(15).any(|w| w == br#""format":"ffrb""#) {
+                corrupt(format!("the header is not valid JSON ({e})"))
+            } else {
+                not_body(format!("the header is not valid JSON ({e})"))
+            }
+        })?;
         let head = head.as_object().ok_or_else(|| not_body("the header is not a JSON object".into()))?;
         let meta = match head.get("__metadata__") {
             Some(Value::Object(m)) => m.clone(),

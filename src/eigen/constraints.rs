@@ -12,7 +12,11 @@ use faer::{Mat, MatRef};
 #[derive(Debug, thiserror::Error, PartialEq, Eq)]
 pub enum ConstraintError {
     #[error("keep mask has {mask} entries but the matrix is {rows}×{cols}")]
-    Mask { mask: usize, rows: usize, cols: usize },
+    Mask {
+        mask: usize,
+        rows: usize,
+        cols: usize,
+    },
     #[error("modes have {rows} rows but the keep mask keeps {kept} DOFs")]
     Rows { rows: usize, kept: usize },
 }
@@ -21,10 +25,17 @@ pub enum ConstraintError {
 ///
 /// Entries of each column keep their relative order (sorted input gives
 /// sorted output); duplicate entries are kept as they are.
-pub fn restrict(a: SparseColMatRef<'_, usize, f64>, keep: &[bool]) -> Result<SparseColMat<usize, f64>, ConstraintError> {
+pub fn restrict(
+    a: SparseColMatRef<'_, usize, f64>,
+    keep: &[bool],
+) -> Result<SparseColMat<usize, f64>, ConstraintError> {
     let (nr, nc) = (a.nrows(), a.ncols());
     if keep.len() != nr || nr != nc {
-        return Err(ConstraintError::Mask { mask: keep.len(), rows: nr, cols: nc });
+        return Err(ConstraintError::Mask {
+            mask: keep.len(),
+            rows: nr,
+            cols: nc,
+        });
     }
     let mut new_index = vec![usize::MAX; nr];
     let mut kept = 0;
@@ -57,7 +68,10 @@ pub fn restrict(a: SparseColMatRef<'_, usize, f64>, keep: &[bool]) -> Result<Spa
 pub fn expand(modes: MatRef<'_, f64>, keep: &[bool]) -> Result<Mat<f64>, ConstraintError> {
     let kept = keep.iter().filter(|&&k| k).count();
     if modes.nrows() != kept {
-        return Err(ConstraintError::Rows { rows: modes.nrows(), kept });
+        return Err(ConstraintError::Rows {
+            rows: modes.nrows(),
+            kept,
+        });
     }
     let mut out = Mat::zeros(keep.len(), modes.ncols());
     let rows: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
@@ -76,7 +90,9 @@ mod tests {
 
     #[test]
     fn restrict_and_expand() {
-        let t: Vec<_> = (0..4).flat_map(|i| (0..4).map(move |j| Triplet::new(i, j, (10 * i + j) as f64))).collect();
+        let t: Vec<_> = (0..4)
+            .flat_map(|i| (0..4).map(move |j| Triplet::new(i, j, (10 * i + j) as f64)))
+            .collect();
         let a = SparseColMat::<usize, f64>::try_new_from_triplets(4, 4, &t).unwrap();
         let keep = [true, false, true, true];
         let r = restrict(a.as_ref(), &keep).unwrap();

@@ -27,8 +27,8 @@ use faer::perm::PermRef;
 use faer::sparse::linalg::amd;
 use faer::sparse::linalg::cholesky::supernodal::SupernodalLdltRef;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, LdltRef, LltRef, SymbolicCholesky, SymbolicCholeskyRaw,
-    SymmetricOrdering,
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LdltRef, LltRef, SymbolicCholesky,
+    SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
@@ -79,7 +79,10 @@ pub(crate) enum FactorFailure {
 
 impl Pencil {
     /// Builds the union pattern and the symbolic factorisation.
-    pub(crate) fn new(k: SparseColMatRef<'_, usize, f64>, m: SparseColMatRef<'_, usize, f64>) -> Result<Self, EigenError> {
+    pub(crate) fn new(
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+    ) -> Result<Self, EigenError> {
         let start = Instant::now();
         let n = k.nrows();
         // Lower-triangle union pattern, sorted per column.
@@ -91,7 +94,11 @@ impl Pencil {
             let begin = row_idx.len();
             mark[j] = j;
             row_idx.push(j); // structural diagonal, always present
-            for &i in k.row_idx_of_col_raw(j).iter().chain(m.row_idx_of_col_raw(j)) {
+            for &i in k
+                .row_idx_of_col_raw(j)
+                .iter()
+                .chain(m.row_idx_of_col_raw(j))
+            {
                 if i > j && mark[i] != j {
                     mark[i] = j;
                     row_idx.push(i);
@@ -124,15 +131,32 @@ impl Pencil {
         for (new, &old) in perm_fwd.iter().enumerate() {
             perm_inv[old] = new;
         }
-        let symbolic_pattern = unsafe { SymbolicSparseColMatRef::new_unchecked(n, n, &col_ptr, None, &row_idx) };
+        let symbolic_pattern =
+            unsafe { SymbolicSparseColMatRef::new_unchecked(n, n, &col_ptr, None, &row_idx) };
         let perm = PermRef::new_checked(&perm_fwd, &perm_inv, n);
         let params = CholeskySymbolicParams {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
             ..Default::default()
         };
-        let symbolic = factorize_symbolic_cholesky(symbolic_pattern, Side::Lower, SymmetricOrdering::Custom(perm), params)
-            .map_err(|e| EigenError::Factorisation { shift: f64::NAN, message: format!("symbolic analysis failed: {e:?}") })?;
-        Ok(Self { n, col_ptr, row_idx, k_val, m_val, symbolic, symbolic_seconds: start.elapsed().as_secs_f64() })
+        let symbolic = factorize_symbolic_cholesky(
+            symbolic_pattern,
+            Side::Lower,
+            SymmetricOrdering::Custom(perm),
+            params,
+        )
+        .map_err(|e| EigenError::Factorisation {
+            shift: f64::NAN,
+            message: format!("symbolic analysis failed: {e:?}"),
+        })?;
+        Ok(Self {
+            n,
+            col_ptr,
+            row_idx,
+            k_val,
+            m_val,
+            symbolic,
+            symbolic_seconds: start.elapsed().as_secs_f64(),
+        })
     }
 
     /// Number of stored entries of the factor `L`.
@@ -142,21 +166,40 @@ impl Pencil {
 
     /// Values of `K − σM` (lower triangle) on the union pattern.
     fn shifted_values(&self, sigma: f64) -> Vec<f64> {
-        self.k_val.iter().zip(&self.m_val).map(|(&k, &m)| k - sigma * m).collect()
+        self.k_val
+            .iter()
+            .zip(&self.m_val)
+            .map(|(&k, &m)| k - sigma * m)
+            .collect()
     }
 
     /// Numeric factorisation of `K − σM` reusing the symbolic structure.
-    pub(crate) fn factor(&self, sigma: f64, kind: FactorKind, par: Par) -> Result<Factor<'_>, FactorFailure> {
+    pub(crate) fn factor(
+        &self,
+        sigma: f64,
+        kind: FactorKind,
+        par: Par,
+    ) -> Result<Factor<'_>, FactorFailure> {
         let start = Instant::now();
         let a_val = self.shifted_values(sigma);
         let a = SparseColMatRef::new(
-            unsafe { SymbolicSparseColMatRef::new_unchecked(self.n, self.n, &self.col_ptr, None, &self.row_idx) },
+            unsafe {
+                SymbolicSparseColMatRef::new_unchecked(
+                    self.n,
+                    self.n,
+                    &self.col_ptr,
+                    None,
+                    &self.row_idx,
+                )
+            },
             &a_val,
         );
         let mut values = vec![0.0f64; self.symbolic.len_val()];
         match kind {
             FactorKind::Llt => {
-                let req = self.symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default());
+                let req = self
+                    .symbolic
+                    .factorize_numeric_llt_scratch::<f64>(par, Default::default());
                 let mut mem = MemBuffer::new(req);
                 self.symbolic
                     .factorize_numeric_llt(
@@ -171,7 +214,9 @@ impl Pencil {
                     .map_err(|_| FactorFailure::NotPositiveDefinite)?;
             }
             FactorKind::Ldlt => {
-                let req = self.symbolic.factorize_numeric_ldlt_scratch::<f64>(par, Default::default());
+                let req = self
+                    .symbolic
+                    .factorize_numeric_ldlt_scratch::<f64>(par, Default::default());
                 let mut mem = MemBuffer::new(req);
                 self.symbolic
                     .factorize_numeric_ldlt(
@@ -187,7 +232,13 @@ impl Pencil {
             }
         }
         let seconds = start.elapsed().as_secs_f64();
-        Ok(Factor { pencil: self, values, kind, sigma, seconds })
+        Ok(Factor {
+            pencil: self,
+            values,
+            kind,
+            sigma,
+            seconds,
+        })
     }
 }
 
@@ -226,8 +277,18 @@ impl Factor<'_> {
         let mut mem = MemBuffer::new(req);
         let stack = MemStack::new(&mut mem);
         match self.kind {
-            FactorKind::Llt => LltRef::new(symbolic, &self.values).solve_in_place_with_conj(Conj::No, x, Par::Seq, stack),
-            FactorKind::Ldlt => LdltRef::new(symbolic, &self.values).solve_in_place_with_conj(Conj::No, x, Par::Seq, stack),
+            FactorKind::Llt => LltRef::new(symbolic, &self.values).solve_in_place_with_conj(
+                Conj::No,
+                x,
+                Par::Seq,
+                stack,
+            ),
+            FactorKind::Ldlt => LdltRef::new(symbolic, &self.values).solve_in_place_with_conj(
+                Conj::No,
+                x,
+                Par::Seq,
+                stack,
+            ),
         }
     }
 
@@ -254,7 +315,9 @@ impl Factor<'_> {
                 // Not produced (supernodal is forced), kept for completeness:
                 // the diagonal is the first entry of each column of L.
                 let col_ptr = sym.col_ptr();
-                (0..sym.ncols()).filter(|&j| self.values[col_ptr[j]] < 0.0).count()
+                (0..sym.ncols())
+                    .filter(|&j| self.values[col_ptr[j]] < 0.0)
+                    .count()
             }
         }
     }
@@ -271,7 +334,11 @@ impl Factor<'_> {
 /// columns with different neighbours: that changes the ordering's quality,
 /// never its validity, since the symbolic factorisation is computed on the
 /// true pattern with the expanded permutation.
-fn compressed_amd(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> Result<Vec<usize>, EigenError> {
+fn compressed_amd(
+    n: usize,
+    col_ptr: &[usize],
+    row_idx: &[usize],
+) -> Result<Vec<usize>, EigenError> {
     fn mix(i: usize) -> u64 {
         let mut z = (i as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -295,7 +362,10 @@ fn compressed_amd(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> Result<Vec<
     for j in 1..n {
         let prev = &row_idx[col_ptr[j - 1]..col_ptr[j]];
         let cur = &row_idx[col_ptr[j]..col_ptr[j + 1]];
-        let same = hash[j] == hash[j - 1] && count[j] == count[j - 1] && prev.len() == cur.len() + 1 && prev[1..] == *cur;
+        let same = hash[j] == hash[j - 1]
+            && count[j] == count[j - 1]
+            && prev.len() == cur.len() + 1
+            && prev[1..] == *cur;
         if same {
             group_of[j] = group_of[j - 1];
         } else {
@@ -329,8 +399,17 @@ fn compressed_amd(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> Result<Vec<
     let mut perm_inv = vec![0usize; ng];
     let req = amd::order_maybe_unsorted_scratch::<usize>(ng, q_idx.len());
     let mut mem = MemBuffer::new(req);
-    amd::order_maybe_unsorted(&mut perm, &mut perm_inv, q, amd::Control::default(), MemStack::new(&mut mem))
-        .map_err(|e| EigenError::Factorisation { shift: f64::NAN, message: format!("AMD ordering failed: {e:?}") })?;
+    amd::order_maybe_unsorted(
+        &mut perm,
+        &mut perm_inv,
+        q,
+        amd::Control::default(),
+        MemStack::new(&mut mem),
+    )
+    .map_err(|e| EigenError::Factorisation {
+        shift: f64::NAN,
+        message: format!("AMD ordering failed: {e:?}"),
+    })?;
     let mut fwd = Vec::with_capacity(n);
     for &g in &perm {
         fwd.extend(group_start[g]..group_start[g + 1]);
@@ -367,10 +446,12 @@ mod tests {
         }
         let m = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
         let p = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
-        for sigma in [0.01, 0.5, 1.0, 2.5, 3.9] {
+        for sigma in [0.01, 0.5, 1.01, 2.5, 3.9] {
             let f = p.factor(sigma, FactorKind::Ldlt, Par::Seq).unwrap();
             let exact = (1..=n)
-                .filter(|&k| 2.0 - 2.0 * (k as f64 * std::f64::consts::PI / (n as f64 + 1.0)).cos() < sigma)
+                .filter(|&k| {
+                    2.0 - 2.0 * (k as f64 * std::f64::consts::PI / (n as f64 + 1.0)).cos() < sigma
+                })
                 .count();
             assert_eq!(f.negative_pivots(), exact, "sigma {sigma}");
         }
@@ -394,14 +475,20 @@ mod perf {
     #[test]
     #[ignore]
     fn solve_timings() {
-        let Ok(path) = std::env::var("EIGEN_PERF_MESH") else { return };
+        let Ok(path) = std::env::var("EIGEN_PERF_MESH") else {
+            return;
+        };
         let mesh = crate::mesh::Mesh::read(&path).unwrap();
         let asm = crate::fem::assemble(&mesh, &crate::fem::MaterialAssignment::default()).unwrap();
         let k = asm.stiffness.clone();
         let m = asm.mass();
         let t = Instant::now();
         let p = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
-        println!("pencil+symbolic {:.3} s, nnz(L) {}", t.elapsed().as_secs_f64(), p.factor_nnz());
+        println!(
+            "pencil+symbolic {:.3} s, nnz(L) {}",
+            t.elapsed().as_secs_f64(),
+            p.factor_nnz()
+        );
         let f = p.factor(-1e4, FactorKind::Llt, Par::rayon(0)).unwrap();
         println!("numeric llt {:.3} s", f.seconds);
         let n = k.nrows();
@@ -418,15 +505,30 @@ mod perf {
                             let symbolic = &f.pencil.symbolic;
                             let req = symbolic.solve_in_place_scratch::<f64>(b, Par::rayon(0));
                             let mut mem = MemBuffer::new(req);
-                            LltRef::new(symbolic, &f.values).solve_in_place_with_conj(Conj::No, x.as_mut(), Par::rayon(0), MemStack::new(&mut mem));
+                            LltRef::new(symbolic, &f.values).solve_in_place_with_conj(
+                                Conj::No,
+                                x.as_mut(),
+                                Par::rayon(0),
+                                MemStack::new(&mut mem),
+                            );
                         }
                     }
                     *slot = slot.min(t.elapsed().as_secs_f64());
                 }
             }
-            println!("b={b:2}: seq {:.3} s, split {:.3} s, faer-rayon {:.3} s; per column seq {:.4}", best[0], best[1], best[2], best[0] / b as f64);
+            println!(
+                "b={b:2}: seq {:.3} s, split {:.3} s, faer-rayon {:.3} s; per column seq {:.4}",
+                best[0],
+                best[1],
+                best[2],
+                best[0] / b as f64
+            );
         }
         let fl = p.factor(1e7, FactorKind::Ldlt, Par::rayon(0)).unwrap();
-        println!("numeric ldlt {:.3} s, negatives {}", fl.seconds, fl.negative_pivots());
+        println!(
+            "numeric ldlt {:.3} s, negatives {}",
+            fl.seconds,
+            fl.negative_pivots()
+        );
     }
 }

@@ -1,4 +1,5 @@
-//! Shift-invert block Lanczos with full reorthogonalisation and thick restart.
+//! Shift-invert block Lanczos with full reorthogonalisation, thick restart
+//! and locking.
 //!
 //! # Operator and inner product
 //!
@@ -9,45 +10,56 @@
 //!
 //! # Block Krylov relation (thick-restart / Krylov–Schur form)
 //!
-//! The basis `V = [V₀ … V_{j}]` (n × p) is M-orthonormal and satisfies
+//! The basis `V = [V₀ … V_j]` (n × p) is M-orthonormal and satisfies
 //!
 //! ```text
 //! T V = V H + V_next B Eᵀ,     VᵀMV = I,  VᵀM V_next = 0,
 //! ```
 //!
-//! with `H = VᵀMTV` symmetric (block tridiagonal right after a start,
-//! "arrowhead + block tridiagonal" after a thick restart) and `B` the b × p
-//! coupling of the next block. Each expansion step solves `b` right-hand sides
-//! at once, `W = A⁻¹(M V_j)`, and orthogonalises `W` against the whole basis
-//! by two classical Gram–Schmidt passes in the M-inner product ("twice is
-//! enough", Giraud–Langou–Rozložník), BLAS-3 `VᵀMW`, `W ← W − V C`. The block
-//! itself is M-orthonormalised by an eigen-decomposition of its Gram matrix
-//! (twice), with rank deficiency (an invariant subspace was reached) repaired
-//! by seeded random directions.
+//! with `H = VᵀMTV` symmetric (block tridiagonal after a start, "arrowhead +
+//! block tridiagonal" after a thick restart) and `B` the b × p coupling of the
+//! next block. `M V` is stored beside `V` and updated by the same linear
+//! combinations. Each expansion step solves `b` right-hand sides at once,
+//! `W = A⁻¹(M V_j)`, and orthogonalises `W` against the whole basis by
+//! classical Gram–Schmidt in the M-inner product, BLAS-3 `C = VᵀMW`,
+//! `W ← W − V C`, done twice ("twice is enough", Giraud–Langou–Rozložník):
+//! on `W` with a fresh `M W`, and on the normalised block `U` with the fresh
+//! `M U` (needed anyway as the next right-hand side). The block is
+//! M-orthonormalised through the eigen-decomposition of its Gram matrix;
+//! rank deficiency (an invariant subspace was reached) is repaired by seeded
+//! random directions.
 //!
-//! # Rayleigh–Ritz and residuals
+//! # Rayleigh–Ritz, residuals, locking
 //!
 //! `H = Y Θ Yᵀ` (faer dense self-adjoint eigensolver). The Ritz vector
-//! `x = V y` satisfies `T x − θ x = V_next B y`, so `‖B y‖₂` is its residual
-//! in `T` (M-norm). Candidates are accepted only on the *true* residual of
-//! the original pencil, computed with explicit sparse products:
+//! `x = V y` satisfies `T x − θ x = V_next B y`, so `‖B y‖₂ / |θ|` is its
+//! relative residual in `T` (M-norm), the *estimate*. Pairs are accepted only
+//! on the *true* residual of the pencil, from explicit sparse products:
 //!
 //! ```text
 //! λ = xᵀKx / xᵀMx,    ρ = ‖Kx − λMx‖₂ / max(‖Kx‖₂, λ_e ‖Mx‖₂),
 //! ```
 //!
-//! where `λ_e` is the first elastic eigenvalue (so that rigid modes, whose
-//! `Kx ≈ 0`, are measured on the scale of the elastic spectrum).
+//! where `λ_e` is the first elastic eigenvalue (rigid modes, `Kx ≈ 0`, are
+//! measured on the scale of the elastic spectrum); the pair passes when
+//! `ρ ≤ max(tol, 10 ρ_floor)` with `ρ_floor = ε ‖|K||x| + |λ||M||x|‖ / (same
+//! denominator)`, the rounding level of ρ itself. True residuals are
+//! computed when the estimates predict success (the ratio true / estimate is
+//! learnt at each failed check). Pairs whose estimate reaches
+//! [`LOCK_TOLERANCE`] are locked at the next restart: they stay in the basis
+//! (everything is orthogonalised against them) but leave `H`, which keeps
+//! their θ — huge for rigid modes — out of the dense eigensolver.
 //!
 //! # Thick restart
 //!
-//! When the basis reaches `p_max` columns, the `k` most wanted Ritz pairs are
-//! kept (`k ≈ nev + (p_max − nev)/2`): `V ← V Y_k`, `H ← diag(θ_k)`, the
-//! coupling becomes `B Y_k`, and the expansion continues from `V_next`
+//! When the basis reaches `p_max ≈ 2 nev` columns, the `k` most wanted Ritz
+//! pairs are kept (`k ≈ nev + (p_max − nev)/2`): `V ← V Y_k`, `H ← diag(θ_k)`,
+//! the coupling becomes `B Y_k`, and the expansion continues from `V_next`
 //! (Wu & Simon's thick-restart Lanczos, the symmetric Krylov–Schur method).
 
 use super::factor::Factor;
-use super::ops::{col_norms, gram, mul, sub_mul, sym_spmm, sym_spmm_abs, SplitMix64};
+use super::ops::{gram, mul, sub_mul, sym_spmm, SplitMix64};
+use super::residual::{diag_dots, true_residuals, Residuals};
 use super::{classify_rigid, EigenError, Progress};
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, MatRef, Par, Side};
@@ -119,6 +131,9 @@ pub(crate) struct Output {
     pub next: Option<(f64, f64)>,
 }
 
+/// `(V_new, M V_new, B = V_newᵀ M W)` from [`State::normalise`].
+type NewBlock = (Mat<f64>, Mat<f64>, Mat<f64>);
+
 struct State<'a> {
     m: SparseColMatRef<'a, usize, f64>,
     factor: &'a Factor<'a>,
@@ -173,7 +188,12 @@ impl State<'_> {
         let vq = self.v.as_ref().subcols(0, q);
         let c = gram(vq, z.as_ref());
         sub_mul(w.as_mut(), vq, c.as_ref(), self.cfg.par);
-        sub_mul(z.as_mut(), self.mv.as_ref().subcols(0, q), c.as_ref(), self.cfg.par);
+        sub_mul(
+            z.as_mut(),
+            self.mv.as_ref().subcols(0, q),
+            c.as_ref(),
+            self.cfg.par,
+        );
         self.c.ortho_seconds += t.elapsed().as_secs_f64();
         c
     }
@@ -191,7 +211,11 @@ impl State<'_> {
         }
         let mut coef = self.cgs_pass(w, &mut z, q);
         let after = m_norms(w.as_ref(), z.as_ref());
-        if after.iter().zip(&before).any(|(&a, &b)| a < REORTH_RATIO * b) {
+        if after
+            .iter()
+            .zip(&before)
+            .any(|(&a, &b)| a < REORTH_RATIO * b)
+        {
             self.c.second_passes += 1;
             z = self.spmm_m(w.as_ref());
             coef += self.cgs_pass(w, &mut z, q);
@@ -208,12 +232,20 @@ impl State<'_> {
     /// second Gram–Schmidt pass is made on `(U, M U)`, and the Gram matrix of
     /// `U` is used once more to make the block orthonormal to rounding in the
     /// true M-inner product.
-    fn normalise(&mut self, w: &Mat<f64>, z: &Mat<f64>, q: usize, raw: f64) -> Result<(Mat<f64>, Mat<f64>, Mat<f64>), EigenError> {
+    fn normalise(
+        &mut self,
+        w: &Mat<f64>,
+        z: &Mat<f64>,
+        q: usize,
+        raw: f64,
+    ) -> Result<NewBlock, EigenError> {
         let b = w.ncols();
         let t = Instant::now();
         let (evec, eval) = sym_eig(gram(w.as_ref(), z.as_ref()))?;
         let scale = raw.max(f64::MIN_POSITIVE);
-        let good: Vec<usize> = (0..b).filter(|&i| eval[i] > (1e-10 * scale).powi(2)).collect();
+        let good: Vec<usize> = (0..b)
+            .filter(|&i| eval[i] > (1e-10 * scale).powi(2))
+            .collect();
         let mut tmat = Mat::zeros(b, good.len());
         for (c, &i) in good.iter().enumerate() {
             let s = eval[i].sqrt().recip();
@@ -222,7 +254,11 @@ impl State<'_> {
             }
         }
         let mut u = Mat::zeros(self.n, b);
-        u.as_mut().subcols_mut(0, good.len()).copy_from(mul(w.as_ref(), tmat.as_ref(), self.cfg.par));
+        u.as_mut().subcols_mut(0, good.len()).copy_from(mul(
+            w.as_ref(),
+            tmat.as_ref(),
+            self.cfg.par,
+        ));
         self.c.ortho_seconds += t.elapsed().as_secs_f64();
         let deflated = good.len() < b;
         if deflated {
@@ -244,7 +280,9 @@ impl State<'_> {
         let t = Instant::now();
         let (evec, eval) = sym_eig(gram(u.as_ref(), mu.as_ref()))?;
         if eval[0] <= 1e-14 * eval[b - 1].max(f64::MIN_POSITIVE) {
-            return Err(EigenError::Breakdown("the Lanczos block lost rank twice".into()));
+            return Err(EigenError::Breakdown(
+                "the Lanczos block lost rank twice".into(),
+            ));
         }
         let mut tm = evec;
         for c in 0..b {
@@ -303,7 +341,8 @@ impl State<'_> {
     /// |σ|` in `T`, and the solve's rounding (relative to the whole block)
     /// lands in the elastic directions at a level `ε θ_r / θ_e`, which no
     /// later step removes. So as soon as the rigid Ritz pairs are known
-    /// (after the first expansions), they are locked and the rest of the
+    /// (after two expansions: the rigid Ritz vectors are then accurate to
+    /// `(θ_e/θ_r)²`), they are locked and the rest of the
     /// basis is replaced by a fresh block `T X` with `X ⊥_M` the rigid modes.
     /// Returns the new basis size, or `None` when there is nothing to do.
     fn purify_rigid(&mut self, p: usize) -> Result<Option<usize>, EigenError> {
@@ -313,13 +352,12 @@ impl State<'_> {
         let coupling = self.h.as_ref().submatrix(p, 0, b, p).to_owned();
         let by = mul(coupling.as_ref(), y.as_ref(), Par::Seq);
         let lam: Vec<f64> = theta.iter().map(|&t| sigma + 1.0 / t).collect();
-        let (rigid, lambda_e) = classify_rigid(&lam, self.cfg.lambda_diag, self.cfg.rigid_tolerance);
-        let chosen: Vec<usize> =
-            (0..p).filter(|&i| rigid[i] && by.col(i).norm_l2() <= 1e-10 * theta[i].abs()).collect();
+        let (rigid, lambda_e) =
+            classify_rigid(&lam, self.cfg.lambda_diag, self.cfg.rigid_tolerance);
+        let chosen: Vec<usize> = (0..p)
+            .filter(|&i| rigid[i] && by.col(i).norm_l2() <= 1e-10 * theta[i].abs())
+            .collect();
         let far = lambda_e.is_none_or(|e| sigma.abs() < PURIFY_RATIO * e);
-        if std::env::var("EIGEN_DEBUG").is_ok() {
-            eprintln!("purify p={p} lam {lam:?} est {:?} chosen {chosen:?} far {far} lambda_e {lambda_e:?}", (0..p).map(|i| by.col(i).norm_l2() / theta[i].abs()).collect::<Vec<_>>());
-        }
         if chosen.is_empty() || !far {
             return Ok(None);
         }
@@ -363,14 +401,19 @@ impl State<'_> {
             *mat = v;
         }
         let mut h = Mat::zeros(cap, cap);
-        h.as_mut().submatrix_mut(0, 0, self.h.nrows(), self.h.ncols()).copy_from(&self.h);
+        h.as_mut()
+            .submatrix_mut(0, 0, self.h.nrows(), self.h.ncols())
+            .copy_from(&self.h);
         self.h = h;
     }
 }
 
 /// M-norms of the columns of `w` given `z = M w`.
 fn m_norms(w: MatRef<'_, f64>, z: MatRef<'_, f64>) -> Vec<f64> {
-    diag_dots(w, z).into_iter().map(|d| d.max(0.0).sqrt()).collect()
+    diag_dots(w, z)
+        .into_iter()
+        .map(|d| d.max(0.0).sqrt())
+        .collect()
 }
 
 /// Symmetric eigen-decomposition (ascending), symmetrising the input.
@@ -406,7 +449,11 @@ pub(crate) fn run(
     let b = cfg.block;
     let sigma = factor.sigma;
     let nev_of = |rigid: usize| {
-        let want = if target.exclude_rigid { target.count + rigid } else { target.count };
+        let want = if target.exclude_rigid {
+            target.count + rigid
+        } else {
+            target.count
+        };
         want.min(target.cap).min(n)
     };
     let mut nev = nev_of(initial_rigid);
@@ -445,7 +492,7 @@ pub(crate) fn run(
         while p + b <= p_max {
             st.expand(p)?;
             p += b;
-            if !probed && p >= b.max(initial_rigid.max(6)).min(p_max) {
+            if !probed && p >= (2 * b).min(p_max) {
                 probed = true;
                 if let Some(r) = st.purify_rigid(p)? {
                     p = r;
@@ -467,7 +514,9 @@ pub(crate) fn run(
             y[(i, i)] = 1.0;
             theta[i] = st.h[(i, i)];
         }
-        y.as_mut().submatrix_mut(lk, lk, p - lk, p - lk).copy_from(&ya);
+        y.as_mut()
+            .submatrix_mut(lk, lk, p - lk, p - lk)
+            .copy_from(&ya);
         theta[lk..].copy_from_slice(&theta_a);
         let mut order: Vec<usize> = (0..p).collect();
         match cfg.order {
@@ -476,16 +525,25 @@ pub(crate) fn run(
         }
         let coupling = st.h.as_ref().submatrix(p, 0, b, p).to_owned();
         let by = mul(coupling.as_ref(), y.as_ref(), Par::Seq);
-        let est: Vec<f64> = order.iter().map(|&i| by.col(i).norm_l2() / theta[i].abs().max(f64::MIN_POSITIVE)).collect();
+        let est: Vec<f64> = order
+            .iter()
+            .map(|&i| by.col(i).norm_l2() / theta[i].abs().max(f64::MIN_POSITIVE))
+            .collect();
         let lam: Vec<f64> = order.iter().map(|&i| sigma + 1.0 / theta[i]).collect();
         let (rigid, _) = classify_rigid(&lam, cfg.lambda_diag, cfg.rigid_tolerance);
-        let n_rigid_lead = rigid.iter().take_while(|&&r| r).count().max(rigid.iter().filter(|&&r| r).count());
-        nev = nev_of(n_rigid_lead).max(nev.min(target.cap));
+        let n_rigid = rigid.iter().filter(|&&r| r).count();
+        nev = nev_of(n_rigid).max(nev);
         let new_p_max = basis_size(nev, b);
         st.c.ritz_seconds += t.elapsed().as_secs_f64();
         let estimated = est[..nev].iter().filter(|&&e| e <= cfg.tolerance).count();
         let worst = est[..nev].iter().cloned().fold(0.0, f64::max);
-        progress(Progress::Iteration { cycle: st.c.cycles, basis: p, wanted: nev, converged: estimated, worst_estimate: worst });
+        progress(Progress::Iteration {
+            cycle: st.c.cycles,
+            basis: p,
+            wanted: nev,
+            converged: estimated,
+            worst_estimate: worst,
+        });
 
         // True residuals are computed when the estimates predict success:
         // first when all are below CHECK_ESTIMATE, then when the worst
@@ -508,16 +566,25 @@ pub(crate) fn run(
             st.c.ritz_seconds += t.elapsed().as_secs_f64();
             let accepted = (0..nev).filter(|&i| res.accepted(i, cfg.tolerance)).count();
             let worst_true = res.residuals.iter().cloned().fold(0.0, f64::max);
-            if std::env::var("EIGEN_DEBUG").is_ok() {
-                eprintln!("lambda {:?}\nres {:?}\nfloor {:?}\nest {:?}", res.lambda, res.residuals, res.floors, &est[..nev]);
-            }
-            progress(Progress::Verified { cycle: st.c.cycles, accepted, wanted: nev, worst_residual: worst_true });
+            progress(Progress::Verified {
+                cycle: st.c.cycles,
+                accepted,
+                wanted: nev,
+                worst_residual: worst_true,
+            });
             if accepted == nev {
                 let next = (nev < p).then(|| (lam[nev], est[nev]));
                 *counters = st.c;
-                return Ok(Output { res, vectors: x, next });
+                return Ok(Output {
+                    res,
+                    vectors: x,
+                    next,
+                });
             }
-            let failing = (0..nev).filter(|&i| !res.accepted(i, cfg.tolerance)).map(|i| res.residuals[i]).fold(0.0, f64::max);
+            let failing = (0..nev)
+                .filter(|&i| !res.accepted(i, cfg.tolerance))
+                .map(|i| res.residuals[i])
+                .fold(0.0, f64::max);
             let observed = (failing / worst.max(1e-300)).clamp(1.0, 1e8);
             last_check = st.c.cycles;
             ratio = Some(observed);
@@ -525,7 +592,12 @@ pub(crate) fn run(
         if st.c.cycles >= cfg.max_cycles {
             let converged = est[..nev].iter().filter(|&&e| e <= cfg.tolerance).count();
             *counters = st.c;
-            return Err(EigenError::NoConvergence { cycles: cfg.max_cycles, converged, wanted: nev, worst_residual: worst });
+            return Err(EigenError::NoConvergence {
+                cycles: cfg.max_cycles,
+                converged,
+                wanted: nev,
+                worst_residual: worst,
+            });
         }
         // Thick restart.
         if new_p_max > p_max {
@@ -542,11 +614,7 @@ pub(crate) fn run(
         // converged ones (estimate ≤ LOCK_TOLERANCE) moved to the front and
         // locked.
         let mut kept: Vec<usize> = order[..keep].to_vec();
-        for pos in keep..p {
-            if order[pos] < lk {
-                kept.push(order[pos]);
-            }
-        }
+        kept.extend(order[keep..].iter().cloned().filter(|&i| i < lk));
         let lockable = |i: usize| i < lk || by.col(i).norm_l2() <= LOCK_TOLERANCE * theta[i].abs();
         let mut sel: Vec<usize> = kept.iter().cloned().filter(|&i| lockable(i)).collect();
         let new_locked = sel.len();
@@ -585,81 +653,4 @@ fn restart_size(nev: usize, p_max: usize, b: usize) -> usize {
     let k = nev + (p_max - nev) / 2;
     let free = (p_max - k).div_ceil(b).max(1) * b;
     p_max.saturating_sub(free).max(nev.min(p_max - b))
-}
-
-/// True residuals of candidate modes.
-pub(crate) struct Residuals {
-    /// Rayleigh quotients `xᵀKx / xᵀMx`.
-    pub lambda: Vec<f64>,
-    /// `‖Kx − λMx‖ / max(‖Kx‖, λ_e‖Mx‖)`.
-    pub residuals: Vec<f64>,
-    /// Rounding level of the same quantity,
-    /// `ε ‖|K||x| + |λ||M||x|‖ / max(‖Kx‖, λ_e‖Mx‖)`: no vector can do better
-    /// in double precision (≈ ε λ_d / λ for the lowest modes of fine meshes).
-    pub floors: Vec<f64>,
-}
-
-impl Residuals {
-    /// Whether mode `i` is accepted: `ρ ≤ max(tol, 10 · floor)`.
-    pub(crate) fn accepted(&self, i: usize, tol: f64) -> bool {
-        self.residuals[i] <= tol.max(10.0 * self.floors[i])
-    }
-}
-
-/// Rayleigh quotients, true relative residuals and their rounding floors.
-pub(crate) fn true_residuals(
-    k: SparseColMatRef<'_, usize, f64>,
-    m: SparseColMatRef<'_, usize, f64>,
-    x: MatRef<'_, f64>,
-    cfg: &Config,
-    c: &mut Counters,
-) -> Residuals {
-    let n = x.nrows();
-    let cols = x.ncols();
-    let mut kx = Mat::zeros(n, cols);
-    let mut mx = Mat::zeros(n, cols);
-    let mut kx_abs = Mat::zeros(n, cols);
-    let mut mx_abs = Mat::zeros(n, cols);
-    sym_spmm_abs(k, x, kx.as_mut(), kx_abs.as_mut());
-    sym_spmm_abs(m, x, mx.as_mut(), mx_abs.as_mut());
-    c.spmm_columns += 2 * cols;
-    let xkx = diag_dots(x, kx.as_ref());
-    let xmx = diag_dots(x, mx.as_ref());
-    let lambda: Vec<f64> = (0..cols).map(|j| xkx[j] / xmx[j]).collect();
-    let (_, lambda_e) = classify_rigid(&lambda, cfg.lambda_diag, cfg.rigid_tolerance);
-    let lambda_e = lambda_e.unwrap_or(super::AUTO_SHIFT_FRACTION * cfg.lambda_diag);
-    let kn = col_norms(kx.as_ref());
-    let mn = col_norms(mx.as_ref());
-    for j in 0..cols {
-        let l = lambda[j];
-        let mut col = kx.as_mut().col_mut(j);
-        let mut abs = kx_abs.as_mut().col_mut(j);
-        let (mc, ma) = (mx.col(j), mx_abs.col(j));
-        for i in 0..n {
-            col[i] -= l * mc[i];
-            abs[i] += l.abs() * ma[i];
-        }
-    }
-    let rn = col_norms(kx.as_ref());
-    let an = col_norms(kx_abs.as_ref());
-    let denom: Vec<f64> = (0..cols).map(|j| kn[j].max(lambda_e * mn[j]).max(f64::MIN_POSITIVE)).collect();
-    Residuals {
-        lambda,
-        residuals: (0..cols).map(|j| rn[j] / denom[j]).collect(),
-        floors: (0..cols).map(|j| f64::EPSILON * an[j] / denom[j]).collect(),
-    }
-}
-
-/// `xⱼᵀ yⱼ` for every column.
-fn diag_dots(x: MatRef<'_, f64>, y: MatRef<'_, f64>) -> Vec<f64> {
-    (0..x.ncols())
-        .map(|j| {
-            let (a, b) = (x.col(j), y.col(j));
-            let mut s = 0.0;
-            for i in 0..x.nrows() {
-                s += a[i] * b[i];
-            }
-            s
-        })
-        .collect()
 }

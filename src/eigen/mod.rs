@@ -11,14 +11,18 @@
 //!    supernodal structure) reused for every shift ([`factor`]).
 //! 2. **Shift.** Unless given, `σ = −ε λ_d` with `λ_d = median_i K_ii/M_ii`
 //!    and `ε =` [`AUTO_SHIFT_FRACTION`]. `λ_d` is of the order of the top of
-//!    the spectrum (`c²/h²` for an FE mesh of size `h`), while the first
-//!    elastic eigenvalue of a part is `≳ (h/L)²·(t/L)² λ_d`; `ε` is chosen so
-//!    that `|σ|` is a small fraction of it for all but extremely slender, very
-//!    fine meshes. σ < 0 makes `A(σ) = K + |σ|M` SPD even when `K` is singular
-//!    (free-free: 6 rigid modes per connected part), so the supernodal `LLᵀ`
-//!    is used. If the first Rayleigh–Ritz step shows `|σ|` to be larger than
-//!    [`RESHIFT_RATIO`] × the first elastic eigenvalue (slow convergence), the
-//!    pencil is refactored once at `σ = −ε' λ_e` with the estimate `λ_e`.
+//!    the spectrum (`c²/h²` for an FE mesh of size `h`); the first elastic
+//!    eigenvalue of a part is `λ_e ≈ (h/L)²(t/L)² λ_d` up to constants, from
+//!    `~1e-2 λ_d` (coarse, compact) down to `~1e-9 λ_d` (fine, slender). A
+//!    small `ε` keeps `|σ| ≪ λ_e` — the low modes stay well separated after
+//!    the transformation `θ = 1/(λ − σ)` — and σ < 0 makes
+//!    `A(σ) = K + |σ|M` SPD even when `K` is singular (free-free: 6 rigid
+//!    modes per connected part), so the supernodal `LLᵀ` is used. No second
+//!    factorisation is needed when `|σ|` turns out tiny compared with `λ_e`:
+//!    the one accuracy hazard of that case, rounding of the θ_r-amplified
+//!    rigid components polluting the elastic directions, is removed by locking
+//!    the rigid modes after two expansions and restarting the elastic search
+//!    from a block orthogonal to them ("purification", [`lanczos`]).
 //! 3. **Lanczos.** `T = A⁻¹M`, block size `b` (default
 //!    [`DEFAULT_BLOCK_SIZE`]), M-inner product, full reorthogonalisation
 //!    (two passes), thick restart, Rayleigh–Ritz with faer's dense
@@ -44,28 +48,25 @@
 //! reductions, faer's deterministic factorisations.
 
 mod constraints;
+mod dense;
+mod driver;
 pub(crate) mod factor;
 pub(crate) mod lanczos;
 mod ops;
+mod residual;
 pub mod sturm;
 
 pub use constraints::{expand, restrict, ConstraintError};
 pub use sturm::{count_below, sturm_check, SturmCheck};
 
-use factor::{FactorFailure, FactorKind, Pencil};
+pub(crate) use driver::{diag, validate};
 use faer::sparse::SparseColMatRef;
-use faer::{Mat, Par};
-use lanczos::{Config, Counters, Order, Target};
-use std::time::Instant;
+use faer::Mat;
 
 /// Default block size (see the module documentation).
 pub const DEFAULT_BLOCK_SIZE: usize = 8;
 /// `ε` of the automatic shift `σ = −ε λ_d`.
 pub const AUTO_SHIFT_FRACTION: f64 = 1e-9;
-/// Refactor when `|σ| > RESHIFT_RATIO · λ_e` after the first cycle.
-pub const RESHIFT_RATIO: f64 = 0.2;
-/// Fraction of `λ_e` used by the refined shift.
-pub const RESHIFT_FRACTION: f64 = 0.01;
 /// `τ_abs`: `|λ| ≤ τ_abs λ_d` is zero at double precision for any FE mesh.
 pub const RIGID_ABSOLUTE: f64 = 1e-12;
 /// Largest block size chosen automatically to hold the rigid modes.
@@ -196,14 +197,33 @@ impl EigenSolution {
 #[derive(Clone, Debug)]
 pub enum Progress {
     /// Pattern union and symbolic analysis done.
-    Analysed { dofs: usize, factor_nnz: usize, seconds: f64 },
+    Analysed {
+        dofs: usize,
+        factor_nnz: usize,
+        seconds: f64,
+    },
     /// A numeric factorisation of `K − σM` done.
-    Factorised { shift: f64, ldlt: bool, seconds: f64 },
+    Factorised {
+        shift: f64,
+        ldlt: bool,
+        seconds: f64,
+    },
     /// One Lanczos cycle: `converged` of `wanted` pass the residual estimate
     /// `‖T x − θ x‖_M / |θ|` ≤ tolerance.
-    Iteration { cycle: usize, basis: usize, wanted: usize, converged: usize, worst_estimate: f64 },
+    Iteration {
+        cycle: usize,
+        basis: usize,
+        wanted: usize,
+        converged: usize,
+        worst_estimate: f64,
+    },
     /// True residuals computed: `accepted` of `wanted` pass.
-    Verified { cycle: usize, accepted: usize, wanted: usize, worst_residual: f64 },
+    Verified {
+        cycle: usize,
+        accepted: usize,
+        wanted: usize,
+        worst_residual: f64,
+    },
     /// A Sturm count: `negatives` eigenvalues below `shift`.
     SturmCount { shift: f64, negatives: usize },
 }
@@ -226,10 +246,17 @@ pub enum EigenError {
     #[error("factorisation of K − σM failed at σ = {shift:e}: {message}")]
     Factorisation { shift: f64, message: String },
     #[error("no convergence after {cycles} Lanczos cycles: {converged} of {wanted} modes converged, worst residual estimate {worst_residual:e}; increase max_iterations or the block size")]
-    NoConvergence { cycles: usize, converged: usize, wanted: usize, worst_residual: f64 },
+    NoConvergence {
+        cycles: usize,
+        converged: usize,
+        wanted: usize,
+        worst_residual: f64,
+    },
     #[error("Lanczos breakdown: {0}")]
     Breakdown(String),
-    #[error("too many modes for the problem size: the Krylov basis does not fit in n (use fewer modes)")]
+    #[error(
+        "too many modes for the problem size: the Krylov basis does not fit in n (use fewer modes)"
+    )]
     Capacity,
 }
 
@@ -249,87 +276,22 @@ pub fn eigenvalue_of_hz(f: f64) -> f64 {
 /// `|λ_i| ≤ max(τ_abs λ_d, τ_rel λ_e)`. A computed rigid eigenvalue is at
 /// rounding level (`~ε_mach λ_d`) or, from a residual ρ, `~ρ² λ_e`; elastic
 /// eigenvalues are `≥ τ_abs λ_d` for any mesh short of `L/h ~ 10⁶`.
-pub fn classify_rigid(lambda: &[f64], lambda_diag: f64, rigid_tolerance: f64) -> (Vec<bool>, Option<f64>) {
+pub fn classify_rigid(
+    lambda: &[f64],
+    lambda_diag: f64,
+    rigid_tolerance: f64,
+) -> (Vec<bool>, Option<f64>) {
     let floor = RIGID_ABSOLUTE * lambda_diag;
-    let lambda_e = lambda.iter().cloned().filter(|&l| l > floor).reduce(f64::min);
+    let lambda_e = lambda
+        .iter()
+        .cloned()
+        .filter(|&l| l > floor)
+        .reduce(f64::min);
     let threshold = floor.max(lambda_e.map_or(0.0, |e| rigid_tolerance * e));
-    (lambda.iter().map(|&l| l.abs() <= threshold).collect(), lambda_e)
-}
-
-fn validate(k: SparseColMatRef<'_, usize, f64>, m: SparseColMatRef<'_, usize, f64>, o: &EigenOptions) -> Result<(), EigenError> {
-    let n = k.nrows();
-    if k.ncols() != n || m.nrows() != m.ncols() {
-        return Err(EigenError::Dimension(format!("K is {}×{}, M is {}×{}: both must be square", k.nrows(), k.ncols(), m.nrows(), m.ncols())));
-    }
-    if m.nrows() != n {
-        return Err(EigenError::Dimension(format!("K is {n}×{n} but M is {0}×{0}", m.nrows())));
-    }
-    if n == 0 {
-        return Err(EigenError::Dimension("the problem has no degrees of freedom".into()));
-    }
-    if o.count == 0 && o.max_eigenvalue.is_none() {
-        return Err(EigenError::InvalidOption("count = 0 and no max_eigenvalue: nothing to compute".into()));
-    }
-    if o.count > n {
-        return Err(EigenError::CountTooLarge { count: o.count, n });
-    }
-    if !(o.tolerance > 0.0 && o.tolerance < 1.0) {
-        return Err(EigenError::InvalidOption(format!("tolerance {} must be in (0, 1)", o.tolerance)));
-    }
-    if o.block_size == 0 || o.block_size > 64 {
-        return Err(EigenError::InvalidOption(format!("block size {} must be in 1..=64", o.block_size)));
-    }
-    if o.max_iterations == 0 {
-        return Err(EigenError::InvalidOption("max_iterations must be positive".into()));
-    }
-    if let Some(l) = o.max_eigenvalue {
-        if !l.is_finite() {
-            return Err(EigenError::InvalidOption(format!("max_eigenvalue {l} is not finite")));
-        }
-    }
-    if let Some(s) = o.shift {
-        if !s.is_finite() {
-            return Err(EigenError::InvalidOption(format!("shift {s} is not finite")));
-        }
-    }
-    for (name, a) in [("K", k), ("M", m)] {
-        for j in 0..n {
-            if a.val_of_col(j).iter().any(|v| !v.is_finite()) {
-                return Err(EigenError::NonFinite { matrix: name, column: j });
-            }
-            if a.row_idx_of_col_raw(j).iter().any(|&i| i >= n) {
-                return Err(EigenError::Dimension(format!("{name} has a row index out of range in column {j}")));
-            }
-        }
-    }
-    Ok(())
-}
-
-/// Diagonal entry of column `j` (summing duplicates).
-fn diag(a: SparseColMatRef<'_, usize, f64>, j: usize) -> f64 {
-    a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)).filter(|(&i, _)| i == j).map(|(_, &v)| v).sum()
-}
-
-/// Number of connected components of the pattern of `K` (union–find).
-fn components(k: SparseColMatRef<'_, usize, f64>) -> usize {
-    let n = k.nrows();
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn find(p: &mut [usize], mut x: usize) -> usize {
-        while p[x] != x {
-            p[x] = p[p[x]];
-            x = p[x];
-        }
-        x
-    }
-    for j in 0..n {
-        for &i in k.row_idx_of_col_raw(j) {
-            let (a, b) = (find(&mut parent, i), find(&mut parent, j));
-            if a != b {
-                parent[a.max(b)] = a.min(b);
-            }
-        }
-    }
-    (0..n).filter(|&i| find(&mut parent, i) == i).count()
+    (
+        lambda.iter().map(|&l| l.abs() <= threshold).collect(),
+        lambda_e,
+    )
 }
 
 /// Computes the lowest modes of `K φ = λ M φ`.
@@ -339,269 +301,13 @@ fn components(k: SparseColMatRef<'_, usize, f64>) -> usize {
 /// `M` must be positive definite and `K` positive semi-definite.
 ///
 /// Returns the modes sorted by eigenvalue, M-orthonormal, with their true
-/// residuals, rigid flags, the Sturm verdict and statistics.
+/// residuals, rigid flags, the Sturm verdict and statistics. Progress is
+/// reported through `progress`; nothing is printed.
 pub fn solve(
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
     options: &EigenOptions,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<EigenSolution, EigenError> {
-    let start = Instant::now();
-    validate(k, m, options)?;
-    let n = k.nrows();
-    let mut ratios = Vec::with_capacity(n);
-    for j in 0..n {
-        let mj = diag(m, j);
-        if !(mj > 0.0) {
-            return Err(EigenError::MassNotPositive { dof: j, value: mj });
-        }
-        ratios.push(diag(k, j) / mj);
-    }
-    ratios.sort_by(f64::total_cmp);
-    let lambda_diag = ratios[n / 2].abs().max(f64::MIN_POSITIVE);
-    let mut stats = EigenStats { lambda_diag, ..Default::default() };
-    let par = Par::rayon(0);
-
-    let pencil = Pencil::new(k, m)?;
-    stats.symbolic_seconds = pencil.symbolic_seconds;
-    stats.factor_nnz = pencil.factor_nnz();
-    progress(Progress::Analysed { dofs: n, factor_nnz: stats.factor_nnz, seconds: pencil.symbolic_seconds });
-
-    // Cutoff: the Sturm count below λ_max is the number of wanted modes.
-    let mut known_count: Option<(f64, usize)> = None;
-    if let Some(lmax) = options.max_eigenvalue {
-        let t = Instant::now();
-        let (shift, nu) = sturm::negatives_near(&pencil, lmax, par)?;
-        stats.factorisations += 1;
-        stats.sturm_seconds += t.elapsed().as_secs_f64();
-        progress(Progress::SturmCount { shift, negatives: nu });
-        known_count = Some((shift, nu));
-    }
-    let cap = known_count.map_or(n, |(_, nu)| nu);
-    let count = if options.count == 0 { n } else { options.count };
-    let target = Target { count, exclude_rigid: options.exclude_rigid, cap };
-    if cap == 0 {
-        stats.total_seconds = start.elapsed().as_secs_f64();
-        let sturm = known_count.map(|(shift, nu)| SturmCheck { shift, negatives: nu, expected: 0, passed: nu == 0, lower: None });
-        return Ok(EigenSolution { eigenvalues: vec![], modes: Mat::zeros(n, 0), residuals: vec![], residual_floors: vec![], rigid: vec![], sturm, stats });
-    }
-
-    // At most 6 rigid modes per connected part; the block holds them all
-    // (up to MAX_RIGID_BLOCK) so that the first block captures the whole
-    // rigid eigenspace (a block Krylov space holds at most b copies of an
-    // eigenvalue).
-    let rigid_guess = 6 * components(k);
-    let b = options.block_size.max(rigid_guess.min(MAX_RIGID_BLOCK)).min(n);
-    stats.block_size = b;
-    let mut cfg = Config {
-        block: b,
-        tolerance: options.tolerance,
-        max_cycles: options.max_iterations,
-        seed: options.seed,
-        order: Order::Largest,
-        par,
-        lambda_diag,
-        rigid_tolerance: options.rigid_tolerance,
-    };
-    let nev0 = (if options.exclude_rigid { count.saturating_add(rigid_guess) } else { count }).min(cap).min(n);
-    let use_dense = lanczos::basis_size(nev0, b) + b > n;
-
-    let output = if use_dense {
-        if n > DENSE_LIMIT {
-            return Err(EigenError::Capacity);
-        }
-        stats.dense = true;
-        let shift = options.shift.unwrap_or(0.0);
-        if options.shift.is_some() {
-            cfg.order = Order::Magnitude;
-        }
-        stats.shift = shift;
-        let t = Instant::now();
-        let out = dense_solve(k, m, &cfg, shift, target, &mut stats)?;
-        stats.ritz_seconds += t.elapsed().as_secs_f64();
-        out
-    } else {
-        lanczos_with_shift(k, m, &pencil, options, &mut cfg, target, rigid_guess, &mut stats, progress)?
-    };
-
-    // Sort ascending, classify, select.
-    let mut idx: Vec<usize> = (0..output.res.lambda.len()).collect();
-    idx.sort_by(|&a, &c| output.res.lambda[a].total_cmp(&output.res.lambda[c]));
-    let lam_sorted: Vec<f64> = idx.iter().map(|&i| output.res.lambda[i]).collect();
-    let (rigid_all, _) = classify_rigid(&lam_sorted, lambda_diag, options.rigid_tolerance);
-    let mut chosen = Vec::new();
-    let mut elastic = 0;
-    for (pos, &i) in idx.iter().enumerate() {
-        if rigid_all[pos] && options.exclude_rigid {
-            chosen.push((i, true));
-        } else if elastic < count {
-            chosen.push((i, rigid_all[pos]));
-            elastic += 1;
-        }
-    }
-    let mut modes = Mat::zeros(n, chosen.len());
-    let mut eigenvalues = Vec::new();
-    let mut residuals = Vec::new();
-    let mut floors = Vec::new();
-    let mut rigid = Vec::new();
-    for (c, &(i, r)) in chosen.iter().enumerate() {
-        let col = output.vectors.col(i);
-        let (mut big, mut at) = (0.0f64, 0usize);
-        for row in 0..n {
-            if col[row].abs() > big {
-                big = col[row].abs();
-                at = row;
-            }
-        }
-        let sign = if col[at] < 0.0 { -1.0 } else { 1.0 };
-        for row in 0..n {
-            modes[(row, c)] = sign * col[row];
-        }
-        eigenvalues.push(output.res.lambda[i]);
-        residuals.push(output.res.residuals[i]);
-        floors.push(output.res.floors[i]);
-        rigid.push(r);
-    }
-
-    let sturm = if options.sturm_check && !eigenvalues.is_empty() {
-        let t = Instant::now();
-        let next = if chosen.len() < lam_sorted.len() { Some(lam_sorted[chosen.len()]) } else { output.next.map(|(l, _)| l) };
-        let window = cfg.order == Order::Magnitude;
-        let reuse = known_count.filter(|_| cap == chosen.len() && !window);
-        let floor = 1e-10 * lambda_diag;
-        let check = sturm::check_with(&pencil, &eigenvalues, next, window, reuse, floor, par, &mut |p| progress(p))?;
-        stats.factorisations += check.factorisations;
-        stats.sturm_seconds += t.elapsed().as_secs_f64();
-        Some(check.verdict)
-    } else {
-        known_count.map(|(shift, nu)| {
-            let below = eigenvalues.iter().filter(|&&l| l < shift).count();
-            SturmCheck { shift, negatives: nu, expected: below, passed: nu == below, lower: None }
-        })
-    };
-    stats.total_seconds = start.elapsed().as_secs_f64();
-    Ok(EigenSolution { eigenvalues, modes, residuals, residual_floors: floors, rigid, sturm, stats })
-}
-
-/// Factorises at the shift (automatic or given) and runs the Lanczos
-/// iteration, refactoring once at a better shift when the automatic one
-/// turns out too far below the first elastic eigenvalue.
-#[allow(clippy::too_many_arguments)]
-fn lanczos_with_shift(
-    k: SparseColMatRef<'_, usize, f64>,
-    m: SparseColMatRef<'_, usize, f64>,
-    pencil: &Pencil,
-    options: &EigenOptions,
-    cfg: &mut Config,
-    target: Target,
-    rigid_guess: usize,
-    stats: &mut EigenStats,
-    progress: &mut dyn FnMut(Progress),
-) -> Result<lanczos::Output, EigenError> {
-    let par = cfg.par;
-    let mut auto_attempts = 0;
-    let mut sigma = options.shift.unwrap_or(-AUTO_SHIFT_FRACTION * stats.lambda_diag);
-    let factor = loop {
-        let t = Instant::now();
-        match pencil.factor(sigma, FactorKind::Llt, par) {
-            Ok(f) => {
-                stats.factorisations += 1;
-                stats.factor_seconds += t.elapsed().as_secs_f64();
-                progress(Progress::Factorised { shift: sigma, ldlt: false, seconds: f.seconds });
-                break f;
-            }
-            Err(_) if options.shift.is_some() => {
-                // Interior shift: LDLᵀ, modes nearest σ.
-                stats.factorisations += 1;
-                let f = pencil.factor(sigma, FactorKind::Ldlt, par).map_err(|e| match e {
-                    FactorFailure::ZeroPivot => EigenError::Factorisation {
-                        shift: sigma,
-                        message: "zero pivot in LDLᵀ: the shift is an eigenvalue; move it slightly".into(),
-                    },
-                    FactorFailure::NotPositiveDefinite => EigenError::NotPositiveDefinite { shift: sigma },
-                })?;
-                stats.factor_seconds += t.elapsed().as_secs_f64();
-                progress(Progress::Factorised { shift: sigma, ldlt: true, seconds: f.seconds });
-                cfg.order = Order::Magnitude;
-                break f;
-            }
-            Err(_) => {
-                stats.factorisations += 1;
-                auto_attempts += 1;
-                if auto_attempts >= 4 {
-                    return Err(EigenError::NotPositiveDefinite { shift: sigma });
-                }
-                sigma *= 100.0;
-            }
-        }
-    };
-    stats.shift = sigma;
-    let mut counters = Counters::default();
-    let result = lanczos::run(k, m, &factor, cfg, target, rigid_guess, &mut counters, progress);
-    absorb(stats, &counters);
-    let out = match result {
-        Err(EigenError::Capacity) if k.nrows() <= DENSE_LIMIT => {
-            stats.dense = true;
-            dense_solve(k, m, cfg, sigma, target, stats)?
-        }
-        other => other?,
-    };
-    let _ = RESHIFT_RATIO;
-    let _ = RESHIFT_FRACTION;
-    Ok(out)
-}
-
-fn absorb(stats: &mut EigenStats, c: &Counters) {
-    stats.block_solves += c.block_solves;
-    stats.rhs_solved += c.rhs_solved;
-    stats.spmm_columns += c.spmm_columns;
-    stats.cycles += c.cycles;
-    stats.second_passes += c.second_passes;
-    stats.deflations += c.deflations;
-    stats.purifications += c.purifications;
-    stats.solve_seconds += c.solve_seconds;
-    stats.ortho_seconds += c.ortho_seconds;
-    stats.ritz_seconds += c.ritz_seconds;
-}
-
-/// Dense generalised solve for tiny problems: `M = LLᵀ`,
-/// `L⁻¹KL⁻ᵀ y = λ y`, `φ = L⁻ᵀ y`.
-fn dense_solve(
-    k: SparseColMatRef<'_, usize, f64>,
-    m: SparseColMatRef<'_, usize, f64>,
-    cfg: &Config,
-    sigma: f64,
-    target: Target,
-    stats: &mut EigenStats,
-) -> Result<lanczos::Output, EigenError> {
-    use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
-    let n = k.nrows();
-    let kd = k.to_dense();
-    let md = m.to_dense();
-    let ms = Mat::from_fn(n, n, |i, j| 0.5 * (md[(i, j)] + md[(j, i)]));
-    let llt = ms.llt(faer::Side::Lower).map_err(|_| EigenError::MassNotPositive { dof: 0, value: f64::NAN })?;
-    let l = llt.L();
-    let mut c = Mat::from_fn(n, n, |i, j| 0.5 * (kd[(i, j)] + kd[(j, i)]));
-    solve_lower_triangular_in_place(l, c.as_mut(), Par::Seq);
-    let mut ct = c.transpose().to_owned();
-    solve_lower_triangular_in_place(l, ct.as_mut(), Par::Seq);
-    let (mut y, lam) = lanczos::sym_eig(ct)?;
-    solve_upper_triangular_in_place(l.transpose(), y.as_mut(), Par::Seq);
-    let mut order: Vec<usize> = (0..n).collect();
-    match cfg.order {
-        Order::Largest => {}
-        Order::Magnitude => order.sort_by(|&a, &b| (lam[a] - sigma).abs().total_cmp(&(lam[b] - sigma).abs())),
-    }
-    let (rigid, _) = classify_rigid(&lam, cfg.lambda_diag, cfg.rigid_tolerance);
-    let r = rigid.iter().filter(|&&x| x).count();
-    let nev = (if target.exclude_rigid { target.count + r } else { target.count }).min(target.cap).min(n);
-    let mut x = Mat::zeros(n, nev);
-    for (c, &i) in order[..nev].iter().enumerate() {
-        x.col_mut(c).copy_from(y.col(i));
-    }
-    let mut counters = Counters::default();
-    let res = lanczos::true_residuals(k, m, x.as_ref(), cfg, &mut counters);
-    absorb(stats, &counters);
-    let next = (nev < n).then(|| (lam[order[nev]], 0.0));
-    Ok(lanczos::Output { res, vectors: x, next })
+    driver::solve(k, m, options, progress)
 }

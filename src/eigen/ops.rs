@@ -7,8 +7,8 @@
 //! bit-for-bit reproducible for the same input.
 
 use faer::linalg::matmul::matmul;
-use faer::sparse::SparseColMatRef;
 use faer::reborrow::ReborrowMut;
+use faer::sparse::SparseColMatRef;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
@@ -33,11 +33,21 @@ pub(crate) fn sym_spmm(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>, y
 
 /// `Y = A X` and `Y_abs = |A| |X|` (the scale of the rounding errors of `Y`)
 /// in one pass over `A`.
-pub(crate) fn sym_spmm_abs(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>, y: MatMut<'_, f64>, y_abs: MatMut<'_, f64>) {
+pub(crate) fn sym_spmm_abs(
+    a: SparseColMatRef<'_, usize, f64>,
+    x: MatRef<'_, f64>,
+    y: MatMut<'_, f64>,
+    y_abs: MatMut<'_, f64>,
+) {
     spmm_impl(a, x, y, Some(y_abs));
 }
 
-fn spmm_impl(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>, mut y_abs: Option<MatMut<'_, f64>>) {
+fn spmm_impl(
+    a: SparseColMatRef<'_, usize, f64>,
+    x: MatRef<'_, f64>,
+    mut y: MatMut<'_, f64>,
+    mut y_abs: Option<MatMut<'_, f64>>,
+) {
     let n = a.nrows();
     debug_assert!(a.ncols() == n && x.nrows() == n && y.nrows() == n && x.ncols() == y.ncols());
     const G: usize = SPMM_GROUP;
@@ -49,54 +59,80 @@ fn spmm_impl(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>, mut y: MatM
     let mut c0 = 0;
     while c0 < cols {
         let w = G.min(cols - c0);
-        xt.par_chunks_mut(SPMM_ROWS * G).enumerate().for_each(|(t, chunk)| {
-            let r0 = t * SPMM_ROWS;
-            for (r, row) in chunk.chunks_mut(G).enumerate() {
-                for c in 0..G {
-                    row[c] = if c < w { x[(r0 + r, c0 + c)] } else { 0.0 };
+        // Contiguous column slices when available (the usual case).
+        let xcols: Option<Vec<&[f64]>> = (0..w)
+            .map(|c| x.col(c0 + c).try_as_col_major().map(|col| col.as_slice()))
+            .collect();
+        xt.par_chunks_mut(SPMM_ROWS * G)
+            .enumerate()
+            .for_each(|(t, chunk)| {
+                let r0 = t * SPMM_ROWS;
+                for (r, row) in chunk.chunks_mut(G).enumerate() {
+                    match &xcols {
+                        Some(cols) => {
+                            for c in 0..G {
+                                row[c] = if c < w { cols[c][r0 + r] } else { 0.0 };
+                            }
+                        }
+                        None => {
+                            for c in 0..G {
+                                row[c] = if c < w { x[(r0 + r, c0 + c)] } else { 0.0 };
+                            }
+                        }
+                    }
                 }
-            }
-        });
+            });
         let xt_ref = &xt;
-        yt.par_chunks_mut(SPMM_ROWS * width).enumerate().for_each(|(t, chunk)| {
-            let r0 = t * SPMM_ROWS;
-            for (r, out) in chunk.chunks_mut(width).enumerate() {
-                let j = r0 + r;
-                let mut acc = [0.0f64; G];
-                let rows = a.row_idx_of_col_raw(j);
-                let vals = a.val_of_col(j);
-                if want_abs {
-                    let mut acc_abs = [0.0f64; G];
-                    for (&i, &v) in rows.iter().zip(vals) {
-                        let xi = &xt_ref[i * G..i * G + G];
-                        for c in 0..G {
-                            acc[c] += v * xi[c];
-                            acc_abs[c] += v.abs() * xi[c].abs();
+        yt.par_chunks_mut(SPMM_ROWS * width)
+            .enumerate()
+            .for_each(|(t, chunk)| {
+                let r0 = t * SPMM_ROWS;
+                for (r, out) in chunk.chunks_mut(width).enumerate() {
+                    let j = r0 + r;
+                    let mut acc = [0.0f64; G];
+                    let rows = a.row_idx_of_col_raw(j);
+                    let vals = a.val_of_col(j);
+                    if want_abs {
+                        let mut acc_abs = [0.0f64; G];
+                        for (&i, &v) in rows.iter().zip(vals) {
+                            let xi = &xt_ref[i * G..i * G + G];
+                            for c in 0..G {
+                                acc[c] += v * xi[c];
+                                acc_abs[c] += v.abs() * xi[c].abs();
+                            }
+                        }
+                        out[G..].copy_from_slice(&acc_abs);
+                    } else {
+                        for (&i, &v) in rows.iter().zip(vals) {
+                            let xi = &xt_ref[i * G..i * G + G];
+                            for c in 0..G {
+                                acc[c] += v * xi[c];
+                            }
                         }
                     }
-                    out[G..].copy_from_slice(&acc_abs);
-                } else {
-                    for (&i, &v) in rows.iter().zip(vals) {
-                        let xi = &xt_ref[i * G..i * G + G];
-                        for c in 0..G {
-                            acc[c] += v * xi[c];
-                        }
-                    }
+                    out[..G].copy_from_slice(&acc);
                 }
-                out[..G].copy_from_slice(&acc);
-            }
-        });
-        for c in 0..w {
-            let mut col = y.rb_mut().col_mut(c0 + c);
-            for j in 0..n {
-                col[j] = yt[j * width + c];
-            }
-            if let Some(ya) = y_abs.as_mut() {
-                let mut col = ya.rb_mut().col_mut(c0 + c);
+            });
+        let yt_ref = &yt;
+        y.rb_mut()
+            .subcols_mut(c0, w)
+            .par_col_iter_mut()
+            .enumerate()
+            .for_each(|(c, mut col)| {
                 for j in 0..n {
-                    col[j] = yt[j * width + G + c];
+                    col[j] = yt_ref[j * width + c];
                 }
-            }
+            });
+        if let Some(ya) = y_abs.as_mut() {
+            ya.rb_mut()
+                .subcols_mut(c0, w)
+                .par_col_iter_mut()
+                .enumerate()
+                .for_each(|(c, mut col)| {
+                    for j in 0..n {
+                        col[j] = yt_ref[j * width + G + c];
+                    }
+                });
         }
         c0 += w;
     }
@@ -113,7 +149,14 @@ pub(crate) fn gram(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
     let chunks = n.div_ceil(GRAM_ROWS).max(1);
     if chunks == 1 {
         let mut out = Mat::zeros(p, q);
-        matmul(out.as_mut(), Accum::Replace, a.transpose(), b, 1.0, Par::Seq);
+        matmul(
+            out.as_mut(),
+            Accum::Replace,
+            a.transpose(),
+            b,
+            1.0,
+            Par::Seq,
+        );
         return out;
     }
     let partials: Vec<Mat<f64>> = (0..chunks)
@@ -231,7 +274,14 @@ mod tests {
         let mut y = Mat::zeros(n, 11);
         sym_spmm(a.as_ref(), x.as_ref(), y.as_mut());
         let mut y_ref = Mat::zeros(n, 11);
-        faer::sparse::linalg::matmul::sparse_dense_matmul(y_ref.as_mut(), Accum::Replace, a.as_ref(), x.as_ref(), 1.0, Par::Seq);
+        faer::sparse::linalg::matmul::sparse_dense_matmul(
+            y_ref.as_mut(),
+            Accum::Replace,
+            a.as_ref(),
+            x.as_ref(),
+            1.0,
+            Par::Seq,
+        );
         let err = (&y - &y_ref).norm_max();
         assert!(err < 1e-12, "{err}");
         let g = gram(x.as_ref(), y.as_ref());
@@ -249,7 +299,9 @@ mod perf {
     #[test]
     #[ignore]
     fn kernel_timings() {
-        let Ok(path) = std::env::var("EIGEN_PERF_MESH") else { return };
+        let Ok(path) = std::env::var("EIGEN_PERF_MESH") else {
+            return;
+        };
         let mesh = crate::mesh::Mesh::read(&path).unwrap();
         let asm = crate::fem::assemble(&mesh, &crate::fem::MaterialAssignment::default()).unwrap();
         let m = asm.mass();
@@ -276,7 +328,11 @@ mod perf {
                 sub_mul(x.as_mut(), v.as_ref(), c.as_ref(), Par::rayon(0));
                 best[3] = best[3].min(t.elapsed().as_secs_f64());
                 let t = Instant::now();
-                let _c = mul(v.as_ref(), Mat::<f64>::zeros(64, 40).as_ref(), Par::rayon(0));
+                let _c = mul(
+                    v.as_ref(),
+                    Mat::<f64>::zeros(64, 40).as_ref(),
+                    Par::rayon(0),
+                );
                 best[4] = best[4].min(t.elapsed().as_secs_f64());
                 let t = Instant::now();
                 let _g = gram(x.as_ref(), y.as_ref());

@@ -46,7 +46,11 @@ pub(crate) struct Outcome {
 
 /// `ν(σ)` with an `LDLᵀ` on the pencil's symbolic structure; an exactly zero
 /// pivot (σ is an eigenvalue) moves σ up by a relative 1e-9 and retries.
-pub(crate) fn negatives_near(pencil: &Pencil, shift: f64, par: Par) -> Result<(f64, usize), EigenError> {
+pub(crate) fn negatives_near(
+    pencil: &Pencil,
+    shift: f64,
+    par: Par,
+) -> Result<(f64, usize), EigenError> {
     let mut s = shift;
     for _ in 0..4 {
         match pencil.factor(s, FactorKind::Ldlt, par) {
@@ -56,7 +60,10 @@ pub(crate) fn negatives_near(pencil: &Pencil, shift: f64, par: Par) -> Result<(f
             }
         }
     }
-    Err(EigenError::Factorisation { shift, message: "LDLᵀ met zero pivots at every nearby shift".into() })
+    Err(EigenError::Factorisation {
+        shift,
+        message: "LDLᵀ met zero pivots at every nearby shift".into(),
+    })
 }
 
 /// The shift above the eigenvalue `last`: `last + STURM_GAP·max(|last|,
@@ -70,6 +77,7 @@ fn above(last: f64, next: Option<f64>, floor: f64) -> f64 {
 }
 
 /// Sturm check of ascending `eigenvalues` with the solver's pencil.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn check_with(
     pencil: &Pencil,
     eigenvalues: &[f64],
@@ -80,7 +88,10 @@ pub(crate) fn check_with(
     par: Par,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Outcome, EigenError> {
-    let last = eigenvalues.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let last = eigenvalues
+        .iter()
+        .cloned()
+        .fold(f64::NEG_INFINITY, f64::max);
     let first = eigenvalues.iter().cloned().fold(f64::INFINITY, f64::min);
     let mut factorisations = 0;
     let (shift, negatives) = match reuse {
@@ -95,22 +106,43 @@ pub(crate) fn check_with(
         factorisations += 1;
         let lo = first - STURM_GAP * first.abs().max(floor);
         let r = negatives_near(pencil, lo, par)?;
-        progress(Progress::SturmCount { shift: r.0, negatives: r.1 });
+        progress(Progress::SturmCount {
+            shift: r.0,
+            negatives: r.1,
+        });
         Some(r)
     } else {
         None
     };
     let lo_shift = lower.map_or(f64::NEG_INFINITY, |l| l.0);
-    let expected = eigenvalues.iter().filter(|&&l| l < shift && l >= lo_shift).count();
+    let expected = eigenvalues
+        .iter()
+        .filter(|&&l| l < shift && l >= lo_shift)
+        .count();
     let base = lower.map_or(0, |l| l.1);
     let passed = negatives >= base && negatives - base == expected;
-    Ok(Outcome { verdict: SturmCheck { shift, negatives, expected, passed, lower }, factorisations })
+    Ok(Outcome {
+        verdict: SturmCheck {
+            shift,
+            negatives,
+            expected,
+            passed,
+            lower,
+        },
+        factorisations,
+    })
 }
 
 /// `λ_d = median K_ii / M_ii`, the spectrum scale used for floors.
-pub(crate) fn lambda_diag(k: SparseColMatRef<'_, usize, f64>, m: SparseColMatRef<'_, usize, f64>) -> f64 {
+pub(crate) fn lambda_diag(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+) -> f64 {
     let n = k.nrows();
-    let mut r: Vec<f64> = (0..n).map(|j| diag(k, j) / diag(m, j)).filter(|x| x.is_finite()).collect();
+    let mut r: Vec<f64> = (0..n)
+        .map(|j| diag(k, j) / diag(m, j))
+        .filter(|x| x.is_finite())
+        .collect();
     if r.is_empty() {
         return 1.0;
     }
@@ -128,24 +160,59 @@ pub fn sturm_check(
     eigenvalues: &[f64],
     next: Option<f64>,
 ) -> Result<SturmCheck, EigenError> {
-    validate(k, m, &EigenOptions { count: 1, ..Default::default() })?;
+    validate(
+        k,
+        m,
+        &EigenOptions {
+            count: 1,
+            ..Default::default()
+        },
+    )?;
     if eigenvalues.is_empty() || eigenvalues.iter().any(|l| !l.is_finite()) {
-        return Err(EigenError::InvalidOption("the Sturm check needs a non-empty list of finite eigenvalues".into()));
+        return Err(EigenError::InvalidOption(
+            "the Sturm check needs a non-empty list of finite eigenvalues".into(),
+        ));
     }
     let pencil = Pencil::new(k, m)?;
     let floor = 1e-10 * lambda_diag(k, m);
-    Ok(check_with(&pencil, eigenvalues, next, false, None, floor, Par::rayon(0), &mut |_| {})?.verdict)
+    Ok(check_with(
+        &pencil,
+        eigenvalues,
+        next,
+        false,
+        None,
+        floor,
+        Par::rayon(0),
+        &mut |_| {},
+    )?
+    .verdict)
 }
 
 /// `ν(σ)`: the number of eigenvalues of `K φ = λ M φ` below σ.
-pub fn count_below(k: SparseColMatRef<'_, usize, f64>, m: SparseColMatRef<'_, usize, f64>, sigma: f64) -> Result<usize, EigenError> {
-    validate(k, m, &EigenOptions { count: 1, ..Default::default() })?;
+pub fn count_below(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    sigma: f64,
+) -> Result<usize, EigenError> {
+    validate(
+        k,
+        m,
+        &EigenOptions {
+            count: 1,
+            ..Default::default()
+        },
+    )?;
     if !sigma.is_finite() {
-        return Err(EigenError::InvalidOption(format!("shift {sigma} is not finite")));
+        return Err(EigenError::InvalidOption(format!(
+            "shift {sigma} is not finite"
+        )));
     }
     let pencil = Pencil::new(k, m)?;
     match pencil.factor(sigma, FactorKind::Ldlt, Par::rayon(0)) {
         Ok(f) => Ok(f.negative_pivots()),
-        Err(_) => Err(EigenError::Factorisation { shift: sigma, message: "zero pivot: σ is (numerically) an eigenvalue".into() }),
+        Err(_) => Err(EigenError::Factorisation {
+            shift: sigma,
+            message: "zero pivot: σ is (numerically) an eigenvalue".into(),
+        }),
     }
 }

@@ -11,9 +11,14 @@
 //!
 //! * `K_ii` is factorised once (supernodal `LLᵀ`, the eigen stage's
 //!   `Pencil` with its compressed AMD ordering) and solved for all boundary
-//!   columns at once, in parallel; one step of iterative refinement brings
-//!   the static modes to working accuracy, so that Guyan condensation
-//!   reproduces the full model's static stiffness at the interfaces.
+//!   columns at once, in parallel. The reduced stiffness of the constraint
+//!   modes is the Schur complement `K_bb + K_bi Ψ_i`, formed one-sided (the
+//!   two-sided `Vᵀ K V` adds `Ψᵀ(K_ib + K_ii Ψ)`, zero in exact arithmetic
+//!   but a sum of rounding noise over the interior); so Guyan condensation
+//!   reproduces the full model's static stiffness at the interfaces to the
+//!   accuracy the full model itself is determined with. (One step of
+//!   iterative refinement of `Ψ` was measured to change nothing and is not
+//!   done.)
 //! * `Φ_n`: the lowest `n` (or all below `f_max`) modes of
 //!   `(K_ii, M_ii)` by the Lanczos solver. Guyan: `n = 0`.
 //! * **orthonormalize** (default): the reduced eigenproblem
@@ -29,7 +34,7 @@
 //! * **clamped**: the clamped interface's master DOFs are not coordinates
 //!   at all, so they are in neither set.
 
-use super::dense::{mul, remove_rigid, ritz, triple};
+use super::dense::{mul, rigid_complement, ritz, triple};
 use super::model::{ConstrainedModel, DofKind};
 use super::sparse::{project, submatrix, symmetrize};
 use super::spec::{Method, Reference, ReductionConfig};
@@ -87,18 +92,14 @@ pub(crate) fn basis(
             "K_ii is not positive definite: the part is not fully restrained when all interface masters are fixed".into(),
         )
     })?;
-    let rhs = {
-        let mut r = Mat::<f64>::zeros(ni, nb);
-        sparse_dense_matmul(r.as_mut(), Accum::Replace, k_ib.as_ref(), Mat::<f64>::identity(nb, nb).as_ref(), -1.0, par);
-        r
-    };
-    let mut psi = rhs.clone();
+    // Ψ_i = −K_ii⁻¹ K_ib, all boundary columns in one blocked solve.
+    let mut psi = Mat::<f64>::zeros(ni, nb);
+    for c in 0..nb {
+        for (&r, &v) in k_ib.as_ref().row_idx_of_col_raw(c).iter().zip(k_ib.as_ref().val_of_col(c)) {
+            psi[(r, c)] -= v;
+        }
+    }
     factor.solve_in_place(psi.as_mut(), par);
-    // One step of iterative refinement: Ψ += K_ii⁻¹ (−K_ib − K_ii Ψ).
-    let mut res = rhs;
-    sparse_dense_matmul(res.as_mut(), Accum::Add, k_ii.as_ref(), psi.as_ref(), -1.0, par);
-    factor.solve_in_place(res.as_mut(), par);
-    psi += &res;
     drop(factor);
     drop(pencil);
     // Reduced stiffness of the constraint modes, one-sided (no Ψᵀ K_ii Ψ):
@@ -139,6 +140,7 @@ pub(crate) fn basis(
     k_r.as_mut().submatrix_mut(0, 0, nb, nb).copy_from(&schur);
     k_r.as_mut().submatrix_mut(nb, nb, nn, nn).copy_from(&k_nn);
 
+    let t = Instant::now();
     let mut bpos = vec![usize::MAX; nz];
     for (c, &j) in boundary.iter().enumerate() {
         bpos[j] = c;
@@ -151,6 +153,7 @@ pub(crate) fn basis(
     drop(psi);
     drop(phi_n);
     let m_r = project(model.mass.as_ref(), v.as_ref());
+    report.timing("reduced matrices", t.elapsed().as_secs_f64());
 
     if !config.orthonormalize {
         let mut info = Vec::with_capacity(nb + nn);
@@ -186,17 +189,18 @@ pub(crate) fn basis(
             ));
         }
         report.dropped_rigid_hz = lambda[..6].iter().map(|&l| frequency_hz(l.abs())).collect();
+        // Project out the exact rigid modes in V-coordinates:
+        // P = V X_e − R C (see dense::rigid_complement).
         let xe = x.as_ref().subcols(6, lambda.len() - 6);
-        let elastic = mul(v.as_ref(), xe);
-        drop(v);
         let r = model.rigid_modes(mesh);
-        let projected = remove_rigid(model.mass.as_ref(), r.as_ref(), elastic.as_ref())?;
-        // K R = 0: the stiffness of the projected vectors is X_eᵀ K_r X_e.
+        let (c, m_p) = rigid_complement(model.mass.as_ref(), r.as_ref(), v.as_ref(), &m_r, xe)?;
+        // K R = 0: the stiffness of P is X_eᵀ K_r X_e.
         let k_p = triple(xe, &k_r);
-        let m_p = project(model.mass.as_ref(), projected.as_ref());
         let (l2, y, k2, m2) = ritz(&k_p, &m_p)?;
         (lambda, k_ff, m_ff) = (l2, k2, m2);
-        mul(projected.as_ref(), y.as_ref())
+        let mut out = mul(v.as_ref(), mul(xe, y.as_ref()).as_ref());
+        faer::linalg::matmul::matmul(out.as_mut(), faer::Accum::Add, r.as_ref(), mul(c.as_ref(), y.as_ref()).as_ref(), -1.0, Par::rayon(0));
+        out
     } else {
         mul(v.as_ref(), x.as_ref())
     };

@@ -84,6 +84,27 @@ pub(crate) fn remove_rigid(m: SparseColMatRef<'_, usize, f64>, r: MatRef<'_, f64
     Ok(out)
 }
 
+/// The M-orthogonal complement of the rigid modes `R` within `span(V A)`,
+/// in coordinates: `P = V A − R C` with `C = (RᵀMR)⁻¹ RᵀM V A`. Returns `C`
+/// and `PᵀMP = AᵀM_rA − (GA)ᵀC` (`M_r = VᵀMV`, `G = RᵀMV`; the other terms
+/// cancel since `RᵀMR C = GA`), without forming `P`.
+pub(crate) fn rigid_complement(
+    m: SparseColMatRef<'_, usize, f64>,
+    r: MatRef<'_, f64>,
+    v: MatRef<'_, f64>,
+    m_r: &Mat<f64>,
+    a: MatRef<'_, f64>,
+) -> Result<(Mat<f64>, Mat<f64>), ReduceError> {
+    let mr = spmm(m, r);
+    let rmr = gram(r, mr.as_ref());
+    let ga = mul(gram(mr.as_ref(), v).as_ref(), a);
+    let llt = rmr.llt(Side::Lower).map_err(|_| ReduceError::Numerical("the rigid-body mass matrix is singular".into()))?;
+    let c = faer::linalg::solvers::Solve::solve(&llt, &ga);
+    let mut mp = triple(a, m_r);
+    mp -= symmetrize(&mul(ga.transpose(), c.as_ref()));
+    Ok((c, mp))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -173,6 +173,7 @@ pub struct Integrator {
     /// Largest weighted correction of the initial positions and velocities.
     pub initial_correction: (f64, f64),
     acc: Vec<f64>,
+    t0: f64,
     lu: DenseLu,
     have_matrix: bool,
     scales: Vec<f64>,
@@ -223,6 +224,7 @@ impl Integrator {
             stats: Stats::default(),
             initial_correction: (0.0, 0.0),
             acc: vec![0.0; nq],
+            t0: 0.0,
             lu: DenseLu::new(n),
             have_matrix: false,
             r: vec![0.0; nq],
@@ -232,6 +234,7 @@ impl Integrator {
             c: vec![0.0; nc],
             cq: Mat::zeros(nc, nq),
         };
+        it.t0 = it.state.t;
         it.initialise()?;
         Ok(it)
     }
@@ -251,8 +254,13 @@ impl Integrator {
         if mass {
             self.sys.add_mass_matrix(&q, 1.0, m.rb_mut().submatrix_mut(0, 0, nq, nq));
         } else {
-            for j in 0..nq {
-                m[(j, j)] = 1.0 / (self.scales[j] * self.scales[j]);
+            // Least weighted change; modal coordinates cost 10⁶ times more,
+            // so that the rigid-body coordinates take up the correction.
+            for b in &self.sys.bodies {
+                for j in b.offset..b.offset + b.nq() {
+                    let w = if j >= b.offset + 7 { 1e6 } else { 1.0 };
+                    m[(j, j)] = w / (self.scales[j] * self.scales[j]);
+                }
             }
         }
         for i in 0..nc {
@@ -419,7 +427,7 @@ impl Integrator {
         let h = self.opts.step;
         let GenAlpha { alpha_m, alpha_f, beta, gamma } = self.coef;
         let (bh2, bp, gp) = self.coefficients();
-        let t1 = self.state.t + h;
+        let t1 = self.t0 + (self.stats.steps + 1) as f64 * h;
         let n_step = self.stats.steps + 1;
         // Predictor: q̈_{n+1} = q̈_n.
         let mut pred = self.state.clone();
@@ -456,9 +464,6 @@ impl Integrator {
                 if res <= self.opts.newton_tol * reference && res_c <= self.opts.constraint_tol {
                     self.stats.max_step_iterations = self.stats.max_step_iterations.max(iters);
                     break;
-                }
-                if std::env::var("FFR_DEBUG").is_ok() && (self.stats.steps % 10000 < 3 || iters > 8) {
-                    eprintln!("step {} it {iters} res {res:.3e} ref {reference:.3e} c {res_c:.3e} fresh {fresh}", self.stats.steps);
                 }
                 if !err.is_finite() || iters >= self.opts.max_iterations {
                     if !fresh && fresh_tries == 0 {

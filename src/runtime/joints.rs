@@ -56,7 +56,7 @@ impl Marker {
 
     /// A point fixed in the frame of body `body`.
     pub fn body_point(body: usize, b: &SimBody, point: V3, axes: M3) -> Self {
-        Marker { body: Some(body), point, translation: Vec::new(), rotation: Vec::new(), axes, label: format!("{}[{:.4},{:.4},{:.4}]", b.name, point.x, point.y, point.z) }
+        Marker { body: Some(body), point, translation: Vec::new(), rotation: Vec::new(), axes, label: format!("{}.pt_{}_{}_{}", b.name, point.x, point.y, point.z) }
     }
 
     /// The interface master node `iface` of body `body`.

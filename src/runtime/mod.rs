@@ -10,6 +10,7 @@
 //! [`joints`]); generalised-α on the index-3 system ([`integrator`]).
 //! Scenario files ([`scenario`]) drive the `ffr-sim` binary.
 
+pub mod animation;
 pub mod bodies;
 pub mod forces;
 pub mod inertia;
@@ -17,6 +18,8 @@ pub mod integrator;
 pub mod joints;
 pub mod kinematics;
 pub mod linalg;
+pub mod output;
+pub mod scenario;
 pub mod system;
 pub mod timefn;
 
@@ -24,6 +27,7 @@ pub use bodies::{BodyInit, SimBody};
 pub use forces::Force;
 pub use inertia::{rigid_invariants, BodyInertia};
 pub use integrator::{GenAlpha, Integrator, Options, SimError, State, Stats};
+pub use scenario::{Scenario, ScenarioError, Sensor};
 pub use joints::{Joint, JointKind, Marker, MarkerEval};
 pub use system::{Energies, System};
 pub use timefn::{TimeFn, VecFn};

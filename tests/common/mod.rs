@@ -12,8 +12,16 @@ pub fn box_hex8(l: [f64; 3], n: [usize; 3], origin: [f64; 3]) -> Mesh {
     for k in 0..=n[2] {
         for j in 0..=n[1] {
             for i in 0..=n[0] {
-                let f = [i as f64 / n[0] as f64, j as f64 / n[1] as f64, k as f64 / n[2] as f64];
-                nodes.push([origin[0] + l[0] * f[0], origin[1] + l[1] * f[1], origin[2] + l[2] * f[2]]);
+                let f = [
+                    i as f64 / n[0] as f64,
+                    j as f64 / n[1] as f64,
+                    k as f64 / n[2] as f64,
+                ];
+                nodes.push([
+                    origin[0] + l[0] * f[0],
+                    origin[1] + l[1] * f[1],
+                    origin[2] + l[2] * f[2],
+                ]);
             }
         }
     }

@@ -252,3 +252,37 @@ pub fn beam_model(n: usize, len: f64, w: f64, mass: f64, m: usize) -> FeModel {
     fe.orthonormalise(&[]);
     fe
 }
+
+/// A `Body` (as a body file holds it) from a test model: invariants by
+/// definition, the given interfaces, and, if `elements`, full modes with
+/// hexahedra between consecutive groups of four nodes (the cross-sections of
+/// [`beam_model`]).
+pub fn synthetic_body(fe: &FeModel, k_ff: Mat<f64>, d_ff: Mat<f64>, interfaces: Vec<Interface>, elements: bool) -> ffr_reduce::body::Body {
+    use ffr_reduce::body::{Body, BodyMetadata, ElementSet, FullModes};
+    use ffr_reduce::reduce::{ModeInfo, ModeKind};
+    let m = fe.m();
+    let inv = fe.invariants(k_ff.clone(), d_ff);
+    let modes = (0..m).map(|i| ModeInfo { frequency_hz: k_ff[(i, i)].max(0.0).sqrt() / (2.0 * std::f64::consts::PI), kind: ModeKind::Elastic }).collect();
+    let full_modes = elements.then(|| {
+        let n = fe.n();
+        let sections = n / 4;
+        let mut connectivity = Vec::new();
+        for s in 0..sections - 1 {
+            connectivity.extend((0..4).map(|k| 4 * s + k));
+            connectivity.extend((0..4).map(|k| 4 * (s + 1) + k));
+        }
+        FullModes {
+            node_tags: (1..=n as u64).collect(),
+            positions: fe.x.clone(),
+            modes: Mat::from_fn(3 * n, m, |r, c| fe.phi[r][c]),
+            elements: vec![ElementSet { kind: ffr_reduce::mesh::ElementKind::Hex8, tags: (1..sections as u64).collect(), connectivity }],
+            lumped_mass: (0..n).map(|i| fe.ms[i][i]).collect(),
+        }
+    });
+    Body {
+        metadata: BodyMetadata { tool_version: "test".into(), mesh_name: "synthetic".into(), frame_axes: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], modes, ..Default::default() },
+        invariants: inv,
+        interfaces,
+        full_modes,
+    }
+}

@@ -3,12 +3,14 @@
 
 mod args;
 mod assemble;
+mod config;
 mod export;
 mod fmt;
 mod info;
 mod inspect;
 mod modes;
 mod progress;
+mod reduce;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -39,6 +41,13 @@ enum Command {
     /// Export a body file: SID (SIMPACK/MBSim), MBDyn .fem, gmsh .msh or
     /// VTK .vtu mode views, JSON.
     Export(export::ExportArgs),
+    /// Reduce: interfaces (RBE2/RBE3), reference condition (free, clamped,
+    /// three-point) and a modal, Craig-Bampton or Guyan basis; prints the
+    /// reduced frequencies and the interfaces.
+    Reduce(reduce::ReduceArgs),
+    /// Print a commented example configuration (--example), or check a
+    /// configuration file and print its effective settings.
+    Config(config::ConfigArgs),
 }
 
 fn main() -> ExitCode {
@@ -49,6 +58,8 @@ fn main() -> ExitCode {
         Command::Modes(a) => modes::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Export(a) => export::run(a),
+        Command::Reduce(a) => reduce::run(a),
+        Command::Config(a) => config::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
