@@ -632,43 +632,56 @@ fn frequency_conversions() {
     assert!(rel(eigen::frequency_hz(eigen::eigenvalue_of_hz(f)), f) < 1e-15);
 }
 
+/// A free-free problem is solved to full accuracy whatever the (negative)
+/// shift, from `|σ| ≈ 1e-12 λ_d` (where the rigid modes dominate `T` by a
+/// factor ~1e8 and are purified) to `|σ|` above the first elastic eigenvalue.
 #[test]
-#[ignore]
-fn tmp_shift_scan() {
+fn free_free_accuracy_does_not_depend_on_the_shift() {
     let a = common::box_hex8([0.8, 0.2, 0.1], [8, 2, 2], [0.0; 3]);
     let b = common::box_hex8([0.5, 0.3, 0.3], [5, 3, 3], [2.0, 0.0, 0.0]);
     let (ka, ma) = assemble(&a);
     let (kb, mb) = assemble(&b);
     let k = block_diag(ka.as_ref(), kb.as_ref());
     let m = block_diag(ma.as_ref(), mb.as_ref());
-    let ld = {
-        let mut r: Vec<f64> = (0..k.nrows())
-            .map(|j| k.to_dense()[(j, j)] / m.to_dense()[(j, j)])
-            .collect();
-        r.sort_by(f64::total_cmp);
-        r[r.len() / 2]
-    };
-    for eps in [1e-12, 1e-10, 1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4] {
-        let r = eigen::solve(
-            k.as_ref(),
-            m.as_ref(),
-            &EigenOptions {
-                count: 6,
-                exclude_rigid: true,
-                shift: Some(-eps * ld),
-                max_iterations: 8,
-                ..Default::default()
-            },
-            &mut |p| {
-                if let eigen::Progress::Verified { worst_residual, .. } = p {
-                    eprintln!("eps {eps:e}: worst {worst_residual:e}");
-                }
-            },
-        );
-        eprintln!(
-            "eps {eps:e}: {:?}",
-            r.map(|s| s.residuals.iter().cloned().fold(0.0, f64::max))
-                .map_err(|e| e.to_string())
-        );
+    let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
+    let lambda_d = solve(
+        &k,
+        &m,
+        &EigenOptions {
+            count: 1,
+            sturm_check: false,
+            ..Default::default()
+        },
+    )
+    .stats
+    .lambda_diag;
+    let mut purified = 0;
+    for eps in [1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-2] {
+        let o = EigenOptions {
+            count: 6,
+            exclude_rigid: true,
+            shift: Some(-eps * lambda_d),
+            ..Default::default()
+        };
+        let sol = solve(&k, &m, &o);
+        assert_eq!(sol.rigid_count(), 12, "ε = {eps:e}");
+        check_against(&sol, &k, &m, &exact, 0);
+        assert!(sol.sturm.as_ref().unwrap().passed, "ε = {eps:e}");
+        purified += sol.stats.purifications;
     }
+    assert!(purified >= 3, "small shifts purify the rigid modes");
+}
+
+/// A slender free part (tiny |σ|/λ_e: purification, locked rigid modes
+/// refined by a residual correction when needed) still meets the tolerance.
+#[test]
+fn slender_free_part() {
+    let mesh = common::box_hex8([1.0, 0.05, 0.025], [40, 2, 1], [0.0; 3]);
+    let (k, m) = assemble(&mesh);
+    let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
+    let sol = solve(&k, &m, &EigenOptions { count: 8, exclude_rigid: true, ..Default::default() });
+    eprintln!("{:?}", sol.stats);
+    assert_eq!(sol.rigid_count(), 6);
+    check_against(&sol, &k, &m, &exact, 0);
+    assert!(sol.sturm.as_ref().unwrap().passed);
 }

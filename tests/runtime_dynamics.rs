@@ -127,7 +127,7 @@ fn free_spinning_flexible_body_conserves_momentum_and_energy() {
         modal_velocity: vec![],
     };
     let st = state_of(&sys, &[init]);
-    let opts = Options { step: 5e-5, rho_inf: 1.0, newton_tol: 1e-10, ..Default::default() };
+    let opts = Options { step: 5e-5, rho_inf: 1.0, newton_tol: 1e-10, estimate_convergence: false, ..Default::default() };
     let mut it = Integrator::new(sys, st, opts).unwrap();
     let (q0, v0) = (it.state.q.clone(), it.state.v.clone());
     let (p0, h0) = it.sys.momenta(&q0, &v0);

@@ -445,6 +445,7 @@ pub(crate) fn absorb(stats: &mut EigenStats, c: &Counters) {
     stats.second_passes += c.second_passes;
     stats.deflations += c.deflations;
     stats.purifications += c.purifications;
+    stats.refinements += c.refinements;
     stats.solve_seconds += c.solve_seconds;
     stats.ortho_seconds += c.ortho_seconds;
     stats.ritz_seconds += c.ritz_seconds;

@@ -59,7 +59,7 @@
 
 use super::factor::Factor;
 use super::ops::{gram, mul, sub_mul, sym_spmm, SplitMix64};
-use super::residual::{diag_dots, true_residuals, Residuals};
+use super::residual::{diag_dots, refine, true_residuals, Residuals};
 use super::{classify_rigid, EigenError, Progress};
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, MatRef, Par, Side};
@@ -117,6 +117,7 @@ pub(crate) struct Counters {
     pub second_passes: usize,
     pub deflations: usize,
     pub purifications: usize,
+    pub refinements: usize,
     pub solve_seconds: f64,
     pub ortho_seconds: f64,
     pub ritz_seconds: f64,
@@ -566,20 +567,38 @@ pub(crate) fn run(
             st.c.ritz_seconds += t.elapsed().as_secs_f64();
             let accepted = (0..nev).filter(|&i| res.accepted(i, cfg.tolerance)).count();
             let worst_true = res.residuals.iter().cloned().fold(0.0, f64::max);
+            if std::env::var("EIGEN_DEBUG").is_ok() {
+                eprintln!("cycle {} locked {}\nlambda {:?}\nres {:?}\nfloor {:?}\nest {:?}", st.c.cycles, st.locked, res.lambda, res.residuals, res.floors, &est[..nev]);
+            }
             progress(Progress::Verified {
                 cycle: st.c.cycles,
                 accepted,
                 wanted: nev,
                 worst_residual: worst_true,
             });
+            let next = (nev < p).then(|| (lam[nev], est[nev]));
             if accepted == nev {
-                let next = (nev < p).then(|| (lam[nev], est[nev]));
                 *counters = st.c;
-                return Ok(Output {
-                    res,
-                    vectors: x,
-                    next,
+                return Ok(Output { res, vectors: x, next });
+            }
+            // Failing pairs that the iteration can no longer improve
+            // (locked, or estimate at its floor): residual correction.
+            let stalled: Vec<usize> = (0..nev).filter(|&i| !res.accepted(i, cfg.tolerance)).collect();
+            if stalled.iter().all(|&i| est[i] <= LOCK_TOLERANCE) {
+                st.c.refinements += 1;
+                let (x, res) = refine(k, m, factor, &x, &res, &stalled, cfg, &mut st.c)?;
+                let accepted = (0..nev).filter(|&i| res.accepted(i, cfg.tolerance)).count();
+                progress(Progress::Verified {
+                    cycle: st.c.cycles,
+                    accepted,
+                    wanted: nev,
+                    worst_residual: res.residuals.iter().cloned().fold(0.0, f64::max),
                 });
+                if accepted == nev {
+                    let (res, x) = reorder(res, x, cfg.order, sigma);
+                    *counters = st.c;
+                    return Ok(Output { res, vectors: x, next });
+                }
             }
             let failing = (0..nev)
                 .filter(|&i| !res.accepted(i, cfg.tolerance))
@@ -653,4 +672,16 @@ fn restart_size(nev: usize, p_max: usize, b: usize) -> usize {
     let k = nev + (p_max - nev) / 2;
     let free = (p_max - k).div_ceil(b).max(1) * b;
     p_max.saturating_sub(free).max(nev.min(p_max - b))
+}
+
+/// Puts refined pairs (ascending λ) back in preference order.
+fn reorder(res: Residuals, x: Mat<f64>, order: Order, sigma: f64) -> (Residuals, Mat<f64>) {
+    let mut idx: Vec<usize> = (0..res.lambda.len()).collect();
+    if order == Order::Magnitude {
+        idx.sort_by(|&a, &b| (res.lambda[a] - sigma).abs().total_cmp(&(res.lambda[b] - sigma).abs()));
+    }
+    let pick = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+    let res2 = Residuals { lambda: pick(&res.lambda), residuals: pick(&res.residuals), floors: pick(&res.floors) };
+    let x2 = Mat::from_fn(x.nrows(), idx.len(), |r, c| x[(r, idx[c])]);
+    (res2, x2)
 }

@@ -146,6 +146,8 @@ pub struct EigenStats {
     /// Restarts that locked the rigid modes and discarded the rest (see
     /// the `lanczos` module).
     pub purifications: usize,
+    /// Residual corrections of locked modes (see `residual::refine`).
+    pub refinements: usize,
     pub symbolic_seconds: f64,
     /// Numeric factorisations for the Lanczos shift(s).
     pub factor_seconds: f64,

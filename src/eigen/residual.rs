@@ -16,10 +16,13 @@
 //! `ρ ≤ max(tol, 10 ρ_floor)`.
 
 use super::classify_rigid;
-use super::lanczos::{Config, Counters};
-use super::ops::{col_norms, sym_spmm_abs};
+use super::factor::Factor;
+use super::lanczos::{sym_eig, Config, Counters};
+use super::ops::{col_norms, gram, mul, sym_spmm, sym_spmm_abs};
+use super::EigenError;
+use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
 use faer::sparse::SparseColMatRef;
-use faer::{Mat, MatRef};
+use faer::{Mat, MatRef, Par, Side};
 
 /// True residuals of candidate modes.
 pub(crate) struct Residuals {
@@ -97,4 +100,80 @@ pub(crate) fn diag_dots(x: MatRef<'_, f64>, y: MatRef<'_, f64>) -> Vec<f64> {
             s
         })
         .collect()
+}
+
+/// Residual correction of the columns `which` of `x`, then Rayleigh–Ritz of
+/// the pencil on `span(x)`; returns the new vectors (ascending λ) and their
+/// residuals.
+///
+/// Locked vectors no longer improve in the Lanczos iteration. What limits
+/// their true residual is the rounding of the early solves that produced
+/// them, which lies mostly in high modes (`|δA W|` is rough). One correction
+/// `x ← x − A⁻¹(Kx − λMx)` multiplies the error component along mode k by
+/// `(λ − σ)/(λ_k − σ)`: it removes the high-mode part and leaves the
+/// near-by modes (which the Krylov space resolved) as they are. The
+/// Rayleigh–Ritz step `XᵀKX y = λ XᵀMX y` restores M-orthonormality.
+pub(crate) fn refine(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    factor: &Factor<'_>,
+    x: &Mat<f64>,
+    res: &Residuals,
+    which: &[usize],
+    cfg: &Config,
+    c: &mut Counters,
+) -> Result<(Mat<f64>, Residuals), EigenError> {
+    let n = x.nrows();
+    let q = which.len();
+    let mut xs = Mat::zeros(n, q);
+    for (col, &i) in which.iter().enumerate() {
+        xs.col_mut(col).copy_from(x.col(i));
+    }
+    let mut r = Mat::zeros(n, q);
+    let mut mx = Mat::zeros(n, q);
+    sym_spmm(k, xs.as_ref(), r.as_mut());
+    sym_spmm(m, xs.as_ref(), mx.as_mut());
+    c.spmm_columns += 2 * q;
+    for (col, &i) in which.iter().enumerate() {
+        let l = res.lambda[i];
+        let mut rc = r.as_mut().col_mut(col);
+        let mc = mx.col(col);
+        for row in 0..n {
+            rc[row] -= l * mc[row];
+        }
+    }
+    factor.solve_in_place(r.as_mut(), cfg.par);
+    c.block_solves += 1;
+    c.rhs_solved += q;
+    let mut x = x.clone();
+    for (col, &i) in which.iter().enumerate() {
+        let mut xc = x.as_mut().col_mut(i);
+        let rc = r.col(col);
+        for row in 0..n {
+            xc[row] -= rc[row];
+        }
+    }
+    // Rayleigh–Ritz on span(x).
+    let cols = x.ncols();
+    let mut kx = Mat::zeros(n, cols);
+    let mut mxa = Mat::zeros(n, cols);
+    sym_spmm(k, x.as_ref(), kx.as_mut());
+    sym_spmm(m, x.as_ref(), mxa.as_mut());
+    c.spmm_columns += 2 * cols;
+    let gk = gram(x.as_ref(), kx.as_ref());
+    let gm = gram(x.as_ref(), mxa.as_ref());
+    let gm = Mat::from_fn(cols, cols, |i, j| 0.5 * (gm[(i, j)] + gm[(j, i)]));
+    let llt = gm
+        .llt(Side::Lower)
+        .map_err(|_| EigenError::Breakdown("refined vectors are linearly dependent".into()))?;
+    let l = llt.L();
+    let mut cm = Mat::from_fn(cols, cols, |i, j| 0.5 * (gk[(i, j)] + gk[(j, i)]));
+    solve_lower_triangular_in_place(l, cm.as_mut(), Par::Seq);
+    let mut ct = cm.transpose().to_owned();
+    solve_lower_triangular_in_place(l, ct.as_mut(), Par::Seq);
+    let (mut y, _) = sym_eig(ct)?;
+    solve_upper_triangular_in_place(l.transpose(), y.as_mut(), Par::Seq);
+    let x = mul(x.as_ref(), y.as_ref(), cfg.par);
+    let res = true_residuals(k, m, x.as_ref(), cfg, c);
+    Ok((x, res))
 }

@@ -12,9 +12,9 @@ pub struct SimBody {
     pub name: String,
     /// Invariants in runtime layout.
     pub inertia: BodyInertia,
-    /// `K_ff` (m × m, row-major).
+    /// `K_ff` (m × m, column-major: entry (r, c) at `c·m + r`).
     pub k_ff: Vec<f64>,
-    /// `D_ff` (m × m, row-major).
+    /// `D_ff` (m × m, column-major).
     pub d_ff: Vec<f64>,
     /// Interface master nodes.
     pub interfaces: Vec<Interface>,
@@ -28,8 +28,8 @@ pub struct SimBody {
     pub mode_scale: Vec<f64>,
 }
 
-fn rows(m: &faer::Mat<f64>) -> Vec<f64> {
-    (0..m.nrows()).flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)])).collect()
+fn cols(m: &faer::Mat<f64>) -> Vec<f64> {
+    (0..m.ncols()).flat_map(|j| (0..m.nrows()).map(move |i| m[(i, j)])).collect()
 }
 
 impl SimBody {
@@ -50,8 +50,8 @@ impl SimBody {
         }
         Ok(SimBody {
             name: name.to_string(),
-            k_ff: rows(&inv.k_ff),
-            d_ff: rows(&inv.d_ff),
+            k_ff: cols(&inv.k_ff),
+            d_ff: cols(&inv.d_ff),
             inertia,
             interfaces,
             full_modes: None,

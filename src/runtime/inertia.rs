@@ -63,6 +63,13 @@ pub struct BodyInertia {
     pub m_ff: Vec<f64>,
     /// Skew parts `S̄_zy − S̄_yz`, `S̄_xz − S̄_zx`, `S̄_yx − S̄_xy` (m × m each).
     pub skew_s: [Vec<f64>; 3],
+    /// Column-major 9m × m stack whose block `3k + l` is `S̄_lk`, so that one
+    /// product with `q_f` gives every `q_fᵀ S̄_kl` (fast path of `eval`).
+    stack_s: Vec<f64>,
+    /// Column-major 3m × m stack of `skew_s`.
+    stack_skew: Vec<f64>,
+    /// `m_ff`, column-major.
+    m_ff_cm: Vec<f64>,
 }
 
 /// The `q_f`-dependent integrals of the module table at one `q_f`.
@@ -78,6 +85,8 @@ pub struct InertiaAt {
     pub p: [Vec<f64>; 9],
     /// Rows of `Ŝ = ∫ρ ũ S dV` (3 × m).
     pub s_hat: [Vec<f64>; 3],
+    sq: Vec<f64>,
+    skq: Vec<f64>,
 }
 
 fn mat_rows(m: &Mat<f64>) -> Vec<f64> {
@@ -90,12 +99,34 @@ fn mat_rows(m: &Mat<f64>) -> Vec<f64> {
     v
 }
 
-fn matvec(a: &[f64], x: &[f64], y: &mut [f64]) {
-    let n = x.len();
-    for (i, yi) in y.iter_mut().enumerate() {
-        let row = &a[i * n..(i + 1) * n];
-        *yi = row.iter().zip(x).map(|(r, x)| r * x).sum();
+/// `y = A x` for a column-major `A` (`y.len()` rows, `x.len()` columns):
+/// axpy form, which vectorises.
+#[inline]
+pub(crate) fn gemv_cm(a: &[f64], x: &[f64], y: &mut [f64]) {
+    let rows = y.len();
+    y.fill(0.0);
+    for (j, xj) in x.iter().enumerate() {
+        if *xj != 0.0 {
+            let col = &a[j * rows..(j + 1) * rows];
+            for (yi, aij) in y.iter_mut().zip(col) {
+                *yi += aij * xj;
+            }
+        }
     }
+}
+
+/// Column-major stack of square row-major blocks (each m × m) on top of each other.
+fn stack_cm(blocks: &[&Vec<f64>], m: usize) -> Vec<f64> {
+    let rows = blocks.len() * m;
+    let mut out = vec![0.0; rows * m];
+    for (b, blk) in blocks.iter().enumerate() {
+        for r in 0..m {
+            for c in 0..m {
+                out[c * rows + b * m + r] = blk[r * m + c];
+            }
+        }
+    }
+    out
 }
 
 #[inline]
@@ -156,7 +187,15 @@ impl BodyInertia {
         let s_kl: [Vec<f64>; 9] = std::array::from_fn(|k| mat_rows(&inv.s_kl[k]));
         let sub = |a: usize, b: usize| -> Vec<f64> { s_kl[a].iter().zip(&s_kl[b]).map(|(x, y)| x - y).collect() };
         let skew_s = [sub(7, 5), sub(2, 6), sub(3, 1)];
+        let order: Vec<&Vec<f64>> = (0..9).map(|b| &s_kl[3 * (b % 3) + b / 3]).collect();
+        let stack_s = stack_cm(&order, nm);
+        let stack_skew = stack_cm(&skew_s.iter().collect::<Vec<_>>(), nm);
+        let m_ff_rows = mat_rows(&inv.m_ff);
+        let m_ff_cm = stack_cm(&[&m_ff_rows], nm);
         let out = BodyInertia {
+            stack_s,
+            stack_skew,
+            m_ff_cm,
             nm,
             mass: inv.mass,
             s0: V3::from(inv.first_moment),
@@ -178,29 +217,32 @@ impl BodyInertia {
     /// Workspace for [`BodyInertia::eval`].
     pub fn workspace(&self) -> InertiaAt {
         let z = || vec![0.0; self.nm];
-        InertiaAt { u: V3::zeros(), pi: M3::zeros(), j: M3::zeros(), p: std::array::from_fn(|_| z()), s_hat: std::array::from_fn(|_| z()) }
+        InertiaAt {
+            u: V3::zeros(),
+            pi: M3::zeros(),
+            j: M3::zeros(),
+            p: std::array::from_fn(|_| z()),
+            s_hat: std::array::from_fn(|_| z()),
+            sq: vec![0.0; 9 * self.nm],
+            skq: vec![0.0; 3 * self.nm],
+        }
     }
 
     /// The `q_f`-dependent integrals (module table) at `qf`.
     pub fn eval(&self, qf: &[f64], at: &mut InertiaAt) {
         let nm = self.nm;
         debug_assert_eq!(qf.len(), nm);
-        // v_kl = S̄_kl q_f, P_kl = Ī_kl + v_lk.
+        // Block 3k + l of sq = S̄_lk q_f = (q_fᵀ S̄_kl)ᵀ; P_kl = Ī_kl + that.
         let mut v: [f64; 9] = [0.0; 9];
-        let mut tmp = std::mem::take(&mut at.p);
-        for k in 0..3 {
-            for l in 0..3 {
-                // P_kl row = Ī_kl + (S̄_lk q_f)
-                let dst = &mut tmp[3 * k + l];
-                matvec(&self.s_kl[3 * l + k], qf, dst);
-                // q_fᵀ S̄_kl q_f = q_f · (S̄_lk q_f)
-                v[3 * k + l] = dot(qf, dst);
-                for (d, b) in dst.iter_mut().zip(&self.i_bar[3 * k + l]) {
-                    *d += b;
-                }
+        gemv_cm(&self.stack_s, qf, &mut at.sq);
+        for b in 0..9 {
+            let blk = &at.sq[b * nm..(b + 1) * nm];
+            // q_fᵀ S̄_kl q_f = q_f · (S̄_lk q_f)
+            v[b] = dot(qf, blk);
+            for ((d, x), y) in at.p[b].iter_mut().zip(blk).zip(&self.i_bar[b]) {
+                *d = x + y;
             }
         }
-        at.p = tmp;
         let mut u = self.s0;
         for k in 0..3 {
             u[k] += dot(&self.s_bar[k], qf);
@@ -283,20 +325,20 @@ impl BodyInertia {
         let t = gb.transpose() * (at.u.cross(&b) + at.j * alpha + shq);
         out[..3].copy_from_slice(r.as_slice());
         out[3..7].copy_from_slice(t.as_slice());
+        let of = &mut out[7..7 + nm];
+        gemv_cm(&self.m_ff_cm, qfdd, of);
         for c in 0..nm {
-            let row = &self.m_ff[c * nm..(c + 1) * nm];
-            out[7 + c] = self.s_bar[0][c] * b.x
+            of[c] += self.s_bar[0][c] * b.x
                 + self.s_bar[1][c] * b.y
                 + self.s_bar[2][c] * b.z
                 + at.s_hat[0][c] * alpha.x
                 + at.s_hat[1][c] * alpha.y
-                + at.s_hat[2][c] * alpha.z
-                + dot(row, qfdd);
+                + at.s_hat[2][c] * alpha.z;
         }
     }
 
     /// Quadratic velocity vector `Q_v` of eqs. (14)–(16) (module docs) into `out`.
-    pub fn quadratic_velocity(&self, theta: &Quat, at: &InertiaAt, qd: &[f64], out: &mut [f64]) {
+    pub fn quadratic_velocity(&self, theta: &Quat, at: &mut InertiaAt, qd: &[f64], out: &mut [f64]) {
         let nm = self.nm;
         let a = rotation(theta);
         let gb = g_bar(theta);
@@ -309,19 +351,18 @@ impl BodyInertia {
         out[..3].copy_from_slice(r.as_slice());
         out[3..7].copy_from_slice(t.as_slice());
         let w2 = w.norm_squared();
+        gemv_cm(&self.stack_skew, qfd, &mut at.skq);
+        let mut ww = [0.0; 9];
+        for k in 0..3 {
+            for l in 0..3 {
+                ww[3 * l + k] = w[k] * w[l] - if k == l { w2 } else { 0.0 };
+            }
+        }
+        let of = &mut out[7..7 + nm];
         for c in 0..nm {
-            let mut s = 0.0;
-            for k in 0..3 {
-                for l in 0..3 {
-                    s += w[k] * w[l] * at.p[3 * l + k][c];
-                }
-                s -= w2 * at.p[4 * k][c];
-            }
-            let mut g = 0.0;
-            for k in 0..3 {
-                g += w[k] * dot(&self.skew_s[k][c * nm..(c + 1) * nm], qfd);
-            }
-            out[7 + c] = -s - 2.0 * g;
+            let s: f64 = (0..9).map(|b| ww[b] * at.p[b][c]).sum();
+            let g = w[0] * at.skq[c] + w[1] * at.skq[nm + c] + w[2] * at.skq[2 * nm + c];
+            of[c] = -s - 2.0 * g;
         }
     }
 
@@ -383,7 +424,7 @@ impl BodyInertia {
         let mut at = self.workspace();
         self.eval(&q[7..], &mut at);
         let mut out = vec![0.0; self.nq()];
-        self.quadratic_velocity(&Quat::new(q[3], q[4], q[5], q[6]), &at, qd, &mut out);
+        self.quadratic_velocity(&Quat::new(q[3], q[4], q[5], q[6]), &mut at, qd, &mut out);
         out
     }
 }

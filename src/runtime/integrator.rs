@@ -74,11 +74,15 @@ pub struct Options {
     pub max_iterations: usize,
     /// Rebuild the Newton matrix at every iteration (full Newton).
     pub full_newton: bool,
+    /// Stop as soon as the contraction of the last iteration (or, for the
+    /// first, of the previous step) predicts a residual within the
+    /// tolerances, saving the final residual evaluation.
+    pub estimate_convergence: bool,
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Options { step: 1e-3, rho_inf: 0.8, newton_tol: 1e-8, constraint_tol: 1e-12, max_iterations: 25, full_newton: false }
+        Options { step: 1e-3, rho_inf: 0.8, newton_tol: 1e-8, constraint_tol: 1e-12, max_iterations: 25, full_newton: false, estimate_convergence: true }
     }
 }
 
@@ -174,6 +178,7 @@ pub struct Integrator {
     pub initial_correction: (f64, f64),
     acc: Vec<f64>,
     t0: f64,
+    theta: f64,
     lu: DenseLu,
     have_matrix: bool,
     scales: Vec<f64>,
@@ -225,6 +230,7 @@ impl Integrator {
             initial_correction: (0.0, 0.0),
             acc: vec![0.0; nq],
             t0: 0.0,
+            theta: 1.0,
             lu: DenseLu::new(n),
             have_matrix: false,
             r: vec![0.0; nq],
@@ -473,10 +479,15 @@ impl Integrator {
                     }
                     return Err(SimError::NoConvergence { t: t1, iterations: iters, residual: res / reference.max(1e-300), constraint: res_c });
                 }
-                if iters > 0 && (err > 0.25 * last || self.opts.full_newton) {
+                let rebuilt = iters > 0 && (err > 0.25 * last || self.opts.full_newton);
+                if rebuilt {
                     self.build_scaled(t1, &mut trial)?;
                     fresh = true;
                 }
+                // Contraction of this iteration (or of the previous step's
+                // last one); predicts the residual after the coming update.
+                let theta = if iters > 0 { err / last } else { self.theta };
+                let predicted = if rebuilt { f64::INFINITY } else { theta * err };
                 last = err;
                 for j in 0..nq {
                     self.rhs[j] = -bh2 * self.r[j];
@@ -495,6 +506,15 @@ impl Integrator {
                 }
                 for i in 0..nc {
                     trial.lambda[i] += self.rhs[nq + i];
+                }
+                if self.opts.estimate_convergence && predicted <= if iters > 1 { 0.5 } else { 0.1 } {
+                    // Accept without evaluating the residual once more.
+                    self.theta = theta;
+                    self.stats.max_step_iterations = self.stats.max_step_iterations.max(iters);
+                    break;
+                }
+                if iters > 1 {
+                    self.theta = theta;
                 }
             }
             // Accept.

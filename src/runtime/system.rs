@@ -262,14 +262,13 @@ impl System {
                     absr[o + k] += self.tmp[k].abs();
                 }
             }
-            if linear {
+            if linear && nm > 0 {
+                let kq = &mut self.tmp[..nm];
+                super::inertia::gemv_cm(&b.k_ff, &qb[7..], kq);
+                let dv = &mut self.tmp2[..nm];
+                super::inertia::gemv_cm(&b.d_ff, &vb[7..], dv);
                 for k in 0..nm {
-                    let kr = &b.k_ff[k * nm..(k + 1) * nm];
-                    let dr = &b.d_ff[k * nm..(k + 1) * nm];
-                    let mut s = 0.0;
-                    for l in 0..nm {
-                        s += kr[l] * qb[7 + l] + dr[l] * vb[7 + l];
-                    }
+                    let s = kq[k] + dv[k];
                     rb[7 + k] += s;
                     absr[o + 7 + k] += s.abs();
                 }
@@ -376,7 +375,7 @@ impl System {
             let o = b.offset + 7;
             for r in 0..nm {
                 for c in 0..nm {
-                    out[(o + r, o + c)] += k_scale * b.k_ff[r * nm + c] + d_scale * b.d_ff[r * nm + c];
+                    out[(o + r, o + c)] += k_scale * b.k_ff[c * nm + r] + d_scale * b.d_ff[c * nm + r];
                 }
             }
         }
@@ -406,7 +405,7 @@ impl System {
             e.kinetic += b.inertia.kinetic_energy(qb, vb, &self.ws[i]);
             for r in 0..nm {
                 for c in 0..nm {
-                    e.strain += 0.5 * qb[7 + r] * b.k_ff[r * nm + c] * qb[7 + c];
+                    e.strain += 0.5 * qb[7 + r] * b.k_ff[c * nm + r] * qb[7 + c];
                 }
             }
             e.potential += b.inertia.gravity(qb, &self.ws[i], &g, &mut self.tmp);

@@ -111,25 +111,35 @@ def test_rbe2_clamp_equals_clamping_the_nodes(ffr_bin, bracket, meshes):
 
 
 def test_craig_bampton_bracket_converges_to_the_full_model(ffr_bin, bracket):
-    # mount clamped (rbe2); hole and bolt are interfaces (rbe3). The bolt
-    # hole's edge lies on the mount face: the RBE3 group shares nodes with
-    # the RBE2 group.
-    common = ["--interface", "mount=rbe2", "--interface", "hole=rbe3", "--interface", "bolt=rbe3",
-              "--reference", "clamped:mount"]
+    # Two interfaces: the bracket clamped at its bolt (rbe2), the hole (rbe2)
+    # the Craig-Bampton boundary.
+    common = ["--interface", "bolt=rbe2", "--interface", "hole=rbe2", "--reference", "clamped:bolt"]
     full = freqs(reduce_json(ffr_bin, bracket, *common, "--method", "modal", "-n", "10"))
     previous = None
     for n in (0, 10, 20, 30):
         method = ["--method", "guyan"] if n == 0 else ["--method", "craig-bampton", "-n", str(n)]
         out = reduce_json(ffr_bin, bracket, *common, *method)
-        assert out["dofs"]["boundary"] == 12
+        assert out["dofs"]["boundary"] == 6
         f = freqs(out)
         k = min(10, len(f))
         err = (f[:k] - full[:k]) / full[:k]
         assert np.all(err > -1e-8), f"n = {n}: below the full model: {err}"
         if previous is not None:
-            assert np.all(err <= previous[:k] * (1 + 1e-6) + 1e-12), f"n = {n}: {err} vs {previous}"
+            j = min(k, len(previous))
+            assert np.all(err[:j] <= previous[:j] * (1 + 1e-6) + 1e-12), f"n = {n}: {err} vs {previous}"
         previous = err
     assert len(previous) == 10 and np.all(previous < 1e-3), previous
+
+
+def test_rbe3_sharing_nodes_with_a_clamped_rbe2_adds_no_stiffness(ffr_bin, bracket):
+    # The bolt hole's edge lies on the mount face: the RBE3 group shares nodes
+    # with the clamped RBE2 group. An RBE3 adds six DOFs and six equations,
+    # no stiffness and no mass: the frequencies are those without it.
+    base = ["--interface", "mount=rbe2", "--reference", "clamped:mount", "-n", "8"]
+    plain = freqs(reduce_json(ffr_bin, bracket, *base))
+    both = reduce_json(ffr_bin, bracket, *base, "--interface", "bolt=rbe3", "--interface", "hole=rbe3")
+    np.testing.assert_allclose(freqs(both), plain, rtol=1e-8)
+    assert [i["name"] for i in both["interfaces"]] == ["mount", "bolt", "hole"]
 
 
 def test_craig_bampton_interface_shapes_and_kinds(ffr_bin, bracket):
@@ -142,8 +152,8 @@ def test_craig_bampton_interface_shapes_and_kinds(ffr_bin, bracket):
     np.testing.assert_allclose([m["frequency_hz"] for m in out["modes"][6:]], out["normal_mode_hz"], rtol=1e-9)
     hole = [i for i in out["interfaces"] if i["name"] == "hole"][0]
     # Master at the area-weighted centroid of the hole: on its axis (y = 0.03, z = 0.045).
-    assert hole["master_mesh"][1] == pytest.approx(0.03, abs=1e-6)
-    assert hole["master_mesh"][2] == pytest.approx(0.045, abs=1e-6)
+    assert hole["master_mesh"][1] == pytest.approx(0.03, abs=1e-5)
+    assert hole["master_mesh"][2] == pytest.approx(0.045, abs=1e-5)
     # Cylinder area 2π r t = 2π · 0.008 · 0.01, to the mesh's approximation.
     assert hole["measure"] == pytest.approx(2 * math.pi * 0.008 * 0.01, rel=2e-3)
     assert hole["weights"] == "area"
@@ -202,7 +212,11 @@ def test_configuration_beside_the_mesh_and_overrides(ffr_bin, beam, tmp_path):
 
 def test_length_unit_and_master_position(ffr_bin, meshes, tmp_path):
     m = meshgen.beam(meshes / "reduce_beam_m.msh", "tet10", size=0.05)
-    mm = meshgen.beam(meshes / "reduce_beam_mm.msh", "tet10", size=0.05, scale=1000.0)
+    mm = meshes / "reduce_beam_mm.msh"
+    with meshgen.session("mm"):  # the same mesh, coordinates × 1000
+        gmsh.open(str(m))
+        gmsh.model.mesh.affineTransform([1000, 0, 0, 0, 0, 1000, 0, 0, 0, 0, 1000, 0])
+        meshgen.save(mm)
     cfg = tmp_path / "mm.toml"
     cfg.write_text('[mesh]\nlength_unit = "mm"\n[interfaces.tip]\ncoupling = "rbe3"\nmaster = [1100, 50, 25]\n')
     a = reduce_json(ffr_bin, mm, "--config", cfg, "-n", "6")

@@ -130,6 +130,14 @@ pub fn key_path_at(text: &str, offset: usize) -> String {
         }
         at_line_start = false;
     }
+    if stack.is_empty() && at_line_start && b.get(offset) == Some(&b'[') {
+        // The span is a table header itself (e.g. "missing field").
+        let double = b.get(offset + 1) == Some(&b'[');
+        let start = offset + if double { 2 } else { 1 };
+        let end = text[start..].find(']').map_or(text.len(), |e| start + e);
+        let name = text[start..end].trim().to_string();
+        return if double { format!("{name}[{}]", counts.get(&name).copied().unwrap_or(0)) } else { name };
+    }
     let mut path = header;
     if stack.is_empty() {
         path.extend(line_keys.iter().cloned().filter(|_| key.is_some() || !line_keys.is_empty()));
@@ -168,6 +176,7 @@ mod tests {
     fn key_paths() {
         let t = "[simulation]\nstep = 'a'\n[[body]]\nname='x'\n[[body]]\nname = 'y'\norientation = { axis = [1, 2], angle = 0 }\n[output]\nsensors = [\n { type = 'position' },\n { type = 'energy', body = 3 },\n]\n";
         let at = |s: &str| key_path_at(t, t.find(s).unwrap());
+        assert_eq!(at("[simulation]"), "simulation");
         assert_eq!(at("'a'"), "simulation.step");
         assert_eq!(at("[[body]]\nname = 'y'"), "body[1]");
         assert_eq!(at("'y'"), "body[1].name");
