@@ -18,8 +18,15 @@
 //! times are compared. Prints both times and their ratio.
 
 use ffr_reduce::eigen::{self, EigenOptions};
-use ffr_reduce::reduce::{self, Coupling, InterfaceSpec, Method, Reference, ReductionConfig};
+use ffr_reduce::reduce::{self, Coupling, InterfaceSpec, Method, ReductionConfig, Reference};
 use std::time::Instant;
+
+fn stats(s: &eigen::EigenStats) -> String {
+    format!(
+        "symbolic {:.2} s, {} factorisations {:.2} s, {} cycles, solves {:.2} s, ortho {:.2} s, ritz {:.2} s, Sturm {:.2} s",
+        s.symbolic_seconds, s.factorisations, s.factor_seconds, s.cycles, s.solve_seconds, s.ortho_seconds, s.ritz_seconds, s.sturm_seconds
+    )
+}
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -32,16 +39,27 @@ fn main() {
     while i < args.len() {
         let next = |i: &mut usize| {
             *i += 1;
-            args.get(*i).cloned().unwrap_or_else(|| panic!("{} needs a value", args[*i - 1]))
+            args.get(*i)
+                .cloned()
+                .unwrap_or_else(|| panic!("{} needs a value", args[*i - 1]))
         };
         match args[i].as_str() {
             "--modes" => modes = next(&mut i).parse().expect("--modes N"),
             "--interfaces" => names = next(&mut i).split(',').map(str::to_string).collect(),
-            "--coupling" => coupling = if next(&mut i) == "rbe3" { Coupling::Rbe3 } else { Coupling::Rbe2 },
+            "--coupling" => {
+                coupling = if next(&mut i) == "rbe3" {
+                    Coupling::Rbe3
+                } else {
+                    Coupling::Rbe2
+                }
+            }
             "--repeat" => repeat = next(&mut i).parse().expect("--repeat R"),
             "--threads" => {
                 let t: usize = next(&mut i).parse().expect("--threads N");
-                rayon::ThreadPoolBuilder::new().num_threads(t).build_global().expect("thread pool");
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(t)
+                    .build_global()
+                    .expect("thread pool");
             }
             other => mesh_path = Some(other.to_string()),
         }
@@ -52,9 +70,21 @@ fn main() {
     let asm = ffr_reduce::fem::assemble(&mesh, &Default::default()).expect("assembly");
     let k = asm.stiffness.clone();
     let m = asm.mass();
-    println!("mesh {path}: {} nodes, {} DOF, threads {}", mesh.nodes.len(), asm.dof_count(), rayon::current_num_threads());
+    println!(
+        "mesh {path}: {} nodes, {} DOF, threads {}",
+        mesh.nodes.len(),
+        asm.dof_count(),
+        rayon::current_num_threads()
+    );
     let config = ReductionConfig {
-        interfaces: names.iter().map(|n| InterfaceSpec { name: n.clone(), coupling, master: None }).collect(),
+        interfaces: names
+            .iter()
+            .map(|n| InterfaceSpec {
+                name: n.clone(),
+                coupling,
+                master: None,
+            })
+            .collect(),
         reference: Reference::Free,
         method: Method::CraigBampton,
         modes: Some(modes),
@@ -64,10 +94,23 @@ fn main() {
     let (mut best_eigen, mut best_cb) = (f64::INFINITY, f64::INFINITY);
     for round in 0..repeat {
         let t = Instant::now();
-        let sol = eigen::solve(k.as_ref(), m.as_ref(), &EigenOptions { count: modes, ..Default::default() }, &mut |_| {});
+        let sol = eigen::solve(
+            k.as_ref(),
+            m.as_ref(),
+            &EigenOptions {
+                count: modes,
+                ..Default::default()
+            },
+            &mut |_| {},
+        );
         let te = t.elapsed().as_secs_f64();
         match &sol {
-            Ok(s) => println!("[{round}] eigen: {} modes in {te:.3} s (Sturm {:?})", s.eigenvalues.len(), s.sturm.as_ref().map(|c| c.passed)),
+            Ok(s) => println!(
+                "[{round}] eigen: {} modes in {te:.3} s (Sturm {:?}; {})",
+                s.eigenvalues.len(),
+                s.sturm.as_ref().map(|c| c.passed),
+                stats(&s.stats)
+            ),
             Err(e) => println!("[{round}] eigen failed after {te:.3} s: {e}"),
         }
         best_eigen = best_eigen.min(te);
@@ -76,8 +119,16 @@ fn main() {
         let tc = t.elapsed().as_secs_f64();
         match &r {
             Ok(r) => {
-                let stages: Vec<String> = r.report.timings.iter().map(|(s, v)| format!("{s} {v:.3}")).collect();
+                let stages: Vec<String> = r
+                    .report
+                    .timings
+                    .iter()
+                    .map(|(s, v)| format!("{s} {v:.3}"))
+                    .collect();
                 println!("[{round}] craig-bampton: {} vectors ({} boundary DOF, {} normal modes) in {tc:.3} s: {}", r.basis.modes.ncols(), r.report.boundary_dofs, r.report.normal_mode_hz.len(), stages.join(", "));
+                for e in &r.report.eigen {
+                    println!("      {}: {}", e.stage, stats(&e.stats));
+                }
             }
             Err(e) => println!("[{round}] craig-bampton failed after {tc:.3} s: {e}"),
         }

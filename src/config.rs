@@ -38,10 +38,11 @@
 
 use crate::fem::{Material, MaterialAssignment};
 use crate::mesh::{LengthUnit, Mesh};
-use crate::reduce::{self, Coupling, InterfaceSpec, Method, Reference, ReductionConfig};
-use serde::Deserialize;
+use crate::reduce::{self, Coupling, InterfaceSpec, Method, ReductionConfig, Reference};
 use serde_json::{json, Value};
-use std::collections::BTreeMap;
+
+mod raw;
+use raw::*;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 
@@ -182,144 +183,14 @@ pub struct Overrides {
     pub output_file: Option<PathBuf>,
 }
 
-// ---- raw file layout (serde) ----------------------------------------------
-
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields, expecting = "a table of sections (mesh, material, interfaces, reference, reduction, damping, output)")]
-struct RawConfig {
-    #[serde(default)]
-    mesh: RawMesh,
-    #[serde(default)]
-    material: BTreeMap<String, Spanned<RawMaterial>>,
-    #[serde(default)]
-    interfaces: BTreeMap<String, Spanned<RawInterface>>,
-    #[serde(default)]
-    reference: RawReference,
-    #[serde(default)]
-    reduction: RawReduction,
-    damping: Option<Spanned<RawDamping>>,
-    #[serde(default)]
-    output: RawOutput,
-}
-
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields, expecting = "a table with `length_unit`")]
-struct RawMesh {
-    length_unit: Option<Spanned<String>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, expecting = "a table with `E`, `nu`, `rho`")]
-struct RawMaterial {
-    #[serde(rename = "E")]
-    e: Option<f64>,
-    nu: Option<f64>,
-    rho: Option<f64>,
-}
-
-#[derive(Deserialize, Clone, Copy)]
-#[serde(rename_all = "lowercase")]
-enum RawCoupling {
-    Rbe2,
-    Rbe3,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, expecting = "a table with `coupling` and optional `master`")]
-struct RawInterface {
-    coupling: RawCoupling,
-    master: Option<[f64; 3]>,
-}
-
-#[derive(Deserialize, Clone, Copy, PartialEq)]
-#[serde(rename_all = "kebab-case")]
-enum RawCondition {
-    Free,
-    Clamped,
-    ThreePoint,
-}
-
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields, expecting = "a table with `condition`, `interface`, `points`")]
-struct RawReference {
-    condition: Option<RawCondition>,
-    interface: Option<String>,
-    points: Option<Vec<String>>,
-}
-
-#[derive(Deserialize, Clone, Copy)]
-#[serde(rename_all = "kebab-case")]
-enum RawMethod {
-    Modal,
-    CraigBampton,
-    Guyan,
-}
-
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields, expecting = "a table with `method`, `modes`, `fmax`, `orthonormalize`")]
-struct RawReduction {
-    method: Option<RawMethod>,
-    modes: Option<usize>,
-    fmax: Option<f64>,
-    orthonormalize: Option<bool>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, expecting = "a table with one of `ratio`, `ratios`, `rayleigh`")]
-struct RawDamping {
-    ratio: Option<f64>,
-    ratios: Option<Vec<f64>>,
-    rayleigh: Option<[f64; 2]>,
-}
-
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields, expecting = "a table with `file`, `store_full_modes`")]
-struct RawOutput {
-    file: Option<String>,
-    store_full_modes: Option<bool>,
-}
-
-/// 1-based line and column of a byte offset.
-fn line_column(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
-    let line = before.matches('\n').count() + 1;
-    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, column)
-}
-
-/// Dotted key path of the item at `offset`: the last `[table]` header
-/// before it, then the key of its line (or the spanned key itself).
-fn key_path(text: &str, span: std::ops::Range<usize>) -> String {
-    let start = span.start.min(text.len());
-    let line_start = text[..start].rfind('\n').map_or(0, |p| p + 1);
-    let line_end = text[start..].find('\n').map_or(text.len(), |p| start + p);
-    let line = &text[line_start..line_end];
-    let header = text[..line_start]
-        .lines()
-        .rev()
-        .map(str::trim)
-        .find(|l| l.starts_with('['))
-        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
-    let spanned = text.get(span.clone()).unwrap_or("").trim().trim_matches('"');
-    if line.trim_start().starts_with('[') {
-        return spanned.to_string();
-    }
-    let key = match line.find('=') {
-        Some(eq) if line_start + eq < start => line[..eq].trim().to_string(),
-        _ => spanned.to_string(),
-    };
-    match header {
-        Some(h) if !key.is_empty() => format!("{h}.{key}"),
-        Some(h) => h,
-        None => key,
-    }
-}
-
 impl Config {
     /// Reads and validates a configuration file.
     pub fn load(path: impl AsRef<Path>) -> Result<Config, ConfigError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io { path: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         let mut c = Self::parse(&text, &path.display().to_string())?;
         c.source = Some(path.to_path_buf());
         Ok(c)
@@ -333,7 +204,16 @@ impl Config {
 
     /// `ffr.toml` in the mesh file's directory, if there is one.
     pub fn find_beside(mesh: impl AsRef<Path>) -> Option<PathBuf> {
-        let dir = mesh.as_ref().parent().map_or_else(|| PathBuf::from("."), |d| if d.as_os_str().is_empty() { PathBuf::from(".") } else { d.to_path_buf() });
+        let dir = mesh.as_ref().parent().map_or_else(
+            || PathBuf::from("."),
+            |d| {
+                if d.as_os_str().is_empty() {
+                    PathBuf::from(".")
+                } else {
+                    d.to_path_buf()
+                }
+            },
+        );
         let p = dir.join(FILE_NAME);
         p.is_file().then_some(p)
     }
@@ -342,23 +222,41 @@ impl Config {
         let raw: RawConfig = toml::from_str(text).map_err(|e| {
             let span = e.span().unwrap_or(0..0);
             let (line, column) = line_column(text, span.start);
-            ConfigError::Parse { origin: origin.into(), line, column, key: key_path(text, span), message: e.message().to_string() }
+            ConfigError::Parse {
+                origin: origin.into(),
+                line,
+                column,
+                key: key_path(text, span),
+                message: e.message().to_string(),
+            }
         })?;
-        let invalid = |key: &str, message: String| ConfigError::Invalid { origin: origin.into(), key: key.into(), message };
+        let invalid = |key: &str, message: String| ConfigError::Invalid {
+            origin: origin.into(),
+            key: key.into(),
+            message,
+        };
         let mut c = Config::default();
         if let Some(u) = raw.mesh.length_unit {
-            c.length_unit = u.get_ref().parse().map_err(|m| invalid("mesh.length_unit", m))?;
+            c.length_unit = u
+                .get_ref()
+                .parse()
+                .map_err(|m| invalid("mesh.length_unit", m))?;
         }
         // Materials: the default first, then the groups in file order.
         let mut mats: Vec<(String, Spanned<RawMaterial>)> = raw.material.into_iter().collect();
         mats.sort_by_key(|(_, m)| m.span().start);
         let mut default = Material::STEEL;
         if let Some((_, m)) = mats.iter().find(|(n, _)| n == "default") {
-            default = material(m.get_ref(), Material::STEEL).map_err(|e| invalid("material.default", e))?;
+            default = material(m.get_ref(), Material::STEEL)
+                .map_err(|e| invalid("material.default", e))?;
         }
-        c.materials = MaterialAssignment { default, groups: Vec::new() };
+        c.materials = MaterialAssignment {
+            default,
+            groups: Vec::new(),
+        };
         for (name, m) in mats.iter().filter(|(n, _)| n != "default") {
-            let mat = material(m.get_ref(), default).map_err(|e| invalid(&format!("material.{name}"), e))?;
+            let mat = material(m.get_ref(), default)
+                .map_err(|e| invalid(&format!("material.{name}"), e))?;
             c.materials.groups.push((name.clone(), mat));
         }
         let mut ifs: Vec<(String, Spanned<RawInterface>)> = raw.interfaces.into_iter().collect();
@@ -367,31 +265,59 @@ impl Config {
             let i = i.into_inner();
             if let Some(p) = i.master {
                 if !p.iter().all(|v| v.is_finite()) {
-                    return Err(invalid(&format!("interfaces.{name}.master"), format!("{p:?} is not a finite point")));
+                    return Err(invalid(
+                        &format!("interfaces.{name}.master"),
+                        format!("{p:?} is not a finite point"),
+                    ));
                 }
             }
             let coupling = match i.coupling {
                 RawCoupling::Rbe2 => Coupling::Rbe2,
                 RawCoupling::Rbe3 => Coupling::Rbe3,
             };
-            c.interfaces.push(InterfaceSpec { name, coupling, master: i.master });
+            c.interfaces.push(InterfaceSpec {
+                name,
+                coupling,
+                master: i.master,
+            });
         }
         let r = raw.reference;
         let cond = r.condition.unwrap_or(RawCondition::Free);
         if cond != RawCondition::Clamped && r.interface.is_some() {
-            return Err(invalid("reference.interface", "is used by condition = \"clamped\" only".into()));
+            return Err(invalid(
+                "reference.interface",
+                "is used by condition = \"clamped\" only".into(),
+            ));
         }
         if cond != RawCondition::ThreePoint && r.points.is_some() {
-            return Err(invalid("reference.points", "is used by condition = \"three-point\" only".into()));
+            return Err(invalid(
+                "reference.points",
+                "is used by condition = \"three-point\" only".into(),
+            ));
         }
         c.reference = match cond {
             RawCondition::Free => Reference::Free,
             RawCondition::Clamped => Reference::Clamped {
-                interface: r.interface.ok_or_else(|| invalid("reference.interface", "condition = \"clamped\" needs the interface to clamp".into()))?,
+                interface: r.interface.ok_or_else(|| {
+                    invalid(
+                        "reference.interface",
+                        "condition = \"clamped\" needs the interface to clamp".into(),
+                    )
+                })?,
             },
             RawCondition::ThreePoint => {
-                let p = r.points.ok_or_else(|| invalid("reference.points", "condition = \"three-point\" needs points = [\"A\", \"B\", \"C\"]".into()))?;
-                let points: [String; 3] = p.try_into().map_err(|p: Vec<String>| invalid("reference.points", format!("needs exactly 3 names (A, B, C), got {}", p.len())))?;
+                let p = r.points.ok_or_else(|| {
+                    invalid(
+                        "reference.points",
+                        "condition = \"three-point\" needs points = [\"A\", \"B\", \"C\"]".into(),
+                    )
+                })?;
+                let points: [String; 3] = p.try_into().map_err(|p: Vec<String>| {
+                    invalid(
+                        "reference.points",
+                        format!("needs exactly 3 names (A, B, C), got {}", p.len()),
+                    )
+                })?;
                 Reference::ThreePoint { points }
             }
         };
@@ -405,16 +331,24 @@ impl Config {
         c.fmax = red.fmax;
         c.orthonormalize = red.orthonormalize.unwrap_or(true);
         if let Some(d) = raw.damping {
-            c.damping = damping(d.get_ref()).map_err(|(k, m)| invalid(&format!("damping{k}"), m))?;
+            c.damping =
+                damping(d.get_ref()).map_err(|(k, m)| invalid(&format!("damping{k}"), m))?;
         }
-        c.output = Output { file: raw.output.file.map(PathBuf::from), store_full_modes: raw.output.store_full_modes.unwrap_or(false) };
+        c.output = Output {
+            file: raw.output.file.map(PathBuf::from),
+            store_full_modes: raw.output.store_full_modes.unwrap_or(false),
+        };
         c.validate(origin)?;
         Ok(c)
     }
 
     /// Mesh-independent consistency checks (also after [`Config::apply`]).
     fn validate(&self, origin: &str) -> Result<(), ConfigError> {
-        let invalid = |key: &str, message: String| ConfigError::Invalid { origin: origin.into(), key: key.into(), message };
+        let invalid = |key: &str, message: String| ConfigError::Invalid {
+            origin: origin.into(),
+            key: key.into(),
+            message,
+        };
         if let Reference::Clamped { interface } = &self.reference {
             if !self.interfaces.iter().any(|i| &i.name == interface) {
                 let valid: Vec<&str> = self.interfaces.iter().map(|i| i.name.as_str()).collect();
@@ -427,7 +361,14 @@ impl Config {
                 ));
             }
         }
-        reduce::validate(&self.reduction()).map_err(|e| invalid("reduction", e.to_string().trim_start_matches("invalid reduction configuration: ").to_string()))
+        reduce::validate(&self.reduction()).map_err(|e| {
+            invalid(
+                "reduction",
+                e.to_string()
+                    .trim_start_matches("invalid reduction configuration: ")
+                    .to_string(),
+            )
+        })
     }
 
     /// Applies command-line overrides, then re-validates.
@@ -474,28 +415,65 @@ impl Config {
     /// Checks every group name against the mesh; errors list the valid
     /// names of the dimensions that would be accepted.
     pub fn check_mesh(&self, mesh: &Mesh) -> Result<(), ConfigError> {
-        let origin = self.source.as_ref().map_or_else(|| "<config>".to_string(), |p| p.display().to_string());
+        let origin = self
+            .source
+            .as_ref()
+            .map_or_else(|| "<config>".to_string(), |p| p.display().to_string());
         let names = |dims: &[u8]| -> String {
             let label = ["point", "curve", "surface", "volume"];
             dims.iter()
                 .rev()
                 .map(|&d| {
-                    let v: Vec<&str> = mesh.groups.iter().filter(|g| g.dim == d).map(|g| g.name.as_str()).collect();
-                    format!("{} groups: {}", label[d as usize], if v.is_empty() { "none".into() } else { v.join(", ") })
+                    let v: Vec<&str> = mesh
+                        .groups
+                        .iter()
+                        .filter(|g| g.dim == d)
+                        .map(|g| g.name.as_str())
+                        .collect();
+                    format!(
+                        "{} groups: {}",
+                        label[d as usize],
+                        if v.is_empty() {
+                            "none".into()
+                        } else {
+                            v.join(", ")
+                        }
+                    )
                 })
                 .collect::<Vec<_>>()
                 .join("; ")
         };
-        let has = |name: &str, dims: &[u8]| mesh.groups.iter().any(|g| g.name == name && dims.contains(&g.dim));
-        let err = |key: String, message: String| ConfigError::Invalid { origin: origin.clone(), key, message };
+        let has = |name: &str, dims: &[u8]| {
+            mesh.groups
+                .iter()
+                .any(|g| g.name == name && dims.contains(&g.dim))
+        };
+        let err = |key: String, message: String| ConfigError::Invalid {
+            origin: origin.clone(),
+            key,
+            message,
+        };
         for (name, _) in &self.materials.groups {
             if !has(name, &[3]) {
-                return Err(err(format!("material.{name}"), format!("the mesh has no physical volume group '{name}'; {}", names(&[3]))));
+                return Err(err(
+                    format!("material.{name}"),
+                    format!(
+                        "the mesh has no physical volume group '{name}'; {}",
+                        names(&[3])
+                    ),
+                ));
             }
         }
         for i in &self.interfaces {
             if !has(&i.name, &[0, 1, 2]) {
-                return Err(err(format!("interfaces.{}", i.name), format!("the mesh has no surface, curve or point group '{}'; {}", i.name, names(&[0, 1, 2]))));
+                return Err(err(
+                    format!("interfaces.{}", i.name),
+                    format!(
+                        "the mesh has no surface, curve or point group '{}'; {}",
+                        i.name,
+                        names(&[0, 1, 2])
+                    ),
+                ));
             }
         }
         if let Reference::ThreePoint { points } = &self.reference {
@@ -504,7 +482,15 @@ impl Config {
                     let ifs: Vec<&str> = self.interfaces.iter().map(|i| i.name.as_str()).collect();
                     return Err(err(
                         "reference.points".into(),
-                        format!("'{p}' is neither an interface ({}) nor a physical point group ({})", if ifs.is_empty() { "none".into() } else { ifs.join(", ") }, names(&[0])),
+                        format!(
+                            "'{p}' is neither an interface ({}) nor a physical point group ({})",
+                            if ifs.is_empty() {
+                                "none".into()
+                            } else {
+                                ifs.join(", ")
+                            },
+                            names(&[0])
+                        ),
                     ));
                 }
             }
@@ -516,7 +502,14 @@ impl Config {
     pub fn reduction(&self) -> ReductionConfig {
         let s = self.length_unit.to_metres();
         ReductionConfig {
-            interfaces: self.interfaces.iter().map(|i| InterfaceSpec { master: i.master.map(|p| p.map(|v| v * s)), ..i.clone() }).collect(),
+            interfaces: self
+                .interfaces
+                .iter()
+                .map(|i| InterfaceSpec {
+                    master: i.master.map(|p| p.map(|v| v * s)),
+                    ..i.clone()
+                })
+                .collect(),
             reference: self.reference.clone(),
             method: self.method,
             modes: self.modes,
@@ -537,8 +530,12 @@ impl Config {
         }
         let reference = match &self.reference {
             Reference::Free => json!({ "condition": "free" }),
-            Reference::Clamped { interface } => json!({ "condition": "clamped", "interface": interface }),
-            Reference::ThreePoint { points } => json!({ "condition": "three-point", "points": points }),
+            Reference::Clamped { interface } => {
+                json!({ "condition": "clamped", "interface": interface })
+            }
+            Reference::ThreePoint { points } => {
+                json!({ "condition": "three-point", "points": points })
+            }
         };
         let damping = match &self.damping {
             Damping::None => Value::Null,
@@ -572,81 +569,4 @@ impl Config {
     }
 }
 
-fn material(m: &RawMaterial, base: Material) -> Result<Material, String> {
-    Material::try_new(m.e.unwrap_or(base.youngs_modulus), m.nu.unwrap_or(base.poisson_ratio), m.rho.unwrap_or(base.density))
-        .map_err(|e| e.to_string().trim_start_matches("invalid material: ").to_string())
-}
-
-fn damping(d: &RawDamping) -> Result<Damping, (&'static str, String)> {
-    let ratio_ok = |r: f64| r.is_finite() && (0.0..1.0).contains(&r);
-    match (d.ratio, &d.ratios, d.rayleigh) {
-        (Some(r), None, None) if ratio_ok(r) => Ok(Damping::Ratio(r)),
-        (Some(r), None, None) => Err((".ratio", format!("a damping ratio must lie in [0, 1), got {r}"))),
-        (None, Some(v), None) if !v.is_empty() && v.iter().all(|&r| ratio_ok(r)) => Ok(Damping::Ratios(v.clone())),
-        (None, Some(_), None) => Err((".ratios", "needs one or more ratios, each in [0, 1)".into())),
-        (None, None, Some([a, b])) if a.is_finite() && b.is_finite() && a >= 0.0 && b >= 0.0 => Ok(Damping::Rayleigh { alpha: a, beta: b }),
-        (None, None, Some(_)) => Err((".rayleigh", "alpha and beta must be finite and non-negative".into())),
-        _ => Err(("", "give exactly one of ratio, ratios, rayleigh".into())),
-    }
-}
-
-const EXAMPLE: &str = r#"# ffr-reduce configuration. Put it beside the mesh as ffr.toml, or pass
-# --config FILE. Command-line options override it. Every section is optional;
-# with no file at all: a free body (mean axes), 12 elastic modes, steel.
-
-[mesh]
-length_unit = "m"            # m | cm | mm | in; coordinates are converted to SI
-
-# Materials: [material.default] for elements of no listed group, then one
-# table per physical volume group. Missing keys come from the default.
-[material.default]
-E = 210e9                    # Young's modulus [Pa]
-nu = 0.3                     # Poisson's ratio [-]
-rho = 7850.0                 # density [kg/m^3]
-
-# [material.housing]         # a physical volume group of the mesh
-# E = 70e9
-# rho = 2700.0
-
-# Interfaces: a surface, curve or point group becomes a 6-DOF master node
-# (joints and loads act on it). rbe2: the group moves rigidly with the master;
-# rbe3: the master follows the area-weighted average motion of the group,
-# which stays deformable. master = [x, y, z] in mesh units (default: the
-# area-weighted centroid of the group).
-[interfaces.fixed]
-coupling = "rbe2"
-
-[interfaces.tip]
-coupling = "rbe3"
-# master = [1.0, 0.05, 0.025]
-
-# Reference condition (how the body frame is attached):
-#   free        mean axes: frame at the centre of mass, principal axes
-#   clamped     the master of `interface` fixed; frame on it (mesh axes)
-#   three-point frame at A, x toward B, rotation about AB fixed at C;
-#               points = interfaces or physical point groups
-[reference]
-condition = "clamped"
-interface = "fixed"
-# points = ["fixed", "tip", "corner"]
-
-# Reduction: modal (lowest elastic modes), craig-bampton (constraint modes of
-# the interface masters + fixed-interface normal modes) or guyan (constraint
-# modes only). `modes` counts elastic / normal modes; `fmax` [Hz] keeps all
-# modes below it (with `modes`: at most that many). orthonormalize solves the
-# reduced eigenproblem (M-orthonormal, K-diagonal basis).
-[reduction]
-method = "craig-bampton"
-modes = 12
-# fmax = 2000.0
-orthonormalize = true
-
-# Damping of the body (one of): ratio = 0.02 | ratios = [0.01, 0.02] |
-# rayleigh = [alpha, beta]  (D = alpha M + beta K)
-[damping]
-ratio = 0.02
-
-[output]
-file = "part.ffrb"
-store_full_modes = false     # also store the full mode shapes (post-processing)
-"#;
+const EXAMPLE: &str = include_str!("config/example.toml");

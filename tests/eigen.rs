@@ -12,7 +12,8 @@ use ffr_reduce::fem::{self, MaterialAssignment};
 // ---------------------------------------------------------------- helpers
 
 /// All eigenvalues of `K φ = λ M φ`, ascending (dense: `M = LLᵀ`,
-/// `L⁻¹KL⁻ᵀ`).
+/// eigenvalues of `L⁻¹KL⁻ᵀ`). They are accurate to `≈ ε λ_max` absolute,
+/// see [`reference_tolerance`].
 fn dense_eigenvalues(
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
@@ -29,6 +30,14 @@ fn dense_eigenvalues(
         0.5 * (ct[(i, j)] + ct[(j, i)])
     });
     s.self_adjoint_eigenvalues(Side::Lower).unwrap()
+}
+
+/// Relative tolerance for comparing with the dense reference: 1e-10, or the
+/// reference's own accuracy `100 ε λ_max / λ` when that is larger (the
+/// lowest modes of slender parts, `λ_max / λ ~ 1e7`).
+fn reference_tolerance(exact: &[f64], lambda: f64) -> f64 {
+    let lmax = exact.iter().cloned().fold(0.0, f64::max);
+    1e-10f64.max(100.0 * f64::EPSILON * lmax / lambda.abs())
 }
 
 fn spmm(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>) -> Mat<f64> {
@@ -136,9 +145,10 @@ fn check_against(
         if sol.rigid[i] {
             assert!(l.abs() < 1e-8 * lambda_e, "rigid λ_{i} = {l:e}");
         } else {
+            let tol = reference_tolerance(exact, e);
             assert!(
-                rel(l, e) < 1e-10,
-                "λ_{i} = {l} vs {e} (rel {:e})",
+                rel(l, e) < tol,
+                "λ_{i} = {l} vs {e} (rel {:e} > {tol:e})",
                 rel(l, e)
             );
             let r = residual(k.as_ref(), m.as_ref(), sol.modes.as_ref().subcols(i, 1), l);
@@ -679,8 +689,15 @@ fn slender_free_part() {
     let mesh = common::box_hex8([1.0, 0.05, 0.025], [40, 2, 1], [0.0; 3]);
     let (k, m) = assemble(&mesh);
     let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
-    let sol = solve(&k, &m, &EigenOptions { count: 8, exclude_rigid: true, ..Default::default() });
-    eprintln!("{:?}", sol.stats);
+    let sol = solve(
+        &k,
+        &m,
+        &EigenOptions {
+            count: 8,
+            exclude_rigid: true,
+            ..Default::default()
+        },
+    );
     assert_eq!(sol.rigid_count(), 6);
     check_against(&sol, &k, &m, &exact, 0);
     assert!(sol.sturm.as_ref().unwrap().passed);

@@ -7,54 +7,100 @@ mod reduce_mesh;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Side};
 use ffr_reduce::eigen::{self, EigenOptions};
-use ffr_reduce::reduce::{self, ConstrainedModel, Coupling, Method, ModeKind, Reference, ReductionConfig};
+use ffr_reduce::reduce::{
+    self, ConstrainedModel, Coupling, Method, ModeKind, ReductionConfig, Reference,
+};
 use reduce_mesh::*;
 
 fn clamped_tip(tip: Coupling) -> ReductionConfig {
     ReductionConfig {
         interfaces: vec![iface("fixed", Coupling::Rbe2), iface("tip", tip)],
-        reference: Reference::Clamped { interface: "fixed".into() },
+        reference: Reference::Clamped {
+            interface: "fixed".into(),
+        },
         ..Default::default()
     }
 }
 
 /// Full-model frequencies (the constrained model, same boundary conditions).
 fn full_frequencies(model: &ConstrainedModel, count: usize, free: bool) -> Vec<f64> {
-    let opts = EigenOptions { count, exclude_rigid: free, ..Default::default() };
-    let sol = eigen::solve(model.stiffness.as_ref(), model.mass.as_ref(), &opts, &mut |_| {}).unwrap();
-    sol.frequencies_hz().iter().zip(&sol.rigid).filter(|(_, &r)| !r).map(|(&f, _)| f).collect()
+    let opts = EigenOptions {
+        count,
+        exclude_rigid: free,
+        ..Default::default()
+    };
+    let sol = eigen::solve(
+        model.stiffness.as_ref(),
+        model.mass.as_ref(),
+        &opts,
+        &mut |_| {},
+    )
+    .unwrap();
+    sol.frequencies_hz()
+        .iter()
+        .zip(&sol.rigid)
+        .filter(|(_, &r)| !r)
+        .map(|(&f, _)| f)
+        .collect()
 }
 
 /// Reduced frequencies for increasing numbers of normal modes: upper bounds
 /// of the full model's, each error non-increasing; the first 10 within
 /// 0.1 % with `within` normal modes.
-fn convergence(mesh: &ffr_reduce::mesh::Mesh, base: ReductionConfig, free: bool, counts: &[usize], within: usize) {
+fn convergence(
+    mesh: &ffr_reduce::mesh::Mesh,
+    base: ReductionConfig,
+    free: bool,
+    counts: &[usize],
+    within: usize,
+) {
     let asm = assemble(mesh);
     let model = ConstrainedModel::build(mesh, &asm, &base).unwrap();
     let full = full_frequencies(&model, 10, free);
     let mut previous: Option<Vec<f64>> = None;
     for &n in counts {
-        let method = if n == 0 { Method::Guyan } else { Method::CraigBampton };
-        let config = ReductionConfig { method, modes: (n > 0).then_some(n), ..base.clone() };
+        let method = if n == 0 {
+            Method::Guyan
+        } else {
+            Method::CraigBampton
+        };
+        let config = ReductionConfig {
+            method,
+            modes: (n > 0).then_some(n),
+            ..base.clone()
+        };
         let r = reduce::run(mesh, &asm, &config, &mut quiet).unwrap();
         let f: Vec<f64> = r.basis.mode_info.iter().map(|m| m.frequency_hz).collect();
-        let errors: Vec<f64> = (0..10.min(f.len())).map(|k| (f[k] - full[k]) / full[k]).collect();
+        let errors: Vec<f64> = (0..10.min(f.len()))
+            .map(|k| (f[k] - full[k]) / full[k])
+            .collect();
         eprintln!("n = {n:2}: {} vectors, errors {errors:?}", f.len());
         for (k, e) in errors.iter().enumerate() {
             // Rayleigh–Ritz: reduced frequencies are upper bounds.
             assert!(*e > -1e-9, "n = {n}: mode {k} below the full model: {e}");
             if let Some(p) = &previous {
                 if k < p.len() {
-                    assert!(*e <= p[k] * (1.0 + 1e-6) + 1e-12, "n = {n}: mode {k} error grew from {} to {e}", p[k]);
+                    assert!(
+                        *e <= p[k] * (1.0 + 1e-6) + 1e-12,
+                        "n = {n}: mode {k} error grew from {} to {e}",
+                        p[k]
+                    );
                 }
             }
         }
         if n == within {
-            assert!(errors.len() == 10 && errors.iter().all(|&e| e < 1e-3), "{n} normal modes: {errors:?}");
+            assert!(
+                errors.len() == 10 && errors.iter().all(|&e| e < 1e-3),
+                "{n} normal modes: {errors:?}"
+            );
         }
         if free {
             assert_eq!(r.report.dropped_rigid_hz.len(), 6);
-            assert!(r.report.mean_axis.translation < 1e-10 && r.report.mean_axis.rotation < 1e-10, "{:?}", r.report.mean_axis);
+            assert!(
+                r.report.mean_axis.translation < 1e-10 && r.report.mean_axis.rotation < 1e-10,
+                "{:?}",
+                r.report.mean_axis
+            );
         }
         previous = Some(errors);
     }
@@ -63,13 +109,22 @@ fn convergence(mesh: &ffr_reduce::mesh::Mesh, base: ReductionConfig, free: bool,
 #[test]
 fn craig_bampton_converges_to_the_full_model_clamped() {
     let mesh = beam_hex20([1.0, 0.1, 0.05], [16, 2, 2], 0.0);
-    convergence(&mesh, clamped_tip(Coupling::Rbe3), false, &[0, 5, 10, 20, 30], 30);
+    convergence(
+        &mesh,
+        clamped_tip(Coupling::Rbe3),
+        false,
+        &[0, 5, 10, 20, 30],
+        30,
+    );
 }
 
 #[test]
 fn craig_bampton_converges_to_the_full_model_free_floating() {
     let mesh = beam_hex20([1.0, 0.1, 0.05], [16, 2, 2], 0.0);
-    let base = ReductionConfig { interfaces: vec![iface("fixed", Coupling::Rbe2), iface("tip", Coupling::Rbe3)], ..Default::default() };
+    let base = ReductionConfig {
+        interfaces: vec![iface("fixed", Coupling::Rbe2), iface("tip", Coupling::Rbe3)],
+        ..Default::default()
+    };
     // Free-floating: the fixed-interface modes (both ends held) represent
     // the free–free modes less well; 30 modes give 0.2 % at mode 9.
     convergence(&mesh, base, true, &[0, 5, 10, 20, 30, 40, 50], 50);
@@ -83,18 +138,34 @@ fn guyan_reproduces_the_static_tip_stiffness() {
     let mesh = beam_hex20([0.4, 0.1, 0.1], [8, 2, 2], 0.0);
     let asm = assemble(&mesh);
     for tip in [Coupling::Rbe2, Coupling::Rbe3] {
-        let base = ReductionConfig { method: Method::Guyan, ..clamped_tip(tip) };
+        let base = ReductionConfig {
+            method: Method::Guyan,
+            ..clamped_tip(tip)
+        };
         let model = ConstrainedModel::build(&mesh, &asm, &base).unwrap();
         let llt = model.stiffness.sp_cholesky(Side::Lower).unwrap();
         let tip_dofs: Vec<usize> = (0..6).map(|d| model.master_dof(1, d).unwrap()).collect();
         for orthonormalize in [true, false] {
-            let config = ReductionConfig { orthonormalize, ..base.clone() };
+            let config = ReductionConfig {
+                orthonormalize,
+                ..base.clone()
+            };
             let b = reduce::reduce(&mesh, &asm, &config, &mut quiet).unwrap();
             assert_eq!(b.modes.ncols(), 6);
             let t = &b.interfaces[1];
             // Φ_tip (6 × 6): master translation and rotation rows.
-            let phi = Mat::from_fn(6, 6, |r, c| if r < 3 { t.translation[(r, c)] } else { t.rotation[(r - 3, c)] });
-            let kinv = b.stiffness.llt(Side::Lower).unwrap().solve(Mat::<f64>::identity(6, 6));
+            let phi = Mat::from_fn(6, 6, |r, c| {
+                if r < 3 {
+                    t.translation[(r, c)]
+                } else {
+                    t.rotation[(r - 3, c)]
+                }
+            });
+            let kinv = b
+                .stiffness
+                .llt(Side::Lower)
+                .unwrap()
+                .solve(Mat::<f64>::identity(6, 6));
             let reduced = &phi * &kinv * phi.transpose();
             // Force along z̄ (DOF 2) and moment about ȳ (DOF 4), plus the rest.
             for load in [2usize, 4, 0, 1, 3, 5] {
@@ -103,10 +174,15 @@ fn guyan_reproduces_the_static_tip_stiffness() {
                 let mut u = llt.solve(&f);
                 let r = &f - &model.stiffness * &u;
                 u += llt.solve(&r);
-                let scale = (0..6).map(|d| u[(tip_dofs[d], 0)].abs()).fold(0.0, f64::max);
+                let scale = (0..6)
+                    .map(|d| u[(tip_dofs[d], 0)].abs())
+                    .fold(0.0, f64::max);
                 for d in 0..6 {
                     let e = (reduced[(d, load)] - u[(tip_dofs[d], 0)]).abs() / scale;
-                    assert!(e < 1e-10, "{tip:?} orthonormalize {orthonormalize}: load {load}, response {d}: {e:e}");
+                    assert!(
+                        e < 1e-10,
+                        "{tip:?} orthonormalize {orthonormalize}: load {load}, response {d}: {e:e}"
+                    );
                 }
             }
         }
@@ -117,8 +193,14 @@ fn guyan_reproduces_the_static_tip_stiffness() {
 fn rbe2_clamp_equals_clamping_the_nodes() {
     let mesh = beam_hex20([1.0, 0.1, 0.05], [12, 2, 2], 0.0);
     let asm = assemble(&mesh);
-    let config = ReductionConfig { modes: Some(10), ..clamped_tip(Coupling::Rbe3) };
-    let config = ReductionConfig { interfaces: vec![config.interfaces[0].clone()], ..config };
+    let config = ReductionConfig {
+        modes: Some(10),
+        ..clamped_tip(Coupling::Rbe3)
+    };
+    let config = ReductionConfig {
+        interfaces: vec![config.interfaces[0].clone()],
+        ..config
+    };
     let b = reduce::reduce(&mesh, &asm, &config, &mut quiet).unwrap();
     let mut keep = vec![true; 3 * mesh.nodes.len()];
     for &a in &mesh.group("fixed").unwrap().nodes {
@@ -126,9 +208,22 @@ fn rbe2_clamp_equals_clamping_the_nodes() {
     }
     let k = eigen::restrict(asm.stiffness.as_ref(), &keep).unwrap();
     let m = eigen::restrict(asm.mass().as_ref(), &keep).unwrap();
-    let sol = eigen::solve(k.as_ref(), m.as_ref(), &EigenOptions { count: 10, ..Default::default() }, &mut |_| {}).unwrap();
+    let sol = eigen::solve(
+        k.as_ref(),
+        m.as_ref(),
+        &EigenOptions {
+            count: 10,
+            ..Default::default()
+        },
+        &mut |_| {},
+    )
+    .unwrap();
     for (info, f) in b.mode_info.iter().zip(sol.frequencies_hz()) {
-        assert!(rel(info.frequency_hz, f) < 1e-9, "{} vs {f}", info.frequency_hz);
+        assert!(
+            rel(info.frequency_hz, f) < 1e-9,
+            "{} vs {f}",
+            info.frequency_hz
+        );
     }
     // The clamped face does not move; the frame is on the master (face centre).
     for &a in &mesh.group("fixed").unwrap().nodes {
@@ -137,14 +232,22 @@ fn rbe2_clamp_equals_clamping_the_nodes() {
         }
     }
     let o = b.frame.origin;
-    assert!(o[0].abs() < 1e-15 && (o[1] - 0.05).abs() < 1e-15 && (o[2] - 0.025).abs() < 1e-15, "{o:?}");
+    assert!(
+        o[0].abs() < 1e-15 && (o[1] - 0.05).abs() < 1e-15 && (o[2] - 0.025).abs() < 1e-15,
+        "{o:?}"
+    );
 }
 
 #[test]
 fn unorthonormalized_craig_bampton_and_interface_shapes() {
     let mesh = beam_hex20([1.0, 0.1, 0.05], [12, 2, 2], 0.0);
     let asm = assemble(&mesh);
-    let config = ReductionConfig { method: Method::CraigBampton, modes: Some(4), orthonormalize: false, ..clamped_tip(Coupling::Rbe2) };
+    let config = ReductionConfig {
+        method: Method::CraigBampton,
+        modes: Some(4),
+        orthonormalize: false,
+        ..clamped_tip(Coupling::Rbe2)
+    };
     let b = reduce::reduce(&mesh, &asm, &config, &mut quiet).unwrap();
     assert_eq!(b.modes.ncols(), 10);
     let t = &b.interfaces[1];
@@ -153,13 +256,19 @@ fn unorthonormalized_craig_bampton_and_interface_shapes() {
             ModeKind::Constraint { interface, dof } => {
                 assert_eq!((interface.as_str(), *dof), ("tip", j));
                 for d in 0..6 {
-                    let v = if d < 3 { t.translation[(d, j)] } else { t.rotation[(d - 3, j)] };
+                    let v = if d < 3 {
+                        t.translation[(d, j)]
+                    } else {
+                        t.rotation[(d - 3, j)]
+                    };
                     assert!((v - if d == j { 1.0 } else { 0.0 }).abs() < 1e-12);
                 }
             }
             ModeKind::FixedInterface => {
                 assert!(j >= 6);
-                assert!((0..3).all(|d| t.translation[(d, j)].abs() < 1e-14 && t.rotation[(d, j)].abs() < 1e-14));
+                assert!((0..3).all(
+                    |d| t.translation[(d, j)].abs() < 1e-14 && t.rotation[(d, j)].abs() < 1e-14
+                ));
             }
             k => panic!("unexpected kind {k:?}"),
         }
@@ -168,8 +277,15 @@ fn unorthonormalized_craig_bampton_and_interface_shapes() {
     for &a in &mesh.group("tip").unwrap().nodes {
         let r = [0, 1, 2].map(|k| b.nodes[a][k] - t.position[k]);
         for j in 0..10 {
-            let (tr, th) = ([0, 1, 2].map(|k| t.translation[(k, j)]), [0, 1, 2].map(|k| t.rotation[(k, j)]));
-            let rigid = [tr[0] + th[1] * r[2] - th[2] * r[1], tr[1] + th[2] * r[0] - th[0] * r[2], tr[2] + th[0] * r[1] - th[1] * r[0]];
+            let (tr, th) = (
+                [0, 1, 2].map(|k| t.translation[(k, j)]),
+                [0, 1, 2].map(|k| t.rotation[(k, j)]),
+            );
+            let rigid = [
+                tr[0] + th[1] * r[2] - th[2] * r[1],
+                tr[1] + th[2] * r[0] - th[0] * r[2],
+                tr[2] + th[0] * r[1] - th[1] * r[0],
+            ];
             for k in 0..3 {
                 assert!((b.modes[(3 * a + k, j)] - rigid[k]).abs() < 1e-12);
             }
@@ -186,25 +302,72 @@ fn unorthonormalized_craig_bampton_and_interface_shapes() {
 fn configuration_errors() {
     let mesh = beam_hex20([1.0, 0.1, 0.05], [4, 2, 2], 0.0);
     let asm = assemble(&mesh);
-    let run = |c: ReductionConfig| reduce::reduce(&mesh, &asm, &c, &mut quiet).unwrap_err().to_string();
-    let e = run(ReductionConfig { method: Method::CraigBampton, ..Default::default() });
+    let run = |c: ReductionConfig| {
+        reduce::reduce(&mesh, &asm, &c, &mut quiet)
+            .unwrap_err()
+            .to_string()
+    };
+    let e = run(ReductionConfig {
+        method: Method::CraigBampton,
+        ..Default::default()
+    });
     assert!(e.contains("needs at least one interface"), "{e}");
-    let e = run(ReductionConfig { interfaces: vec![iface("nope", Coupling::Rbe2)], ..Default::default() });
-    assert!(e.contains("'nope'") && e.contains("fixed (surface)") && e.contains("C (point)"), "{e}");
-    let e = run(ReductionConfig { reference: Reference::Clamped { interface: "fixed".into() }, ..Default::default() });
-    assert!(e.contains("reference.interface") && e.contains("valid: none"), "{e}");
-    let e = run(ReductionConfig { orthonormalize: false, method: Method::Guyan, ..ReductionConfig { interfaces: vec![iface("tip", Coupling::Rbe2)], ..Default::default() } });
+    let e = run(ReductionConfig {
+        interfaces: vec![iface("nope", Coupling::Rbe2)],
+        ..Default::default()
+    });
+    assert!(
+        e.contains("'nope'") && e.contains("fixed (surface)") && e.contains("C (point)"),
+        "{e}"
+    );
+    let e = run(ReductionConfig {
+        reference: Reference::Clamped {
+            interface: "fixed".into(),
+        },
+        ..Default::default()
+    });
+    assert!(
+        e.contains("reference.interface") && e.contains("valid: none"),
+        "{e}"
+    );
+    let e = run(ReductionConfig {
+        orthonormalize: false,
+        method: Method::Guyan,
+        ..ReductionConfig {
+            interfaces: vec![iface("tip", Coupling::Rbe2)],
+            ..Default::default()
+        }
+    });
     assert!(e.contains("orthonormalize"), "{e}");
-    let e = run(ReductionConfig { interfaces: vec![iface("C", Coupling::Rbe2)], ..Default::default() });
+    let e = run(ReductionConfig {
+        interfaces: vec![iface("C", Coupling::Rbe2)],
+        ..Default::default()
+    });
     assert!(e.contains("collinear"), "{e}");
-    let e = run(ReductionConfig { interfaces: vec![iface("fixed", Coupling::Rbe2), iface("fixed", Coupling::Rbe3)], ..Default::default() });
+    let e = run(ReductionConfig {
+        interfaces: vec![
+            iface("fixed", Coupling::Rbe2),
+            iface("fixed", Coupling::Rbe3),
+        ],
+        ..Default::default()
+    });
     assert!(e.contains("twice"), "{e}");
     let e = run(ReductionConfig {
         interfaces: vec![iface("fixed", Coupling::Rbe3), iface("tip", Coupling::Rbe3)],
-        reference: Reference::ThreePoint { points: ["fixed".into(), "tip".into(), "nowhere".into()] },
+        reference: Reference::ThreePoint {
+            points: ["fixed".into(), "tip".into(), "nowhere".into()],
+        },
         ..Default::default()
     });
-    assert!(e.contains("'nowhere'") && e.contains("C (point group)") && e.contains("tip (interface)"), "{e}");
-    let e = run(ReductionConfig { method: Method::Guyan, modes: Some(3), interfaces: vec![iface("tip", Coupling::Rbe2)], ..Default::default() });
+    assert!(
+        e.contains("'nowhere'") && e.contains("C (point group)") && e.contains("tip (interface)"),
+        "{e}"
+    );
+    let e = run(ReductionConfig {
+        method: Method::Guyan,
+        modes: Some(3),
+        interfaces: vec![iface("tip", Coupling::Rbe2)],
+        ..Default::default()
+    });
     assert!(e.contains("guyan has no normal modes"), "{e}");
 }

@@ -11,7 +11,10 @@ use ffr_reduce::reduce::{self, Coupling, ModeKind, ReductionConfig};
 use reduce_mesh::*;
 
 fn free(n: usize) -> ReductionConfig {
-    ReductionConfig { modes: Some(n), ..Default::default() }
+    ReductionConfig {
+        modes: Some(n),
+        ..Default::default()
+    }
 }
 
 #[test]
@@ -25,12 +28,32 @@ fn free_modal_matches_free_free_eigen_solve_and_mean_axes() {
     // The plain free-free solve of the eigen stage.
     let k = asm.stiffness.clone();
     let m = asm.mass();
-    let sol = eigen::solve(k.as_ref(), m.as_ref(), &EigenOptions { count: 12, exclude_rigid: true, ..Default::default() }, &mut |_| {}).unwrap();
-    let elastic: Vec<f64> = sol.frequencies_hz().iter().zip(&sol.rigid).filter(|(_, &r)| !r).map(|(&f, _)| f).collect();
+    let sol = eigen::solve(
+        k.as_ref(),
+        m.as_ref(),
+        &EigenOptions {
+            count: 12,
+            exclude_rigid: true,
+            ..Default::default()
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    let elastic: Vec<f64> = sol
+        .frequencies_hz()
+        .iter()
+        .zip(&sol.rigid)
+        .filter(|(_, &r)| !r)
+        .map(|(&f, _)| f)
+        .collect();
     assert_eq!(elastic.len(), 12);
     for (i, (info, f)) in b.mode_info.iter().zip(&elastic).enumerate() {
         assert_eq!(info.kind, ModeKind::Elastic);
-        assert!(rel(info.frequency_hz, *f) < 1e-8, "mode {i}: {} vs {f}", info.frequency_hz);
+        assert!(
+            rel(info.frequency_hz, *f) < 1e-8,
+            "mode {i}: {} vs {f}",
+            info.frequency_hz
+        );
     }
     // Frame: centre of mass, principal axes (beam along x: x̄ = x).
     let mp = MassProperties::from_scalar_mass(&asm.scalar_mass, &mesh.nodes);
@@ -40,12 +63,19 @@ fn free_modal_matches_free_free_eigen_solve_and_mean_axes() {
     for r in 0..3 {
         for c in 0..3 {
             let id = if r == c { 1.0 } else { 0.0 };
-            assert!((b.frame.axes[r][c] - id).abs() < 1e-12, "{:?}", b.frame.axes);
+            assert!(
+                (b.frame.axes[r][c] - id).abs() < 1e-12,
+                "{:?}",
+                b.frame.axes
+            );
         }
     }
     // Mean-axis conditions ∫ρ u_f dV = 0, ∫ρ x̄ × u_f dV = 0 per mode, 1e-10 relative.
     let check = reduce::mean_axis_check(asm.scalar_mass.as_ref(), &b.nodes, &b.modes);
-    assert!(check.translation < 1e-10 && check.rotation < 1e-10, "{check:?}");
+    assert!(
+        check.translation < 1e-10 && check.rotation < 1e-10,
+        "{check:?}"
+    );
     assert!(r.report.mean_axis.translation < 1e-10);
     // Direct check of one component, independent of mean_axis_check.
     let n = b.nodes.len();
@@ -54,7 +84,10 @@ fn free_modal_matches_free_free_eigen_solve_and_mean_axes() {
         let w = &asm.scalar_mass * &ux;
         let s: f64 = (0..n).map(|a| w[(a, 0)]).sum();
         let norm: f64 = (0..n).map(|a| ux[(a, 0)] * w[(a, 0)]).sum::<f64>().sqrt();
-        assert!(s.abs() <= 1e-10 * (mp.mass.sqrt() * norm).max(1e-300), "mode {j}: ∫ρu_x = {s}");
+        assert!(
+            s.abs() <= 1e-10 * (mp.mass.sqrt() * norm).max(1e-300),
+            "mode {j}: ∫ρu_x = {s}"
+        );
     }
     // M-orthonormal, K-diagonal, reduced matrices = Φᵀ K Φ, Φᵀ M Φ with the full K, M.
     let mff = project(&m, &b.modes);
@@ -84,7 +117,10 @@ fn rotated_part_gives_the_same_body_frame_description() {
     let rb = reduce::reduce(&b, &assemble(&b), &free(8), &mut quiet).unwrap();
     // x̄ is the beam axis in both.
     let ax = rb.frame.axes[0];
-    assert!((ax[0] - angle.cos()).abs() < 1e-9 && (ax[1] - angle.sin()).abs() < 1e-9, "{ax:?}");
+    assert!(
+        (ax[0] - angle.cos()).abs() < 1e-9 && (ax[1] - angle.sin()).abs() < 1e-9,
+        "{ax:?}"
+    );
     for (ia, ib) in ra.mode_info.iter().zip(&rb.mode_info) {
         assert!(rel(ib.frequency_hz, ia.frequency_hz) < 1e-7);
     }
@@ -95,8 +131,12 @@ fn rotated_part_gives_the_same_body_frame_description() {
         }
     }
     for j in 0..8 {
-        let d = (0..ra.modes.nrows()).map(|i| (ra.modes[(i, j)] - rb.modes[(i, j)]).abs()).fold(0.0, f64::max);
-        let s = (0..ra.modes.nrows()).map(|i| ra.modes[(i, j)].abs()).fold(0.0, f64::max);
+        let d = (0..ra.modes.nrows())
+            .map(|i| (ra.modes[(i, j)] - rb.modes[(i, j)]).abs())
+            .fold(0.0, f64::max);
+        let s = (0..ra.modes.nrows())
+            .map(|i| ra.modes[(i, j)].abs())
+            .fold(0.0, f64::max);
         assert!(d < 1e-5 * s, "mode {j}: {d} vs {s}");
     }
 }
@@ -107,19 +147,30 @@ fn free_body_with_interfaces_rbe2_stiffens_rbe3_does_not() {
     let asm = assemble(&mesh);
     let plain = reduce::reduce(&mesh, &asm, &free(6), &mut quiet).unwrap();
     let with = |c: Coupling| {
-        let cfg = ReductionConfig { interfaces: vec![iface("fixed", c), iface("tip", c)], ..free(6) };
+        let cfg = ReductionConfig {
+            interfaces: vec![iface("fixed", c), iface("tip", c)],
+            ..free(6)
+        };
         reduce::run(&mesh, &asm, &cfg, &mut quiet).unwrap()
     };
     let rbe3 = with(Coupling::Rbe3);
     let rbe2 = with(Coupling::Rbe2);
     for j in 0..6 {
-        let (f0, f2, f3) = (plain.mode_info[j].frequency_hz, rbe2.basis.mode_info[j].frequency_hz, rbe3.basis.mode_info[j].frequency_hz);
+        let (f0, f2, f3) = (
+            plain.mode_info[j].frequency_hz,
+            rbe2.basis.mode_info[j].frequency_hz,
+            rbe3.basis.mode_info[j].frequency_hz,
+        );
         // RBE3 adds 6 constraints on 6 new DOFs: no stiffening at all.
         assert!(rel(f3, f0) < 1e-8, "mode {j}: rbe3 {f3} vs {f0}");
         assert!(f2 >= f0 * (1.0 - 1e-9), "mode {j}: rbe2 {f2} below {f0}");
     }
     for r in [&rbe2, &rbe3] {
-        assert!(r.report.mean_axis.translation < 1e-10 && r.report.mean_axis.rotation < 1e-10, "{:?}", r.report.mean_axis);
+        assert!(
+            r.report.mean_axis.translation < 1e-10 && r.report.mean_axis.rotation < 1e-10,
+            "{:?}",
+            r.report.mean_axis
+        );
         assert_eq!(r.basis.interfaces.len(), 2);
         // Face area of the end faces, as tributary weights.
         assert!((r.report.interfaces[0].measure - 0.005).abs() < 1e-14);

@@ -26,15 +26,41 @@ pub fn beam_hex20(dims: [f64; 3], n: [usize; 3], angle: f64) -> Mesh {
                 let odd = (i % 2) + (j % 2) + (k % 2);
                 if odd <= 1 {
                     index.insert([i, j, k], nodes.len());
-                    let x = [dims[0] * i as f64 / g[0] as f64, dims[1] * j as f64 / g[1] as f64, dims[2] * k as f64 / g[2] as f64];
+                    let x = [
+                        dims[0] * i as f64 / g[0] as f64,
+                        dims[1] * j as f64 / g[1] as f64,
+                        dims[2] * k as f64 / g[2] as f64,
+                    ];
                     let (c, s) = (angle.cos(), angle.sin());
                     nodes.push([c * x[0] - s * x[1], s * x[0] + c * x[1], x[2]]);
                 }
             }
         }
     }
-    let corners: [[usize; 3]; 8] = [[0, 0, 0], [2, 0, 0], [2, 2, 0], [0, 2, 0], [0, 0, 2], [2, 0, 2], [2, 2, 2], [0, 2, 2]];
-    let edges: [(usize, usize); 12] = [(0, 1), (0, 3), (0, 4), (1, 2), (1, 5), (2, 3), (2, 6), (3, 7), (4, 5), (4, 7), (5, 6), (6, 7)];
+    let corners: [[usize; 3]; 8] = [
+        [0, 0, 0],
+        [2, 0, 0],
+        [2, 2, 0],
+        [0, 2, 0],
+        [0, 0, 2],
+        [2, 0, 2],
+        [2, 2, 2],
+        [0, 2, 2],
+    ];
+    let edges: [(usize, usize); 12] = [
+        (0, 1),
+        (0, 3),
+        (0, 4),
+        (1, 2),
+        (1, 5),
+        (2, 3),
+        (2, 6),
+        (3, 7),
+        (4, 5),
+        (4, 7),
+        (5, 6),
+        (6, 7),
+    ];
     let mut conn = Vec::new();
     for ez in 0..n[2] {
         for ey in 0..n[1] {
@@ -54,24 +80,74 @@ pub fn beam_hex20(dims: [f64; 3], n: [usize; 3], angle: f64) -> Mesh {
     let ne = n[0] * n[1] * n[2];
     let nn = nodes.len();
     let on = |pred: &dyn Fn(&[usize; 3]) -> bool| -> Vec<usize> {
-        let mut v: Vec<usize> = index.iter().filter(|(ijk, _)| pred(ijk)).map(|(_, &a)| a).collect();
+        let mut v: Vec<usize> = index
+            .iter()
+            .filter(|(ijk, _)| pred(ijk))
+            .map(|(_, &a)| a)
+            .collect();
         v.sort_unstable();
         v
     };
     let mut groups = vec![
-        PhysicalGroup { dim: 3, tag: 1, name: "beam".into(), entities: vec![1], element_count: ne, nodes: (0..nn).collect() },
-        PhysicalGroup { dim: 2, tag: 2, name: "fixed".into(), entities: vec![1], element_count: n[1] * n[2], nodes: on(&|p| p[0] == 0) },
-        PhysicalGroup { dim: 2, tag: 3, name: "tip".into(), entities: vec![2], element_count: n[1] * n[2], nodes: on(&|p| p[0] == g[0]) },
+        PhysicalGroup {
+            dim: 3,
+            tag: 1,
+            name: "beam".into(),
+            entities: vec![1],
+            element_count: ne,
+            nodes: (0..nn).collect(),
+        },
+        PhysicalGroup {
+            dim: 2,
+            tag: 2,
+            name: "fixed".into(),
+            entities: vec![1],
+            element_count: n[1] * n[2],
+            nodes: on(&|p| p[0] == 0),
+        },
+        PhysicalGroup {
+            dim: 2,
+            tag: 3,
+            name: "tip".into(),
+            entities: vec![2],
+            element_count: n[1] * n[2],
+            nodes: on(&|p| p[0] == g[0]),
+        },
     ];
     if n[1] % 2 == 0 {
-        groups.insert(0, PhysicalGroup { dim: 0, tag: 4, name: "C".into(), entities: vec![1], element_count: 1, nodes: vec![index[&[0, g[1] / 2, 0]]] });
-        groups.insert(1, PhysicalGroup { dim: 0, tag: 5, name: "D".into(), entities: vec![2], element_count: 1, nodes: vec![index[&[g[0], g[1] / 2, 0]]] });
+        groups.insert(
+            0,
+            PhysicalGroup {
+                dim: 0,
+                tag: 4,
+                name: "C".into(),
+                entities: vec![1],
+                element_count: 1,
+                nodes: vec![index[&[0, g[1] / 2, 0]]],
+            },
+        );
+        groups.insert(
+            1,
+            PhysicalGroup {
+                dim: 0,
+                tag: 5,
+                name: "D".into(),
+                entities: vec![2],
+                element_count: 1,
+                nodes: vec![index[&[g[0], g[1] / 2, 0]]],
+            },
+        );
     }
     Mesh {
         path: PathBuf::from("beam_hex20.msh"),
         node_tags: (1..=nn as u64).collect(),
         nodes,
-        blocks: vec![ElementBlock { kind: ElementKind::Hex20, tags: (1..=ne as u64).collect(), entities: vec![1; ne], connectivity: conn }],
+        blocks: vec![ElementBlock {
+            kind: ElementKind::Hex20,
+            tags: (1..=ne as u64).collect(),
+            entities: vec![1; ne],
+            connectivity: conn,
+        }],
         groups,
         dropped_nodes: 0,
         warnings: vec![],
@@ -85,7 +161,11 @@ pub fn assemble(mesh: &Mesh) -> Assembly {
 
 /// An interface spec at the group's centroid.
 pub fn iface(name: &str, coupling: Coupling) -> InterfaceSpec {
-    InterfaceSpec { name: name.into(), coupling, master: None }
+    InterfaceSpec {
+        name: name.into(),
+        coupling,
+        master: None,
+    }
 }
 
 /// No progress output.
@@ -107,7 +187,8 @@ pub fn euler_bernoulli_hz(beta_l: f64, l: f64, w: f64, h: f64) -> f64 {
     let m = Material::STEEL;
     let area = w * h;
     let i = w * h.powi(3) / 12.0;
-    (beta_l / l).powi(2) * (m.youngs_modulus * i / (m.density * area)).sqrt() / (2.0 * std::f64::consts::PI)
+    (beta_l / l).powi(2) * (m.youngs_modulus * i / (m.density * area)).sqrt()
+        / (2.0 * std::f64::consts::PI)
 }
 
 /// Timoshenko pinned–pinned frequency [Hz] of mode `n` (exact, lower branch),
@@ -165,17 +246,35 @@ pub fn timoshenko_hz(left: End, right: End, l: f64, h: f64, count: usize) -> Vec
     // y(0) = B c for the two free constants c, per end condition
     let start = |end: End| -> [Vector4<f64>; 2] {
         match end {
-            End::Clamped => [Vector4::new(0.0, 1.0, 0.0, 0.0), Vector4::new(0.0, 0.0, 0.0, 1.0)],
-            End::Pinned => [Vector4::new(0.0, 1.0, 0.0, 0.0), Vector4::new(0.0, 0.0, 1.0, 0.0)],
-            End::Free => [Vector4::new(1.0, 0.0, 0.0, 0.0), Vector4::new(0.0, 1.0, 1.0, 0.0)],
+            End::Clamped => [
+                Vector4::new(0.0, 1.0, 0.0, 0.0),
+                Vector4::new(0.0, 0.0, 0.0, 1.0),
+            ],
+            End::Pinned => [
+                Vector4::new(0.0, 1.0, 0.0, 0.0),
+                Vector4::new(0.0, 0.0, 1.0, 0.0),
+            ],
+            End::Free => [
+                Vector4::new(1.0, 0.0, 0.0, 0.0),
+                Vector4::new(0.0, 1.0, 1.0, 0.0),
+            ],
         }
     };
     // conditions at x = L as row vectors on y(L)
     let ends = |end: End| -> [Vector4<f64>; 2] {
         match end {
-            End::Clamped => [Vector4::new(1.0, 0.0, 0.0, 0.0), Vector4::new(0.0, 0.0, 1.0, 0.0)],
-            End::Pinned => [Vector4::new(1.0, 0.0, 0.0, 0.0), Vector4::new(0.0, 0.0, 0.0, 1.0)],
-            End::Free => [Vector4::new(0.0, 1.0, -1.0, 0.0), Vector4::new(0.0, 0.0, 0.0, 1.0)],
+            End::Clamped => [
+                Vector4::new(1.0, 0.0, 0.0, 0.0),
+                Vector4::new(0.0, 0.0, 1.0, 0.0),
+            ],
+            End::Pinned => [
+                Vector4::new(1.0, 0.0, 0.0, 0.0),
+                Vector4::new(0.0, 0.0, 0.0, 1.0),
+            ],
+            End::Free => [
+                Vector4::new(0.0, 1.0, -1.0, 0.0),
+                Vector4::new(0.0, 0.0, 0.0, 1.0),
+            ],
         }
     };
     let det = |f: f64| -> f64 {

@@ -17,7 +17,7 @@
 #[path = "reduce_mesh.rs"]
 mod reduce_mesh;
 
-use ffr_reduce::reduce::{self, Coupling, Reference, ReductionConfig};
+use ffr_reduce::reduce::{self, Coupling, ReductionConfig, Reference};
 use reduce_mesh::*;
 use std::f64::consts::PI;
 
@@ -46,13 +46,35 @@ fn bending(config: &ReductionConfig, nx: usize) -> Vec<f64> {
 }
 
 fn check(name: &str, config: ReductionConfig, exact: Vec<f64>, betas: [f64; 3], tolerance: f64) {
-    let runs: Vec<Vec<f64>> = [10, 20, 40].iter().map(|&nx| bending(&config, nx)).collect();
+    let runs: Vec<Vec<f64>> = [10, 20, 40]
+        .iter()
+        .map(|&nx| bending(&config, nx))
+        .collect();
     for k in 0..3 {
         let f: Vec<f64> = runs.iter().map(|r| r[k]).collect();
-        eprintln!("{name} mode {}: {f:?}, Timoshenko {:.4}, errors {:?}", k + 1, exact[k], f.iter().map(|x| rel(*x, exact[k])).collect::<Vec<_>>());
-        assert!(f[0] > f[1] && f[1] > f[2], "{name} mode {}: not monotone under refinement: {f:?}", k + 1);
-        assert!((f[1] - f[2]) < 0.6 * (f[0] - f[1]), "{name} mode {}: not converging: {f:?}", k + 1);
-        assert!(rel(f[2], exact[k]) < tolerance, "{name} mode {}: {} vs Timoshenko {}", k + 1, f[2], exact[k]);
+        eprintln!(
+            "{name} mode {}: {f:?}, Timoshenko {:.4}, errors {:?}",
+            k + 1,
+            exact[k],
+            f.iter().map(|x| rel(*x, exact[k])).collect::<Vec<_>>()
+        );
+        assert!(
+            f[0] > f[1] && f[1] > f[2],
+            "{name} mode {}: not monotone under refinement: {f:?}",
+            k + 1
+        );
+        assert!(
+            (f[1] - f[2]) < 0.6 * (f[0] - f[1]),
+            "{name} mode {}: not converging: {f:?}",
+            k + 1
+        );
+        assert!(
+            rel(f[2], exact[k]) < tolerance,
+            "{name} mode {}: {} vs Timoshenko {}",
+            k + 1,
+            f[2],
+            exact[k]
+        );
     }
     // Euler–Bernoulli pattern: f_k / f_1 = (β_k / β_1)², up to the shear
     // correction (≤ 3 % at mode 3 for L/h = 20) — compared via Timoshenko.
@@ -60,15 +82,31 @@ fn check(name: &str, config: ReductionConfig, exact: Vec<f64>, betas: [f64; 3], 
     for k in 1..3 {
         let eb_ratio = (betas[k] / betas[0]).powi(2);
         let t_ratio = exact[k] / exact[0];
-        assert!(rel(fine[k] / fine[0], t_ratio) < 2.0 * tolerance, "{name}: ratio f{}/f1", k + 1);
-        assert!(rel(t_ratio, eb_ratio) < 0.04, "{name}: Timoshenko vs Euler–Bernoulli ratio");
+        assert!(
+            rel(fine[k] / fine[0], t_ratio) < 2.0 * tolerance,
+            "{name}: ratio f{}/f1",
+            k + 1
+        );
+        assert!(
+            rel(t_ratio, eb_ratio) < 0.04,
+            "{name}: Timoshenko vs Euler–Bernoulli ratio"
+        );
     }
 }
 
 #[test]
 fn free_free_pattern() {
-    let config = ReductionConfig { modes: Some(8), ..Default::default() };
-    check("free", config, timoshenko_hz(End::Free, End::Free, 1.0, H, 3), [4.7300407, 7.8532046, 10.9956078], 0.0015);
+    let config = ReductionConfig {
+        modes: Some(8),
+        ..Default::default()
+    };
+    check(
+        "free",
+        config,
+        timoshenko_hz(End::Free, End::Free, 1.0, H, 3),
+        [4.7300407, 7.8532046, 10.9956078],
+        0.0015,
+    );
 }
 
 #[test]
@@ -76,12 +114,20 @@ fn clamped_free_pattern() {
     let config = ReductionConfig {
         modes: Some(8),
         interfaces: vec![iface("fixed", Coupling::Rbe2)],
-        reference: Reference::Clamped { interface: "fixed".into() },
+        reference: Reference::Clamped {
+            interface: "fixed".into(),
+        },
         ..Default::default()
     };
     // The rigid (RBE2) root face also prevents the Poisson contraction of the
     // root section: +0.35 % against the beam theory at L/h = 20.
-    check("clamped", config, timoshenko_hz(End::Clamped, End::Free, 1.0, H, 3), [1.8751041, 4.6940911, 7.8547574], 0.005);
+    check(
+        "clamped",
+        config,
+        timoshenko_hz(End::Clamped, End::Free, 1.0, H, 3),
+        [1.8751041, 4.6940911, 7.8547574],
+        0.005,
+    );
 }
 
 #[test]
@@ -89,14 +135,25 @@ fn three_point_pinned_pinned_pattern() {
     let config = ReductionConfig {
         modes: Some(8),
         interfaces: vec![iface("fixed", Coupling::Rbe3), iface("tip", Coupling::Rbe3)],
-        reference: Reference::ThreePoint { points: ["fixed".into(), "tip".into(), "C".into()] },
+        reference: Reference::ThreePoint {
+            points: ["fixed".into(), "tip".into(), "C".into()],
+        },
         ..Default::default()
     };
     let exact = timoshenko_hz(End::Pinned, End::Pinned, 1.0, H, 3);
     for (n, f) in exact.iter().enumerate() {
-        assert!(rel(*f, timoshenko_pinned_hz(n + 1, 1.0, H)) < 1e-9, "transfer-matrix reference");
+        assert!(
+            rel(*f, timoshenko_pinned_hz(n + 1, 1.0, H)) < 1e-9,
+            "transfer-matrix reference"
+        );
     }
-    check("three-point", config, exact, [PI, 2.0 * PI, 3.0 * PI], 0.001);
+    check(
+        "three-point",
+        config,
+        exact,
+        [PI, 2.0 * PI, 3.0 * PI],
+        0.001,
+    );
 }
 
 #[test]
@@ -105,14 +162,24 @@ fn three_point_frame() {
     let config = ReductionConfig {
         modes: Some(4),
         interfaces: vec![iface("fixed", Coupling::Rbe3), iface("tip", Coupling::Rbe3)],
-        reference: Reference::ThreePoint { points: ["fixed".into(), "tip".into(), "C".into()] },
+        reference: Reference::ThreePoint {
+            points: ["fixed".into(), "tip".into(), "C".into()],
+        },
         ..Default::default()
     };
     let b = reduce::reduce(&mesh, &assemble(&mesh), &config, &mut quiet).unwrap();
     // A = centre of the x = 0 face, x̄ toward B, C = (0, W/2, 0) below A: z̄ = x̄ × (C − A) ∝ +y.
     let close = |a: [f64; 3], e: [f64; 3]| (0..3).all(|k| (a[k] - e[k]).abs() < 1e-12);
-    assert!(close(b.frame.origin, [0.0, H / 2.0, H / 2.0]), "{:?}", b.frame.origin);
-    assert!(close(b.frame.axes[0], [1.0, 0.0, 0.0]) && close(b.frame.axes[2], [0.0, 1.0, 0.0]), "{:?}", b.frame.axes);
+    assert!(
+        close(b.frame.origin, [0.0, H / 2.0, H / 2.0]),
+        "{:?}",
+        b.frame.origin
+    );
+    assert!(
+        close(b.frame.axes[0], [1.0, 0.0, 0.0]) && close(b.frame.axes[2], [0.0, 1.0, 0.0]),
+        "{:?}",
+        b.frame.axes
+    );
     // A's translations and B's ȳ, z̄ translations are zero in every mode.
     let (a, bb) = (&b.interfaces[0], &b.interfaces[1]);
     for j in 0..b.modes.ncols() {

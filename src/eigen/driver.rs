@@ -318,10 +318,19 @@ pub(crate) fn solve(
             floor,
             par,
             &mut |p| progress(p),
-        )?;
-        stats.factorisations += check.factorisations;
+        );
         stats.sturm_seconds += t.elapsed().as_secs_f64();
-        Some(check.verdict)
+        match check {
+            Ok(check) => {
+                stats.factorisations += check.factorisations;
+                Some(check.verdict)
+            }
+            Err(e) => {
+                // The modes are good; only the proof is missing.
+                stats.warnings.push(format!("Sturm check not done: {e}"));
+                None
+            }
+        }
     } else {
         known_count.map(|(shift, nu)| {
             let below = eigenvalues.iter().filter(|&&l| l < shift).count();

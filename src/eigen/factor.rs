@@ -252,7 +252,7 @@ impl Factor<'_> {
     /// within a group. Every column's result depends only on the group size,
     /// so it is reproducible for a given thread count.
     pub(crate) fn solve_in_place(&self, x: MatMut<'_, f64>, par: Par) {
-        let threads = par.degree().max(1);
+        let threads = if std::env::var("EIGEN_SOLVE_SEQ").is_ok() { 1 } else { par.degree().max(1) };
         let cols = x.ncols();
         if threads == 1 || cols <= 1 {
             self.solve_group(x);
@@ -465,70 +465,3 @@ mod tests {
     }
 }
 
-#[cfg(test)]
-mod perf {
-    use super::*;
-    use faer::Mat;
-    use std::time::Instant;
-
-    /// `EIGEN_PERF_MESH=beam.msh cargo test --release --lib eigen::factor::perf -- --ignored --nocapture`
-    #[test]
-    #[ignore]
-    fn solve_timings() {
-        let Ok(path) = std::env::var("EIGEN_PERF_MESH") else {
-            return;
-        };
-        let mesh = crate::mesh::Mesh::read(&path).unwrap();
-        let asm = crate::fem::assemble(&mesh, &crate::fem::MaterialAssignment::default()).unwrap();
-        let k = asm.stiffness.clone();
-        let m = asm.mass();
-        let t = Instant::now();
-        let p = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
-        println!(
-            "pencil+symbolic {:.3} s, nnz(L) {}",
-            t.elapsed().as_secs_f64(),
-            p.factor_nnz()
-        );
-        let f = p.factor(-1e4, FactorKind::Llt, Par::rayon(0)).unwrap();
-        println!("numeric llt {:.3} s", f.seconds);
-        let n = k.nrows();
-        for b in [1usize, 4, 8, 12, 16, 24, 32] {
-            let mut best = [f64::INFINITY; 3];
-            for _ in 0..3 {
-                for (mode, slot) in best.iter_mut().enumerate() {
-                    let mut x = Mat::from_fn(n, b, |i, j| ((i * 7 + j * 13) % 17) as f64);
-                    let t = Instant::now();
-                    match mode {
-                        0 => f.solve_group(x.as_mut()),
-                        1 => f.solve_in_place(x.as_mut(), Par::rayon(0)),
-                        _ => {
-                            let symbolic = &f.pencil.symbolic;
-                            let req = symbolic.solve_in_place_scratch::<f64>(b, Par::rayon(0));
-                            let mut mem = MemBuffer::new(req);
-                            LltRef::new(symbolic, &f.values).solve_in_place_with_conj(
-                                Conj::No,
-                                x.as_mut(),
-                                Par::rayon(0),
-                                MemStack::new(&mut mem),
-                            );
-                        }
-                    }
-                    *slot = slot.min(t.elapsed().as_secs_f64());
-                }
-            }
-            println!(
-                "b={b:2}: seq {:.3} s, split {:.3} s, faer-rayon {:.3} s; per column seq {:.4}",
-                best[0],
-                best[1],
-                best[2],
-                best[0] / b as f64
-            );
-        }
-        let fl = p.factor(1e7, FactorKind::Ldlt, Par::rayon(0)).unwrap();
-        println!(
-            "numeric ldlt {:.3} s, negatives {}",
-            fl.seconds,
-            fl.negative_pivots()
-        );
-    }
-}

@@ -24,28 +24,45 @@
 //!    the rigid modes after two expansions and restarting the elastic search
 //!    from a block orthogonal to them ("purification", [`lanczos`]).
 //! 3. **Lanczos.** `T = A⁻¹M`, block size `b` (default
-//!    [`DEFAULT_BLOCK_SIZE`]), M-inner product, full reorthogonalisation
-//!    (two passes), thick restart, Rayleigh–Ritz with faer's dense
-//!    self-adjoint eigensolver, acceptance on the true residual
-//!    `ρ = ‖Kφ − λMφ‖ / max(‖Kφ‖, λ_e‖Mφ‖)` ([`lanczos`]).
-//! 4. **Rigid modes** are those with `|λ| ≤ max(τ_abs λ_d, τ_rel λ_e)`
+//!    [`DEFAULT_BLOCK_SIZE`], enlarged to `6 ×` the number of connected parts
+//!    up to [`MAX_RIGID_BLOCK`]), M-inner product, full reorthogonalisation
+//!    (classical Gram–Schmidt twice), thick restart with a basis of
+//!    `≈ 2 nev` columns, locking of converged pairs, Rayleigh–Ritz with a
+//!    dense self-adjoint QR eigensolver ([`lanczos`]).
+//! 4. **Acceptance** on the true residual of each pair,
+//!    `ρ = ‖Kφ − λMφ‖₂ / max(‖Kφ‖₂, λ_e‖Mφ‖₂) ≤ max(tol, 10 ρ_floor)`,
+//!    `ρ_floor` the rounding level of ρ itself (reported in
+//!    [`EigenSolution::residual_floors`]); locked pairs that stall above it get
+//!    one residual correction `φ ← φ − A⁻¹(Kφ − λMφ)` ([`residual`]).
+//!    Eigenvalues are the Rayleigh quotients `φᵀKφ / φᵀMφ`.
+//! 5. **Rigid modes** are those with `|λ| ≤ max(τ_abs λ_d, τ_rel λ_e)`
 //!    ([`classify_rigid`]).
-//! 5. **Sturm check** ([`sturm`]): `LDLᵀ` of `K − σ'M` with σ' just above the
+//! 6. **Sturm check** ([`sturm`]): `LDLᵀ` of `K − σ'M` with σ' just above the
 //!    last returned eigenvalue; the number of negative pivots is the number
 //!    of eigenvalues below σ' and must equal the number returned below σ'.
+//!    With a cutoff `λ_max` the count at `λ_max` is made first and fixes the
+//!    number of wanted modes (and is reused as the check).
 //!
 //! # Why a block method, and why `b = 8`
 //!
-//! The cost is dominated by the triangular solves with the factor `L`, which
-//! are memory-bound for one right-hand side: `L` is streamed from memory once
-//! per solve whatever the number of columns, and the supernodal kernels turn
-//! into BLAS-3 for a block. Eight columns fill one cache line of `f64` per
-//! row in the sparse `M`-products, cover the 6-fold rigid-body eigenvalue of a
-//! free part (and the 2–3-fold symmetric multiplicities of symmetric parts)
-//! in a single block, and keep the basis small (`≈ 2·nev` columns).
+//! The cost is dominated by the triangular solves with the factor `L`. One
+//! right-hand side is memory-bound (`L`, tens of millions of entries, is
+//! streamed from memory for each solve); a block of `b` columns streams `L`
+//! once and runs the supernodal kernels as BLAS-3. On the 122k-DOF tet10
+//! beam (nnz(L) = 8·10⁷, one core) a solve costs 0.13 s for b = 1, 0.19 s for
+//! b = 4, 0.26 s for b = 8 and ≈ 0.27–0.31 s for b = 16, i.e. 4× less per
+//! column at b = 8 than at b = 1. Larger blocks cost little more per solve but
+//! need more columns to converge the same modes (120 columns at b = 8, 192 at
+//! b = 16, for 20 modes to 1e-8) and more Gram–Schmidt work per column, so
+//! that b = 8 and b = 16 take about the same time; b = 8 keeps the basis (and
+//! memory) smaller. Eight columns also fill one cache line of `f64` per row
+//! in the sparse products, and hold the 6-fold rigid-body eigenvalue of a
+//! free part and the 2–3-fold multiplicities of symmetric parts in one block
+//! (a block Krylov space holds at most `b` copies of an eigenvalue).
 //!
-//! The results are deterministic: seeded start blocks, fixed-order
-//! reductions, faer's deterministic factorisations.
+//! The results are deterministic for a given input and thread count: seeded
+//! start blocks, fixed-order reductions, faer's deterministic
+//! factorisations.
 
 mod constraints;
 mod dense;
@@ -162,6 +179,9 @@ pub struct EigenStats {
     pub total_seconds: f64,
     /// Solved with the dense fallback (tiny problems only).
     pub dense: bool,
+    /// Things the caller should know (e.g. the Sturm check could not be
+    /// made); the solution is still valid.
+    pub warnings: Vec<String>,
 }
 
 /// The modes found, sorted by eigenvalue.

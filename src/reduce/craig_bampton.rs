@@ -37,7 +37,7 @@
 use super::dense::{mul, rigid_complement, ritz, triple};
 use super::model::{ConstrainedModel, DofKind};
 use super::sparse::{project, submatrix, symmetrize};
-use super::spec::{Method, Reference, ReductionConfig};
+use super::spec::{Method, ReductionConfig, Reference};
 use super::{Basis, ModeInfo, ModeKind, ReduceError, ReduceProgress, ReductionReport};
 use crate::eigen::factor::{FactorKind, Pencil};
 use crate::eigen::{self, eigenvalue_of_hz, frequency_hz, EigenOptions};
@@ -83,9 +83,15 @@ pub(crate) fn basis(
     let k_ib = submatrix(model.stiffness.as_ref(), &new_index, ni, &boundary);
 
     // Static constraint modes Ψ_i = −K_ii⁻¹ K_ib.
-    progress(ReduceProgress::Stage { stage: "constraint modes" });
+    progress(ReduceProgress::Stage {
+        stage: "constraint modes",
+    });
     let t = Instant::now();
-    let pencil = Pencil::new(k_ii.as_ref(), m_ii.as_ref()).map_err(|source| ReduceError::Eigen { stage: "constraint modes", source })?;
+    let pencil =
+        Pencil::new(k_ii.as_ref(), m_ii.as_ref()).map_err(|source| ReduceError::Eigen {
+            stage: "constraint modes",
+            source,
+        })?;
     let par = Par::rayon(0);
     let factor = pencil.factor(0.0, FactorKind::Llt, par).map_err(|_| {
         ReduceError::Factorisation(
@@ -95,7 +101,12 @@ pub(crate) fn basis(
     // Ψ_i = −K_ii⁻¹ K_ib, all boundary columns in one blocked solve.
     let mut psi = Mat::<f64>::zeros(ni, nb);
     for c in 0..nb {
-        for (&r, &v) in k_ib.as_ref().row_idx_of_col_raw(c).iter().zip(k_ib.as_ref().val_of_col(c)) {
+        for (&r, &v) in k_ib
+            .as_ref()
+            .row_idx_of_col_raw(c)
+            .iter()
+            .zip(k_ib.as_ref().val_of_col(c))
+        {
             psi[(r, c)] -= v;
         }
     }
@@ -106,29 +117,45 @@ pub(crate) fn basis(
     // K_bb + K_bi Ψ_i, the Schur complement.
     let k_bb = Mat::from_fn(nb, nb, |r, c| entry(model, boundary[r], boundary[c]));
     let mut schur = k_bb;
-    sparse_dense_matmul(schur.as_mut(), Accum::Add, k_ib.as_ref().transpose(), psi.as_ref(), 1.0, par);
+    sparse_dense_matmul(
+        schur.as_mut(),
+        Accum::Add,
+        k_ib.as_ref().transpose(),
+        psi.as_ref(),
+        1.0,
+        par,
+    );
     let schur = symmetrize(&schur);
     drop(k_ib);
     report.timing("constraint modes", t.elapsed().as_secs_f64());
 
     // Fixed-interface normal modes.
     let count = config.mode_count();
-    let (lambda_n, phi_n) = if config.method == Method::Guyan || (count == 0 && config.fmax.is_none()) {
-        (Vec::new(), Mat::zeros(ni, 0))
-    } else {
-        let stage = "fixed-interface modes";
-        progress(ReduceProgress::Stage { stage });
-        let t = Instant::now();
-        if count > ni {
-            return Err(ReduceError::Invalid(format!("{count} normal modes requested but the interior has {ni} DOFs")));
-        }
-        let options = EigenOptions { count, max_eigenvalue: config.fmax.map(eigenvalue_of_hz), ..Default::default() };
-        let sol = eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &options, &mut |p| progress(ReduceProgress::Eigen { stage, progress: p }))
+    let (lambda_n, phi_n) =
+        if config.method == Method::Guyan || (count == 0 && config.fmax.is_none()) {
+            (Vec::new(), Mat::zeros(ni, 0))
+        } else {
+            let stage = "fixed-interface modes";
+            progress(ReduceProgress::Stage { stage });
+            let t = Instant::now();
+            if count > ni {
+                return Err(ReduceError::Invalid(format!(
+                    "{count} normal modes requested but the interior has {ni} DOFs"
+                )));
+            }
+            let options = EigenOptions {
+                count,
+                max_eigenvalue: config.fmax.map(eigenvalue_of_hz),
+                ..Default::default()
+            };
+            let sol = eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &options, &mut |p| {
+                progress(ReduceProgress::Eigen { stage, progress: p })
+            })
             .map_err(|source| ReduceError::Eigen { stage, source })?;
-        report.record_eigen(stage, &sol);
-        report.timing(stage, t.elapsed().as_secs_f64());
-        (sol.eigenvalues.clone(), sol.modes)
-    };
+            report.record_eigen(stage, &sol);
+            report.timing(stage, t.elapsed().as_secs_f64());
+            (sol.eigenvalues.clone(), sol.modes)
+        };
     report.normal_mode_hz = lambda_n.iter().map(|&l| frequency_hz(l)).collect();
     let nn = lambda_n.len();
     // K_r = [[K_bb + K_bi Ψ, 0], [0, Φ_nᵀ K_ii Φ_n]]: the coupling Ψᵀ K Φ_n =
@@ -158,19 +185,34 @@ pub(crate) fn basis(
     if !config.orthonormalize {
         let mut info = Vec::with_capacity(nb + nn);
         for (c, &j) in boundary.iter().enumerate() {
-            let DofKind::Master { interface, dof } = model.dofs[j] else { unreachable!("boundary DOFs are master DOFs") };
+            let DofKind::Master { interface, dof } = model.dofs[j] else {
+                unreachable!("boundary DOFs are master DOFs")
+            };
             info.push(ModeInfo {
                 frequency_hz: frequency_hz(k_r[(c, c)] / m_r[(c, c)]),
-                kind: ModeKind::Constraint { interface: model.interfaces[interface].name.clone(), dof: dof as usize },
+                kind: ModeKind::Constraint {
+                    interface: model.interfaces[interface].name.clone(),
+                    dof: dof as usize,
+                },
             });
         }
         for c in nb..nb + nn {
-            info.push(ModeInfo { frequency_hz: frequency_hz(k_r[(c, c)] / m_r[(c, c)]), kind: ModeKind::FixedInterface });
+            info.push(ModeInfo {
+                frequency_hz: frequency_hz(k_r[(c, c)] / m_r[(c, c)]),
+                kind: ModeKind::FixedInterface,
+            });
         }
-        return Ok(Basis { vectors: v, info, stiffness: k_r, mass: m_r });
+        return Ok(Basis {
+            vectors: v,
+            info,
+            stiffness: k_r,
+            mass: m_r,
+        });
     }
 
-    progress(ReduceProgress::Stage { stage: "orthonormalize" });
+    progress(ReduceProgress::Stage {
+        stage: "orthonormalize",
+    });
     let t = Instant::now();
     let (mut lambda, x, mut k_ff, mut m_ff) = ritz(&k_r, &m_r)?;
     let vectors = if free {
@@ -199,18 +241,41 @@ pub(crate) fn basis(
         let (l2, y, k2, m2) = ritz(&k_p, &m_p)?;
         (lambda, k_ff, m_ff) = (l2, k2, m2);
         let mut out = mul(v.as_ref(), mul(xe, y.as_ref()).as_ref());
-        faer::linalg::matmul::matmul(out.as_mut(), faer::Accum::Add, r.as_ref(), mul(c.as_ref(), y.as_ref()).as_ref(), -1.0, Par::rayon(0));
+        faer::linalg::matmul::matmul(
+            out.as_mut(),
+            faer::Accum::Add,
+            r.as_ref(),
+            mul(c.as_ref(), y.as_ref()).as_ref(),
+            -1.0,
+            Par::rayon(0),
+        );
         out
     } else {
         mul(v.as_ref(), x.as_ref())
     };
     report.timing("orthonormalize", t.elapsed().as_secs_f64());
-    let info = lambda.iter().map(|&l| ModeInfo { frequency_hz: frequency_hz(l), kind: ModeKind::Elastic }).collect();
-    Ok(Basis { vectors, info, stiffness: k_ff, mass: m_ff })
+    let info = lambda
+        .iter()
+        .map(|&l| ModeInfo {
+            frequency_hz: frequency_hz(l),
+            kind: ModeKind::Elastic,
+        })
+        .collect();
+    Ok(Basis {
+        vectors,
+        info,
+        stiffness: k_ff,
+        mass: m_ff,
+    })
 }
 
 /// `K_z[i, j]` (summing duplicates).
 fn entry(model: &ConstrainedModel, i: usize, j: usize) -> f64 {
     let k = model.stiffness.as_ref();
-    k.row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)).filter(|(&r, _)| r == i).map(|(_, &v)| v).sum()
+    k.row_idx_of_col_raw(j)
+        .iter()
+        .zip(k.val_of_col(j))
+        .filter(|(&r, _)| r == i)
+        .map(|(_, &v)| v)
+        .sum()
 }

@@ -3,7 +3,9 @@
 
 use super::sparse::{gram, spmm, symmetrize};
 use super::ReduceError;
-use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
+use faer::linalg::triangular_solve::{
+    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+};
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatRef, Par, Side};
 
@@ -13,7 +15,10 @@ use faer::{Mat, MatRef, Par, Side};
 /// translations, rotations and M-normalised modes), `D M D = L Lᵀ`,
 /// `C = L⁻¹ D K D L⁻ᵀ = Y Λ Yᵀ`, `X = D L⁻ᵀ Y`. Returns `λ` ascending and `X`
 /// with `Xᵀ M X = I`, `Xᵀ K X = Λ`.
-pub(crate) fn generalized_eigen(k: &Mat<f64>, m: &Mat<f64>) -> Result<(Vec<f64>, Mat<f64>), ReduceError> {
+pub(crate) fn generalized_eigen(
+    k: &Mat<f64>,
+    m: &Mat<f64>,
+) -> Result<(Vec<f64>, Mat<f64>), ReduceError> {
     let n = k.nrows();
     if n == 0 {
         return Ok((Vec::new(), Mat::zeros(0, 0)));
@@ -21,7 +26,10 @@ pub(crate) fn generalized_eigen(k: &Mat<f64>, m: &Mat<f64>) -> Result<(Vec<f64>,
     let mut d = vec![0.0; n];
     for i in 0..n {
         if !(m[(i, i)] > 0.0) {
-            return Err(ReduceError::Numerical(format!("reduced mass matrix has a non-positive diagonal entry {} at {i}", m[(i, i)])));
+            return Err(ReduceError::Numerical(format!(
+                "reduced mass matrix has a non-positive diagonal entry {} at {i}",
+                m[(i, i)]
+            )));
         }
         d[i] = 1.0 / m[(i, i)].sqrt();
     }
@@ -35,9 +43,9 @@ pub(crate) fn generalized_eigen(k: &Mat<f64>, m: &Mat<f64>) -> Result<(Vec<f64>,
     let mut ct = c.transpose().to_owned();
     solve_lower_triangular_in_place(l, ct.as_mut(), Par::Seq);
     let sym = Mat::from_fn(n, n, |i, j| 0.5 * (ct[(i, j)] + ct[(j, i)]));
-    let eig = sym
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|e| ReduceError::Numerical(format!("dense symmetric eigensolver failed: {e:?}")))?;
+    let eig = sym.self_adjoint_eigen(Side::Lower).map_err(|e| {
+        ReduceError::Numerical(format!("dense symmetric eigensolver failed: {e:?}"))
+    })?;
     let lambda: Vec<f64> = (0..n).map(|i| eig.S()[i]).collect();
     let mut x = eig.U().to_owned();
     solve_upper_triangular_in_place(l.transpose(), x.as_mut(), Par::Seq);
@@ -51,7 +59,10 @@ pub(crate) fn generalized_eigen(k: &Mat<f64>, m: &Mat<f64>) -> Result<(Vec<f64>,
 
 /// Rayleigh–Ritz in given reduced matrices: `(λ, X, Xᵀ K X, Xᵀ M X)` with
 /// the columns of `X` M-orthonormal and K-diagonal, `λ` ascending.
-pub(crate) fn ritz(k: &Mat<f64>, m: &Mat<f64>) -> Result<(Vec<f64>, Mat<f64>, Mat<f64>, Mat<f64>), ReduceError> {
+pub(crate) fn ritz(
+    k: &Mat<f64>,
+    m: &Mat<f64>,
+) -> Result<(Vec<f64>, Mat<f64>, Mat<f64>, Mat<f64>), ReduceError> {
     let (lambda, x) = generalized_eigen(k, m)?;
     let kx = triple(x.as_ref(), k);
     let mx = triple(x.as_ref(), m);
@@ -73,14 +84,27 @@ pub(crate) fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
 
 /// `Φ ← Φ − R (Rᵀ M R)⁻¹ Rᵀ M Φ`: removes the rigid-body content, so that
 /// `Rᵀ M Φ = 0` (the linearised mean-axis conditions, TR05 §3.3).
-pub(crate) fn remove_rigid(m: SparseColMatRef<'_, usize, f64>, r: MatRef<'_, f64>, phi: MatRef<'_, f64>) -> Result<Mat<f64>, ReduceError> {
+pub(crate) fn remove_rigid(
+    m: SparseColMatRef<'_, usize, f64>,
+    r: MatRef<'_, f64>,
+    phi: MatRef<'_, f64>,
+) -> Result<Mat<f64>, ReduceError> {
     let mr = spmm(m, r);
     let rmr = gram(r, mr.as_ref());
     let rmp = gram(mr.as_ref(), phi);
-    let llt = rmr.llt(Side::Lower).map_err(|_| ReduceError::Numerical("the rigid-body mass matrix is singular".into()))?;
+    let llt = rmr
+        .llt(Side::Lower)
+        .map_err(|_| ReduceError::Numerical("the rigid-body mass matrix is singular".into()))?;
     let coef = faer::linalg::solvers::Solve::solve(&llt, &rmp);
     let mut out = phi.to_owned();
-    faer::linalg::matmul::matmul(out.as_mut(), faer::Accum::Add, r, coef.as_ref(), -1.0, Par::rayon(0));
+    faer::linalg::matmul::matmul(
+        out.as_mut(),
+        faer::Accum::Add,
+        r,
+        coef.as_ref(),
+        -1.0,
+        Par::rayon(0),
+    );
     Ok(out)
 }
 
@@ -98,7 +122,9 @@ pub(crate) fn rigid_complement(
     let mr = spmm(m, r);
     let rmr = gram(r, mr.as_ref());
     let ga = mul(gram(mr.as_ref(), v).as_ref(), a);
-    let llt = rmr.llt(Side::Lower).map_err(|_| ReduceError::Numerical("the rigid-body mass matrix is singular".into()))?;
+    let llt = rmr
+        .llt(Side::Lower)
+        .map_err(|_| ReduceError::Numerical("the rigid-body mass matrix is singular".into()))?;
     let c = faer::linalg::solvers::Solve::solve(&llt, &ga);
     let mut mp = triple(a, m_r);
     mp -= symmetrize(&mul(ga.transpose(), c.as_ref()));
@@ -111,8 +137,20 @@ mod tests {
 
     #[test]
     fn generalized() {
-        let k = Mat::from_fn(3, 3, |i, j| if i == j { 2.0 } else if i.abs_diff(j) == 1 { -1.0 } else { 0.0 });
-        let m = Mat::from_fn(3, 3, |i, j| if i == j { 1e6 * (i as f64 + 1.0) } else { 0.0 });
+        let k = Mat::from_fn(3, 3, |i, j| {
+            if i == j {
+                2.0
+            } else if i.abs_diff(j) == 1 {
+                -1.0
+            } else {
+                0.0
+            }
+        });
+        let m = Mat::from_fn(
+            3,
+            3,
+            |i, j| if i == j { 1e6 * (i as f64 + 1.0) } else { 0.0 },
+        );
         let (l, x) = generalized_eigen(&k, &m).unwrap();
         let xm = x.transpose() * &m * &x;
         let xk = x.transpose() * &k * &x;

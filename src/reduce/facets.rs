@@ -56,10 +56,21 @@ pub struct Tributary {
 fn faces(kind: ElementKind) -> &'static [&'static [usize]] {
     match kind {
         ElementKind::Tet4 | ElementKind::Tet10 => &[&[0, 1, 2], &[0, 1, 3], &[0, 2, 3], &[1, 2, 3]],
-        ElementKind::Hex8 | ElementKind::Hex20 | ElementKind::Hex27 => {
-            &[&[0, 1, 2, 3], &[4, 5, 6, 7], &[0, 1, 5, 4], &[1, 2, 6, 5], &[2, 3, 7, 6], &[3, 0, 4, 7]]
-        }
-        ElementKind::Wedge6 | ElementKind::Wedge15 => &[&[0, 1, 2], &[3, 4, 5], &[0, 1, 4, 3], &[1, 2, 5, 4], &[2, 0, 3, 5]],
+        ElementKind::Hex8 | ElementKind::Hex20 | ElementKind::Hex27 => &[
+            &[0, 1, 2, 3],
+            &[4, 5, 6, 7],
+            &[0, 1, 5, 4],
+            &[1, 2, 6, 5],
+            &[2, 3, 7, 6],
+            &[3, 0, 4, 7],
+        ],
+        ElementKind::Wedge6 | ElementKind::Wedge15 => &[
+            &[0, 1, 2],
+            &[3, 4, 5],
+            &[0, 1, 4, 3],
+            &[1, 2, 5, 4],
+            &[2, 0, 3, 5],
+        ],
     }
 }
 
@@ -85,7 +96,11 @@ fn facet_nodes(kind: ElementKind, corners: &[usize]) -> Vec<usize> {
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
@@ -96,8 +111,16 @@ fn norm(a: [f64; 3]) -> f64 {
 
 /// 7-point degree-5 rule on the unit triangle (Dunavant 1985): `(s, t, w)`, `Σw = 1/2`.
 fn triangle_rule() -> Vec<(f64, f64, f64)> {
-    let (a1, b1, w1) = (0.059_715_871_789_770, 0.470_142_064_105_115, 0.132_394_152_788_506);
-    let (a2, b2, w2) = (0.797_426_985_353_087, 0.101_286_507_323_456, 0.125_939_180_544_827);
+    let (a1, b1, w1) = (
+        0.059_715_871_789_770,
+        0.470_142_064_105_115,
+        0.132_394_152_788_506,
+    );
+    let (a2, b2, w2) = (
+        0.797_426_985_353_087,
+        0.101_286_507_323_456,
+        0.125_939_180_544_827,
+    );
     let mut r = vec![(1.0 / 3.0, 1.0 / 3.0, 0.225 * 0.5)];
     for (a, b, w) in [(a1, b1, w1), (a2, b2, w2)] {
         r.push((a, b, 0.5 * w));
@@ -108,10 +131,20 @@ fn triangle_rule() -> Vec<(f64, f64, f64)> {
 }
 
 /// 3-point Gauss–Legendre rule on [−1, 1].
-const GAUSS3: [(f64, f64); 3] = [(-0.774_596_669_241_483_4, 5.0 / 9.0), (0.0, 8.0 / 9.0), (0.774_596_669_241_483_4, 5.0 / 9.0)];
+const GAUSS3: [(f64, f64); 3] = [
+    (-0.774_596_669_241_483_4, 5.0 / 9.0),
+    (0.0, 8.0 / 9.0),
+    (0.774_596_669_241_483_4, 5.0 / 9.0),
+];
 
 /// One facet's nodes (global) and HRZ weights.
-fn facet_weights(mesh: &Mesh, kind: ElementKind, conn: &[usize], corners: &[usize], nodes: &[usize]) -> Vec<f64> {
+fn facet_weights(
+    mesh: &Mesh,
+    kind: ElementKind,
+    conn: &[usize],
+    corners: &[usize],
+    nodes: &[usize],
+) -> Vec<f64> {
     let r = element::reference_nodes(kind);
     let p0 = r[corners[0]];
     let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
@@ -120,9 +153,17 @@ fn facet_weights(mesh: &Mesh, kind: ElementKind, conn: &[usize], corners: &[usiz
         2 => {
             let e = sub(r[corners[1]], p0);
             let half = [0.5 * e[0], 0.5 * e[1], 0.5 * e[2]];
-            (half, [0.0; 3], GAUSS3.iter().map(|&(s, w)| (s + 1.0, 0.0, w)).collect())
+            (
+                half,
+                [0.0; 3],
+                GAUSS3.iter().map(|&(s, w)| (s + 1.0, 0.0, w)).collect(),
+            )
         }
-        3 => (sub(r[corners[1]], p0), sub(r[corners[2]], p0), triangle_rule()),
+        3 => (
+            sub(r[corners[1]], p0),
+            sub(r[corners[2]], p0),
+            triangle_rule(),
+        ),
         _ => {
             let a = sub(r[corners[1]], p0);
             let b = sub(r[corners[3]], p0);
@@ -132,7 +173,11 @@ fn facet_weights(mesh: &Mesh, kind: ElementKind, conn: &[usize], corners: &[usiz
                     rule.push((s + 1.0, t + 1.0, ws * wt));
                 }
             }
-            ([0.5 * a[0], 0.5 * a[1], 0.5 * a[2]], [0.5 * b[0], 0.5 * b[1], 0.5 * b[2]], rule)
+            (
+                [0.5 * a[0], 0.5 * a[1], 0.5 * a[2]],
+                [0.5 * b[0], 0.5 * b[1], 0.5 * b[2]],
+                rule,
+            )
         }
     };
     let nn = kind.node_count();
@@ -142,11 +187,19 @@ fn facet_weights(mesh: &Mesh, kind: ElementKind, conn: &[usize], corners: &[usiz
     let mut diag = vec![0.0; nodes.len()];
     let mut measure = 0.0;
     for (s, t, w) in rule {
-        let xi = [p0[0] + s * e1[0] + t * e2[0], p0[1] + s * e1[1] + t * e2[1], p0[2] + s * e1[2] + t * e2[2]];
+        let xi = [
+            p0[0] + s * e1[0] + t * e2[0],
+            p0[1] + s * e1[1] + t * e2[1],
+            p0[2] + s * e1[2] + t * e2[2],
+        ];
         element::shape(kind, xi, &mut n[..nn], &mut dn[..nn]);
         let j = element::jacobian(&dn[..nn], &coords);
         let jv = |e: [f64; 3]| [0, 1, 2].map(|r| j[r][0] * e[0] + j[r][1] * e[1] + j[r][2] * e[2]);
-        let da = if corners.len() == 2 { norm(jv(e1)) } else { norm(cross(jv(e1), jv(e2))) };
+        let da = if corners.len() == 2 {
+            norm(jv(e1))
+        } else {
+            norm(cross(jv(e1), jv(e2)))
+        };
         measure += w * da;
         for (d, &a) in diag.iter_mut().zip(nodes) {
             *d += w * da * n[a] * n[a];
@@ -161,7 +214,11 @@ fn facet_weights(mesh: &Mesh, kind: ElementKind, conn: &[usize], corners: &[usiz
 
 /// Tributary weights of `group`'s nodes (see the module documentation).
 pub fn tributary(mesh: &Mesh, group: &PhysicalGroup) -> Tributary {
-    let equal = || Tributary { weights: vec![1.0; group.nodes.len()], kind: WeightKind::Equal, facets: 0 };
+    let equal = || Tributary {
+        weights: vec![1.0; group.nodes.len()],
+        kind: WeightKind::Equal,
+        facets: 0,
+    };
     if group.dim == 0 || group.dim > 2 || group.nodes.is_empty() {
         return equal();
     }
@@ -187,11 +244,17 @@ pub fn tributary(mesh: &Mesh, group: &PhysicalGroup) -> Tributary {
                         key[k] = conn[c];
                     }
                     key.sort_unstable();
-                    seen.entry(key).and_modify(|v| v.0 += 1).or_insert((1, bi, e, fi));
+                    seen.entry(key)
+                        .and_modify(|v| v.0 += 1)
+                        .or_insert((1, bi, e, fi));
                 }
             }
         }
-        let mut boundary: Vec<(usize, usize, usize)> = seen.values().filter(|v| v.0 == 1).map(|v| (v.1, v.2, v.3)).collect();
+        let mut boundary: Vec<(usize, usize, usize)> = seen
+            .values()
+            .filter(|v| v.0 == 1)
+            .map(|v| (v.1, v.2, v.3))
+            .collect();
         boundary.sort_unstable();
         for (bi, e, fi) in boundary {
             let b = &mesh.blocks[bi];
@@ -202,7 +265,10 @@ pub fn tributary(mesh: &Mesh, group: &PhysicalGroup) -> Tributary {
                 continue;
             }
             facets += 1;
-            for (&a, w) in fnodes.iter().zip(facet_weights(mesh, b.kind, conn, corners, &fnodes)) {
+            for (&a, w) in fnodes
+                .iter()
+                .zip(facet_weights(mesh, b.kind, conn, corners, &fnodes))
+            {
                 weights[local[conn[a]]] += w;
             }
         }
@@ -232,7 +298,10 @@ pub fn tributary(mesh: &Mesh, group: &PhysicalGroup) -> Tributary {
                 continue;
             }
             facets += 1;
-            for (&a, w) in enodes.iter().zip(facet_weights(mesh, b.kind, conn, &corners, &enodes)) {
+            for (&a, w) in enodes
+                .iter()
+                .zip(facet_weights(mesh, b.kind, conn, &corners, &enodes))
+            {
                 weights[local[conn[a]]] += w;
             }
         }
@@ -240,8 +309,16 @@ pub fn tributary(mesh: &Mesh, group: &PhysicalGroup) -> Tributary {
     if facets == 0 {
         return equal();
     }
-    let kind = if group.dim == 2 { WeightKind::Area } else { WeightKind::Length };
-    Tributary { weights, kind, facets }
+    let kind = if group.dim == 2 {
+        WeightKind::Area
+    } else {
+        WeightKind::Length
+    };
+    Tributary {
+        weights,
+        kind,
+        facets,
+    }
 }
 
 #[cfg(test)]
@@ -250,7 +327,10 @@ mod tests {
 
     #[test]
     fn facet_node_sets() {
-        assert_eq!(facet_nodes(ElementKind::Tet10, &[0, 1, 2]), vec![0, 1, 2, 4, 5, 6]);
+        assert_eq!(
+            facet_nodes(ElementKind::Tet10, &[0, 1, 2]),
+            vec![0, 1, 2, 4, 5, 6]
+        );
         assert_eq!(facet_nodes(ElementKind::Hex20, &[0, 1, 2, 3]).len(), 8);
         assert_eq!(facet_nodes(ElementKind::Hex27, &[0, 1, 2, 3]).len(), 9);
         assert_eq!(facet_nodes(ElementKind::Wedge15, &[0, 1, 4, 3]).len(), 8);

@@ -27,8 +27,18 @@ pub const SIGN_TIE: f64 = 1e-6;
 
 /// Assembles the reduced basis; returns it with the mean-axis check of its
 /// nodal shapes.
-pub(crate) fn finish(mesh: &Mesh, assembly_ms: faer::sparse::SparseColMatRef<'_, usize, f64>, model: &ConstrainedModel, basis: Basis) -> (ReducedBasis, MeanAxisCheck) {
-    let Basis { vectors, info, mut stiffness, mut mass } = basis;
+pub(crate) fn finish(
+    mesh: &Mesh,
+    assembly_ms: faer::sparse::SparseColMatRef<'_, usize, f64>,
+    model: &ConstrainedModel,
+    basis: Basis,
+) -> (ReducedBasis, MeanAxisCheck) {
+    let Basis {
+        vectors,
+        info,
+        mut stiffness,
+        mut mass,
+    } = basis;
     let (nodal_mesh, master) = model.expand(vectors.as_ref());
     let n = model.nodes;
     let m = vectors.ncols();
@@ -48,7 +58,9 @@ pub(crate) fn finish(mesh: &Mesh, assembly_ms: faer::sparse::SparseColMatRef<'_,
             continue; // the sign is that of the unit master DOF
         }
         let big = (0..3 * n).map(|i| modes[(i, j)].abs()).fold(0.0, f64::max);
-        let at = (0..3 * n).find(|&i| modes[(i, j)].abs() >= (1.0 - SIGN_TIE) * big).unwrap_or(0);
+        let at = (0..3 * n)
+            .find(|&i| modes[(i, j)].abs() >= (1.0 - SIGN_TIE) * big)
+            .unwrap_or(0);
         if modes[(at, j)] < 0.0 {
             for i in 0..3 * n {
                 modes[(i, j)] = -modes[(i, j)];
@@ -102,29 +114,58 @@ pub(crate) fn finish(mesh: &Mesh, assembly_ms: faer::sparse::SparseColMatRef<'_,
 ///
 /// both ≤ 1 by Cauchy–Schwarz, computed exactly through `M_s`
 /// (`∫ρ x̄ × u dV = Σ_a x̄_a × (M_s U)_a`). Returns the largest over the modes.
-pub fn mean_axis_check(ms: faer::sparse::SparseColMatRef<'_, usize, f64>, nodes: &[[f64; 3]], modes: &Mat<f64>) -> MeanAxisCheck {
+pub fn mean_axis_check(
+    ms: faer::sparse::SparseColMatRef<'_, usize, f64>,
+    nodes: &[[f64; 3]],
+    modes: &Mat<f64>,
+) -> MeanAxisCheck {
     let n = nodes.len();
     let m = modes.ncols();
     let mut out = MeanAxisCheck::default();
     if m == 0 {
         return out;
     }
-    let comps: Vec<Mat<f64>> = (0..3).map(|k| Mat::from_fn(n, m, |a, j| modes[(3 * a + k, j)])).collect();
+    let comps: Vec<Mat<f64>> = (0..3)
+        .map(|k| Mat::from_fn(n, m, |a, j| modes[(3 * a + k, j)]))
+        .collect();
     let mut w = Vec::with_capacity(3);
     for u in &comps {
         let mut y = Mat::zeros(n, m);
-        sparse_dense_matmul(y.as_mut(), Accum::Replace, ms, u.as_ref(), 1.0, Par::rayon(0));
+        sparse_dense_matmul(
+            y.as_mut(),
+            Accum::Replace,
+            ms,
+            u.as_ref(),
+            1.0,
+            Par::rayon(0),
+        );
         w.push(y);
     }
     let ones = Mat::<f64>::from_fn(n, 1, |_, _| 1.0);
     let mut m1 = Mat::zeros(n, 1);
-    sparse_dense_matmul(m1.as_mut(), Accum::Replace, ms, ones.as_ref(), 1.0, Par::rayon(0));
+    sparse_dense_matmul(
+        m1.as_mut(),
+        Accum::Replace,
+        ms,
+        ones.as_ref(),
+        1.0,
+        Par::rayon(0),
+    );
     let total_mass: f64 = (0..n).map(|a| m1[(a, 0)]).sum();
-    let xs: Vec<Mat<f64>> = (0..3).map(|k| Mat::from_fn(n, 1, |a, _| nodes[a][k])).collect();
+    let xs: Vec<Mat<f64>> = (0..3)
+        .map(|k| Mat::from_fn(n, 1, |a, _| nodes[a][k]))
+        .collect();
     let mut polar = 0.0;
     for x in &xs {
         let mut y = Mat::zeros(n, 1);
-        sparse_dense_matmul(y.as_mut(), Accum::Replace, ms, x.as_ref(), 1.0, Par::rayon(0));
+        sparse_dense_matmul(
+            y.as_mut(),
+            Accum::Replace,
+            ms,
+            x.as_ref(),
+            1.0,
+            Par::rayon(0),
+        );
         polar += (0..n).map(|a| x[(a, 0)] * y[(a, 0)]).sum::<f64>();
     }
     for j in 0..m {

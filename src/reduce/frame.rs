@@ -93,22 +93,36 @@ pub fn principal_axes(inertia: [[f64; 3]; 3]) -> ([[f64; 3]; 3], [f64; 3]) {
 
 /// The mean-axis frame: centre of mass and principal axes.
 pub fn free_frame(center_of_mass: [f64; 3], inertia: [[f64; 3]; 3]) -> BodyFrame {
-    BodyFrame { origin: center_of_mass, axes: principal_axes(inertia).0 }
+    BodyFrame {
+        origin: center_of_mass,
+        axes: principal_axes(inertia).0,
+    }
 }
 
 /// The frame of a clamped reference: on the master node, mesh axes.
 pub fn clamped_frame(master: [f64; 3]) -> BodyFrame {
-    BodyFrame { origin: master, ..BodyFrame::identity() }
+    BodyFrame {
+        origin: master,
+        ..BodyFrame::identity()
+    }
 }
 
 /// The three-point frame (see the module documentation).
-pub fn three_point_frame(a: [f64; 3], b: [f64; 3], c: [f64; 3], names: &[String; 3]) -> Result<BodyFrame, ReduceError> {
+pub fn three_point_frame(
+    a: [f64; 3],
+    b: [f64; 3],
+    c: [f64; 3],
+    names: &[String; 3],
+) -> Result<BodyFrame, ReduceError> {
     let (va, vb, vc) = (Vector3::from(a), Vector3::from(b), Vector3::from(c));
     let ab = vb - va;
     let ac = vc - va;
     let size = ab.norm().max(ac.norm());
     if !(ab.norm() > 1e-9 * size.max(f64::MIN_POSITIVE)) || ab.norm() == 0.0 {
-        return Err(ReduceError::Reference(format!("three-point: points A '{}' and B '{}' coincide", names[0], names[1])));
+        return Err(ReduceError::Reference(format!(
+            "three-point: points A '{}' and B '{}' coincide",
+            names[0], names[1]
+        )));
     }
     let x = ab / ab.norm();
     let n = x.cross(&ac);
@@ -120,7 +134,10 @@ pub fn three_point_frame(a: [f64; 3], b: [f64; 3], c: [f64; 3], names: &[String;
     }
     let z = n / n.norm();
     let y = z.cross(&x);
-    Ok(BodyFrame { origin: a, axes: [[x[0], x[1], x[2]], [y[0], y[1], y[2]], [z[0], z[1], z[2]]] })
+    Ok(BodyFrame {
+        origin: a,
+        axes: [[x[0], x[1], x[2]], [y[0], y[1], y[2]], [z[0], z[1], z[2]]],
+    })
 }
 
 #[cfg(test)]
@@ -129,7 +146,8 @@ mod tests {
 
     fn is_rotation(a: &[[f64; 3]; 3]) -> bool {
         let m = Matrix3::from_fn(|r, c| a[r][c]);
-        (m * m.transpose() - Matrix3::identity()).norm() < 1e-12 && (m.determinant() - 1.0).abs() < 1e-12
+        (m * m.transpose() - Matrix3::identity()).norm() < 1e-12
+            && (m.determinant() - 1.0).abs() < 1e-12
     }
 
     #[test]
@@ -149,7 +167,11 @@ mod tests {
         let r = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
         let d = Matrix3::from_diagonal(&Vector3::new(1.0, 2.0, 5.0));
         let j = r * d * r.transpose();
-        let (a, _) = principal_axes([[j[(0, 0)], j[(0, 1)], j[(0, 2)]], [j[(1, 0)], j[(1, 1)], j[(1, 2)]], [j[(2, 0)], j[(2, 1)], j[(2, 2)]]]);
+        let (a, _) = principal_axes([
+            [j[(0, 0)], j[(0, 1)], j[(0, 2)]],
+            [j[(1, 0)], j[(1, 1)], j[(1, 2)]],
+            [j[(2, 0)], j[(2, 1)], j[(2, 2)]],
+        ]);
         assert!(is_rotation(&a));
         assert!((a[0][0] - c).abs() < 1e-12 && (a[0][1] - s).abs() < 1e-12);
     }

@@ -51,26 +51,42 @@ pub struct InterfaceGeometry {
 
 /// Builds the geometry of every interface; errors on unknown groups,
 /// duplicates and collinear groups.
-pub fn geometry(mesh: &Mesh, specs: &[InterfaceSpec]) -> Result<Vec<InterfaceGeometry>, ReduceError> {
+pub fn geometry(
+    mesh: &Mesh,
+    specs: &[InterfaceSpec],
+) -> Result<Vec<InterfaceGeometry>, ReduceError> {
     let mut out: Vec<InterfaceGeometry> = Vec::with_capacity(specs.len());
     for spec in specs {
         if out.iter().any(|g| g.name == spec.name) {
-            return Err(ReduceError::Invalid(format!("interface '{}' is given twice", spec.name)));
+            return Err(ReduceError::Invalid(format!(
+                "interface '{}' is given twice",
+                spec.name
+            )));
         }
-        let group = mesh.groups.iter().find(|g| g.name == spec.name && g.dim <= 2).ok_or_else(|| ReduceError::UnknownName {
-            what: "interface group (a surface, curve or point physical group)".into(),
-            name: spec.name.clone(),
-            valid: lower_dim_groups(mesh),
-        })?;
+        let group = mesh
+            .groups
+            .iter()
+            .find(|g| g.name == spec.name && g.dim <= 2)
+            .ok_or_else(|| ReduceError::UnknownName {
+                what: "interface group (a surface, curve or point physical group)".into(),
+                name: spec.name.clone(),
+                valid: lower_dim_groups(mesh),
+            })?;
         if group.nodes.is_empty() {
-            return Err(ReduceError::Interface { name: spec.name.clone(), message: "the physical group has no nodes".into() });
+            return Err(ReduceError::Interface {
+                name: spec.name.clone(),
+                message: "the physical group has no nodes".into(),
+            });
         }
         let trib = tributary(mesh, group);
         let total: f64 = trib.weights.iter().sum();
         let master = match spec.master {
             Some(p) => {
                 if !p.iter().all(|v| v.is_finite()) {
-                    return Err(ReduceError::Interface { name: spec.name.clone(), message: format!("master position {p:?} is not finite") });
+                    return Err(ReduceError::Interface {
+                        name: spec.name.clone(),
+                        message: format!("master position {p:?} is not finite"),
+                    });
                 }
                 p
             }
@@ -145,7 +161,12 @@ fn check_not_collinear(mesh: &Mesh, g: &InterfaceGeometry) -> Result<(), ReduceE
 
 /// RBE2 rows: for each slave node `s` and component `c`, the expression of
 /// `u_s,c` in the master DOFs (`first` = index of the master's first DOF).
-pub fn rbe2_rows(mesh: &Mesh, g: &InterfaceGeometry, axes: &[[f64; 3]; 3], first: usize) -> Vec<(usize, Vec<(usize, f64)>)> {
+pub fn rbe2_rows(
+    mesh: &Mesh,
+    g: &InterfaceGeometry,
+    axes: &[[f64; 3]; 3],
+    first: usize,
+) -> Vec<(usize, Vec<(usize, f64)>)> {
     let at = Matrix3::from_fn(|r, c| axes[c][r]); // Aᵀ
     let mut rows = Vec::with_capacity(3 * g.nodes.len());
     for &s in &g.nodes {
@@ -168,7 +189,11 @@ pub fn rbe2_rows(mesh: &Mesh, g: &InterfaceGeometry, axes: &[[f64; 3]; 3], first
 
 /// RBE3: the 6 × 3g matrix `Ḡ` with `q̄_m = Ḡ u_group` (body axes), columns
 /// in the order of `g.nodes` × components.
-pub fn rbe3_matrix(mesh: &Mesh, g: &InterfaceGeometry, axes: &[[f64; 3]; 3]) -> Result<Vec<[f64; 6]>, ReduceError> {
+pub fn rbe3_matrix(
+    mesh: &Mesh,
+    g: &InterfaceGeometry,
+    axes: &[[f64; 3]; 3],
+) -> Result<Vec<[f64; 6]>, ReduceError> {
     let mut n = Matrix6::<f64>::zeros();
     let mut hs = Vec::with_capacity(g.nodes.len());
     for (&a, &w) in g.nodes.iter().zip(&g.weights) {
@@ -176,7 +201,8 @@ pub fn rbe3_matrix(mesh: &Mesh, g: &InterfaceGeometry, axes: &[[f64; 3]; 3]) -> 
         let s = skew(r);
         // H = [I, −S]; Hᵀ H = [[I, −S], [S, −S²]] (Sᵀ = −S)
         let mut hth = Matrix6::zeros();
-        hth.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
+        hth.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&Matrix3::identity());
         hth.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-s));
         hth.fixed_view_mut::<3, 3>(3, 0).copy_from(&s);
         hth.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-(s * s)));

@@ -33,7 +33,7 @@ pub use basis::{BodyFrame, Coupling, InterfaceShapes, ModeInfo, ModeKind, Reduce
 pub use error::ReduceError;
 pub use finish::mean_axis_check;
 pub use model::{ConstrainedModel, DofKind};
-pub use spec::{InterfaceSpec, Method, Reference, ReductionConfig, DEFAULT_MODES};
+pub use spec::{InterfaceSpec, Method, ReductionConfig, Reference, DEFAULT_MODES};
 
 use crate::eigen::{EigenSolution, EigenStats};
 use crate::fem::Assembly;
@@ -48,7 +48,10 @@ pub enum ReduceProgress {
     /// `fixed-interface modes`, `orthonormalize`, `output`).
     Stage { stage: &'static str },
     /// A report of the eigen solver during `stage`.
-    Eigen { stage: &'static str, progress: crate::eigen::Progress },
+    Eigen {
+        stage: &'static str,
+        progress: crate::eigen::Progress,
+    },
 }
 
 /// Summary of one eigen solve.
@@ -128,7 +131,9 @@ impl ReductionReport {
     pub(crate) fn record_eigen(&mut self, stage: &'static str, sol: &EigenSolution) {
         let sturm_passed = sol.sturm.as_ref().map(|s| s.passed);
         if sturm_passed == Some(false) {
-            self.warnings.push(format!("{stage}: the Sturm check failed; a mode may have been skipped"));
+            self.warnings.push(format!(
+                "{stage}: the Sturm check failed; a mode may have been skipped"
+            ));
         }
         self.eigen.push(EigenSummary {
             stage,
@@ -178,7 +183,9 @@ pub fn reduce(
 pub fn validate(config: &ReductionConfig) -> Result<(), ReduceError> {
     if let Some(f) = config.fmax {
         if !(f.is_finite() && f > 0.0) {
-            return Err(ReduceError::Invalid(format!("fmax must be a positive frequency in Hz, got {f}")));
+            return Err(ReduceError::Invalid(format!(
+                "fmax must be a positive frequency in Hz, got {f}"
+            )));
         }
     }
     match config.method {
@@ -212,8 +219,13 @@ pub fn run(
     progress: &mut dyn FnMut(ReduceProgress),
 ) -> Result<Reduction, ReduceError> {
     validate(config)?;
-    let mut report = ReductionReport { full_dofs: 3 * mesh.nodes.len(), ..Default::default() };
-    progress(ReduceProgress::Stage { stage: "constraints" });
+    let mut report = ReductionReport {
+        full_dofs: 3 * mesh.nodes.len(),
+        ..Default::default()
+    };
+    progress(ReduceProgress::Stage {
+        stage: "constraints",
+    });
     let t = Instant::now();
     let model = ConstrainedModel::build(mesh, assembly, config)?;
     report.timing("constraints", t.elapsed().as_secs_f64());
@@ -243,7 +255,9 @@ pub fn run(
             report.timing("modal", t.elapsed().as_secs_f64());
             b
         }
-        Method::CraigBampton | Method::Guyan => craig_bampton::basis(mesh, &model, config, &mut report, progress)?,
+        Method::CraigBampton | Method::Guyan => {
+            craig_bampton::basis(mesh, &model, config, &mut report, progress)?
+        }
     };
     progress(ReduceProgress::Stage { stage: "output" });
     let t = Instant::now();

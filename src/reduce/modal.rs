@@ -11,9 +11,9 @@
 //! (TR05 §3.3; `Rᵀ M φ` is exactly these six integrals).
 
 use super::dense::{mul, remove_rigid, ritz};
-use super::sparse::project;
 use super::model::ConstrainedModel;
-use super::spec::{Reference, ReductionConfig};
+use super::sparse::project;
+use super::spec::{ReductionConfig, Reference};
 use super::{Basis, ModeInfo, ModeKind, ReduceError, ReduceProgress, ReductionReport};
 use crate::eigen::{self, eigenvalue_of_hz, frequency_hz, EigenOptions};
 use crate::mesh::Mesh;
@@ -32,15 +32,24 @@ pub(crate) fn basis(
         count: config.mode_count(),
         max_eigenvalue: config.fmax.map(eigenvalue_of_hz),
         exclude_rigid: free,
+        sturm_check: config.sturm_check(),
         ..Default::default()
     };
     let nz = model.dof_count();
     if options.count + if free { 6 } else { 0 } > nz {
-        return Err(ReduceError::Invalid(format!("{} modes requested but the constrained model has {nz} DOFs", options.count)));
+        return Err(ReduceError::Invalid(format!(
+            "{} modes requested but the constrained model has {nz} DOFs",
+            options.count
+        )));
     }
     let stage = "modal";
-    let sol = eigen::solve(model.stiffness.as_ref(), model.mass.as_ref(), &options, &mut |p| progress(ReduceProgress::Eigen { stage, progress: p }))
-        .map_err(|source| ReduceError::Eigen { stage, source })?;
+    let sol = eigen::solve(
+        model.stiffness.as_ref(),
+        model.mass.as_ref(),
+        &options,
+        &mut |p| progress(ReduceProgress::Eigen { stage, progress: p }),
+    )
+    .map_err(|source| ReduceError::Eigen { stage, source })?;
     report.record_eigen(stage, &sol);
     let rigid: Vec<usize> = (0..sol.rigid.len()).filter(|&j| sol.rigid[j]).collect();
     let elastic: Vec<usize> = (0..sol.rigid.len()).filter(|&j| !sol.rigid[j]).collect();
@@ -51,7 +60,10 @@ pub(crate) fn basis(
                 rigid.len()
             )));
         }
-        report.dropped_rigid_hz = rigid.iter().map(|&j| frequency_hz(sol.eigenvalues[j].abs())).collect();
+        report.dropped_rigid_hz = rigid
+            .iter()
+            .map(|&j| frequency_hz(sol.eigenvalues[j].abs()))
+            .collect();
     } else if !rigid.is_empty() {
         report.warnings.push(format!(
             "{} near-zero eigenvalue(s) under the {} reference condition: the constrained part is not fully restrained",
@@ -60,7 +72,9 @@ pub(crate) fn basis(
         ));
     }
     if elastic.is_empty() {
-        return Err(ReduceError::Invalid("no elastic mode was found (fmax below the first elastic frequency?)".into()));
+        return Err(ReduceError::Invalid(
+            "no elastic mode was found (fmax below the first elastic frequency?)".into(),
+        ));
     }
     let phi = Mat::from_fn(nz, elastic.len(), |i, j| sol.modes[(i, elastic[j])]);
     let k_phi = project(model.stiffness.as_ref(), phi.as_ref());
@@ -73,8 +87,24 @@ pub(crate) fn basis(
         (lambda, mul(projected.as_ref(), x.as_ref()), k_ff, m_ff)
     } else {
         let m_phi = project(model.mass.as_ref(), phi.as_ref());
-        (elastic.iter().map(|&j| sol.eigenvalues[j]).collect(), phi, k_phi, m_phi)
+        (
+            elastic.iter().map(|&j| sol.eigenvalues[j]).collect(),
+            phi,
+            k_phi,
+            m_phi,
+        )
     };
-    let info = lambda.iter().map(|&l| ModeInfo { frequency_hz: frequency_hz(l), kind: ModeKind::Elastic }).collect();
-    Ok(Basis { vectors, info, stiffness, mass })
+    let info = lambda
+        .iter()
+        .map(|&l| ModeInfo {
+            frequency_hz: frequency_hz(l),
+            kind: ModeKind::Elastic,
+        })
+        .collect();
+    Ok(Basis {
+        vectors,
+        info,
+        stiffness,
+        mass,
+    })
 }

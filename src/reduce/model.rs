@@ -22,7 +22,7 @@ use super::basis::BodyFrame;
 use super::frame;
 use super::interface::{self, InterfaceGeometry};
 use super::sparse::{congruence, RowMap};
-use super::spec::{Reference, ReductionConfig};
+use super::spec::{ReductionConfig, Reference};
 use super::{Coupling, ReduceError};
 use crate::fem::{Assembly, MassProperties};
 use crate::mesh::Mesh;
@@ -66,19 +66,33 @@ type Expr = Vec<(usize, f64)>;
 
 impl ConstrainedModel {
     /// Builds the constrained model (see the module documentation).
-    pub fn build(mesh: &Mesh, assembly: &Assembly, config: &ReductionConfig) -> Result<Self, ReduceError> {
+    pub fn build(
+        mesh: &Mesh,
+        assembly: &Assembly,
+        config: &ReductionConfig,
+    ) -> Result<Self, ReduceError> {
         let n = mesh.nodes.len();
         if assembly.pattern.n != n {
-            return Err(ReduceError::Mismatch { mesh: n, assembly: assembly.pattern.n });
+            return Err(ReduceError::Mismatch {
+                mesh: n,
+                assembly: assembly.pattern.n,
+            });
         }
         let interfaces = interface::geometry(mesh, &config.interfaces)?;
         let mass_properties = MassProperties::from_scalar_mass(&assembly.scalar_mass, &mesh.nodes);
         let points = reference_points(mesh, config, &interfaces)?;
         let frame = match &config.reference {
-            Reference::Free => frame::free_frame(mass_properties.center_of_mass, mass_properties.inertia),
-            Reference::Clamped { .. } => frame::clamped_frame(interfaces[clamped_interface(&points)].master),
+            Reference::Free => {
+                frame::free_frame(mass_properties.center_of_mass, mass_properties.inertia)
+            }
+            Reference::Clamped { .. } => {
+                frame::clamped_frame(interfaces[clamped_interface(&points)].master)
+            }
             Reference::ThreePoint { points: names } => {
-                let pos: Vec<[f64; 3]> = points.iter().map(|p| p.position(mesh, &interfaces)).collect();
+                let pos: Vec<[f64; 3]> = points
+                    .iter()
+                    .map(|p| p.position(mesh, &interfaces))
+                    .collect();
                 frame::three_point_frame(pos[0], pos[1], pos[2], names)?
             }
         };
@@ -86,7 +100,11 @@ impl ConstrainedModel {
         let mut dependent: Vec<Option<Expr>> = vec![None; ny];
         let mut owner: Vec<Option<usize>> = vec![None; n];
         // 1. RBE2
-        for (k, g) in interfaces.iter().enumerate().filter(|(_, g)| g.coupling == Coupling::Rbe2) {
+        for (k, g) in interfaces
+            .iter()
+            .enumerate()
+            .filter(|(_, g)| g.coupling == Coupling::Rbe2)
+        {
             for &s in &g.nodes {
                 if let Some(o) = owner[s] {
                     return Err(ReduceError::Interface {
@@ -117,11 +135,29 @@ impl ConstrainedModel {
             }
         }
         // 2. RBE3
-        for (k, g) in interfaces.iter().enumerate().filter(|(_, g)| g.coupling == Coupling::Rbe3) {
-            rbe3_eliminate(mesh, g, &frame.axes, 3 * n + 6 * k, &reserved, &mut dependent)?;
+        for (k, g) in interfaces
+            .iter()
+            .enumerate()
+            .filter(|(_, g)| g.coupling == Coupling::Rbe3)
+        {
+            rbe3_eliminate(
+                mesh,
+                g,
+                &frame.axes,
+                3 * n + 6 * k,
+                &reserved,
+                &mut dependent,
+            )?;
         }
         // 3. Reference condition: map of each independent y DOF to z.
-        let (dofs, indep_map) = number_coordinates(n, &interfaces, &points, &frame, &dependent, &config.reference);
+        let (dofs, indep_map) = number_coordinates(
+            n,
+            &interfaces,
+            &points,
+            &frame,
+            &dependent,
+            &config.reference,
+        );
         let nz = dofs.len();
         let mut rows: Vec<Expr> = Vec::with_capacity(ny);
         for y in 0..ny {
@@ -145,7 +181,17 @@ impl ConstrainedModel {
         drop(rows);
         let stiffness = congruence(assembly.stiffness.as_ref(), &t_nodal);
         let mass = congruence(assembly.mass().as_ref(), &t_nodal);
-        let model = ConstrainedModel { frame, mass_properties, interfaces, dofs, stiffness, mass, nodes: n, t_nodal, t_master };
+        let model = ConstrainedModel {
+            frame,
+            mass_properties,
+            interfaces,
+            dofs,
+            stiffness,
+            mass,
+            nodes: n,
+            t_nodal,
+            t_master,
+        };
         model.check_mass(mesh)?;
         Ok(model)
     }
@@ -158,13 +204,20 @@ impl ConstrainedModel {
     /// Index of master DOF `dof` of interface `interface` among the retained
     /// coordinates (`None` if the reference condition removed it).
     pub fn master_dof(&self, interface: usize, dof: usize) -> Option<usize> {
-        self.dofs.iter().position(|&d| d == DofKind::Master { interface, dof: dof as u8 })
+        self.dofs.iter().position(|&d| {
+            d == DofKind::Master {
+                interface,
+                dof: dof as u8,
+            }
+        })
     }
 
     /// Retained coordinates that are interface master DOFs (the
     /// Craig–Bampton boundary), in order.
     pub fn boundary(&self) -> Vec<usize> {
-        (0..self.dofs.len()).filter(|&j| matches!(self.dofs[j], DofKind::Master { .. })).collect()
+        (0..self.dofs.len())
+            .filter(|&j| matches!(self.dofs[j], DofKind::Master { .. }))
+            .collect()
     }
 
     /// Expands retained coordinates: nodal displacements (`3n × m`, mesh
@@ -189,7 +242,11 @@ impl ConstrainedModel {
                 } else {
                     let mut th = [0.0; 3];
                     th[r - 3] = 1.0;
-                    [th[1] * xb[2] - th[2] * xb[1], th[2] * xb[0] - th[0] * xb[2], th[0] * xb[1] - th[1] * xb[0]]
+                    [
+                        th[1] * xb[2] - th[2] * xb[1],
+                        th[2] * xb[0] - th[0] * xb[2],
+                        th[0] * xb[1] - th[1] * xb[0],
+                    ]
                 }
             };
             match self.dofs[j] {
@@ -217,14 +274,29 @@ impl ConstrainedModel {
     fn check_mass(&self, mesh: &Mesh) -> Result<(), ReduceError> {
         let m = self.mass.as_ref();
         for j in 0..self.dofs.len() {
-            let d: f64 = m.row_idx_of_col_raw(j).iter().zip(m.val_of_col(j)).filter(|(&i, _)| i == j).map(|(_, &v)| v).sum();
+            let d: f64 = m
+                .row_idx_of_col_raw(j)
+                .iter()
+                .zip(m.val_of_col(j))
+                .filter(|(&i, _)| i == j)
+                .map(|(_, &v)| v)
+                .sum();
             if !(d > 0.0) {
                 let what = match self.dofs[j] {
-                    DofKind::Node { node, component } => format!("node {} component {component}", mesh.node_tags[node]),
-                    DofKind::Point { node, axis } => format!("three-point node {} axis {axis}", mesh.node_tags[node]),
-                    DofKind::Master { interface, dof } => format!("interface '{}' master DOF {dof}", self.interfaces[interface].name),
+                    DofKind::Node { node, component } => {
+                        format!("node {} component {component}", mesh.node_tags[node])
+                    }
+                    DofKind::Point { node, axis } => {
+                        format!("three-point node {} axis {axis}", mesh.node_tags[node])
+                    }
+                    DofKind::Master { interface, dof } => format!(
+                        "interface '{}' master DOF {dof}",
+                        self.interfaces[interface].name
+                    ),
                 };
-                return Err(ReduceError::Numerical(format!("the constrained mass matrix has no mass on {what}")));
+                return Err(ReduceError::Numerical(format!(
+                    "the constrained mass matrix has no mass on {what}"
+                )));
             }
         }
         Ok(())
@@ -255,19 +327,29 @@ fn clamped_interface(points: &[PointRef]) -> usize {
     }
 }
 
-fn reference_points(mesh: &Mesh, config: &ReductionConfig, interfaces: &[InterfaceGeometry]) -> Result<Vec<PointRef>, ReduceError> {
+fn reference_points(
+    mesh: &Mesh,
+    config: &ReductionConfig,
+    interfaces: &[InterfaceGeometry],
+) -> Result<Vec<PointRef>, ReduceError> {
     let names: Vec<String> = interfaces.iter().map(|g| g.name.clone()).collect();
     match &config.reference {
         Reference::Free => Ok(vec![]),
         Reference::Clamped { interface } => match names.iter().position(|x| x == interface) {
             Some(index) => Ok(vec![PointRef::Interface { index }]),
-            None => Err(ReduceError::UnknownName { what: "reference.interface (an interface)".into(), name: interface.clone(), valid: names }),
+            None => Err(ReduceError::UnknownName {
+                what: "reference.interface (an interface)".into(),
+                name: interface.clone(),
+                valid: names,
+            }),
         },
         Reference::ThreePoint { points } => {
             let mut out = Vec::new();
             for (k, p) in points.iter().enumerate() {
                 if points[..k].contains(p) {
-                    return Err(ReduceError::Reference(format!("three-point: '{p}' is named twice; A, B and C must differ")));
+                    return Err(ReduceError::Reference(format!(
+                        "three-point: '{p}' is named twice; A, B and C must differ"
+                    )));
                 }
                 if let Some(index) = names.iter().position(|x| x == p) {
                     out.push(PointRef::Interface { index });
@@ -305,7 +387,10 @@ fn rbe3_eliminate(
     let gbar = interface::rbe3_matrix(mesh, g, axes)?;
     // C v = q̄_m over the independent DOFs v (after substitution).
     let mut c: BTreeMap<usize, [f64; 6]> = BTreeMap::new();
-    for (col, (a, comp)) in gbar.iter().zip(g.nodes.iter().flat_map(|&a| (0..3).map(move |c| (a, c)))) {
+    for (col, (a, comp)) in gbar
+        .iter()
+        .zip(g.nodes.iter().flat_map(|&a| (0..3).map(move |c| (a, c))))
+    {
         let y = 3 * a + comp;
         let terms: Expr = match &dependent[y] {
             Some(e) => e.clone(),
@@ -327,7 +412,10 @@ fn rbe3_eliminate(
         .collect();
     // Complete pivoting on the eligible columns.
     let mut work: Vec<[f64; 6]> = eligible.iter().map(|&j| cols[j].1).collect();
-    let scale = work.iter().flat_map(|c| c.iter()).fold(0.0f64, |m, v| m.max(v.abs()));
+    let scale = work
+        .iter()
+        .flat_map(|c| c.iter())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
     let mut row_done = [false; 6];
     let mut chosen: Vec<usize> = Vec::with_capacity(6);
     for _ in 0..6 {
@@ -371,7 +459,10 @@ fn rbe3_eliminate(
             cd[(r, k)] = cols[j].1[r];
         }
     }
-    let cdinv = cd.try_inverse().ok_or_else(|| ReduceError::Interface { name: g.name.clone(), message: "singular RBE3 pivot block".into() })?;
+    let cdinv = cd.try_inverse().ok_or_else(|| ReduceError::Interface {
+        name: g.name.clone(),
+        message: "singular RBE3 pivot block".into(),
+    })?;
     // v_d = C_d⁻¹ (q̄_m − Σ_{l ∉ d} c_l v_l)
     let mut new_rows: Vec<(usize, Expr)> = Vec::with_capacity(6);
     for k in 0..6 {
@@ -439,7 +530,8 @@ fn number_coordinates(
                         }
                     }
                     PointRef::Node { node, .. } => {
-                        node_free_axes.insert(*node, (0..3).filter(|a| !fixed.contains(a)).collect());
+                        node_free_axes
+                            .insert(*node, (0..3).filter(|a| !fixed.contains(a)).collect());
                     }
                 }
             }
@@ -452,7 +544,10 @@ fn number_coordinates(
             // u = Σ_a Ā_a ū_a over the free body axes a (Ā_a = row a of A)
             for &a in free {
                 let z = dofs.len();
-                dofs.push(DofKind::Point { node, axis: a as u8 });
+                dofs.push(DofKind::Point {
+                    node,
+                    axis: a as u8,
+                });
                 for c in 0..3 {
                     let v = frame.axes[a][c];
                     if v != 0.0 {
@@ -465,7 +560,10 @@ fn number_coordinates(
         for c in 0..3 {
             if dependent[3 * node + c].is_none() {
                 map[3 * node + c].push((dofs.len(), 1.0));
-                dofs.push(DofKind::Node { node, component: c as u8 });
+                dofs.push(DofKind::Node {
+                    node,
+                    component: c as u8,
+                });
             }
         }
     }
@@ -473,7 +571,10 @@ fn number_coordinates(
         for d in 0..6 {
             if !fixed[d] {
                 map[3 * n + 6 * k + d].push((dofs.len(), 1.0));
-                dofs.push(DofKind::Master { interface: k, dof: d as u8 });
+                dofs.push(DofKind::Master {
+                    interface: k,
+                    dof: d as u8,
+                });
             }
         }
     }

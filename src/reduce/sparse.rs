@@ -27,7 +27,12 @@ pub(crate) struct RowMap {
 impl RowMap {
     /// The map from rows given as `(column, value)` lists.
     pub fn from_rows(n_in: usize, rows: &[Vec<(usize, f64)>]) -> RowMap {
-        let mut m = RowMap { n_out: rows.len(), n_in, row_ptr: Vec::with_capacity(rows.len() + 1), ..Default::default() };
+        let mut m = RowMap {
+            n_out: rows.len(),
+            n_in,
+            row_ptr: Vec::with_capacity(rows.len() + 1),
+            ..Default::default()
+        };
         m.row_ptr.push(0);
         for r in rows {
             for &(c, v) in r {
@@ -65,26 +70,30 @@ impl RowMap {
                 next[c] += 1;
             }
         }
-        RowMap { n_out: self.n_in, n_in: self.n_out, row_ptr: count, col, val }
+        RowMap {
+            n_out: self.n_in,
+            n_in: self.n_out,
+            row_ptr: count,
+            col,
+            val,
+        }
     }
 
-    /// `Y = T Z` (dense), parallel over rows.
+    /// `Y = T Z` (dense), parallel over the columns of `Z`.
     pub fn apply(&self, z: MatRef<'_, f64>) -> Mat<f64> {
-        let m = z.ncols();
-        let mut y = Mat::<f64>::zeros(self.n_out, m);
-        let rows: Vec<Vec<f64>> = (0..self.n_out)
+        let cols: Vec<Vec<f64>> = (0..z.ncols())
             .into_par_iter()
-            .map(|i| {
-                let (cs, vs) = self.row(i);
-                (0..m).map(|j| cs.iter().zip(vs).map(|(&c, &v)| v * z[(c, j)]).sum()).collect()
+            .map(|j| {
+                let zj = z.col(j);
+                (0..self.n_out)
+                    .map(|i| {
+                        let (cs, vs) = self.row(i);
+                        cs.iter().zip(vs).map(|(&c, &v)| v * zj[c]).sum()
+                    })
+                    .collect()
             })
             .collect();
-        for (i, r) in rows.iter().enumerate() {
-            for (j, &v) in r.iter().enumerate() {
-                y[(i, j)] = v;
-            }
-        }
-        y
+        Mat::from_fn(self.n_out, z.ncols(), |i, j| cols[j][i])
     }
 }
 
@@ -96,16 +105,31 @@ const CHUNK: usize = 512;
 /// Column `j`: `w = A T[:, j] = Σ_r T_rj A[:, r]`, then `C[i, j] = Σ_r T_ri w_r`
 /// for `i ≥ j`; the upper triangle is the mirror of the lower one, so `C` is
 /// exactly symmetric. Rows are sorted; both triangles are stored.
-pub(crate) fn congruence(a: SparseColMatRef<'_, usize, f64>, t: &RowMap) -> SparseColMat<usize, f64> {
+pub(crate) fn congruence(
+    a: SparseColMatRef<'_, usize, f64>,
+    t: &RowMap,
+) -> SparseColMat<usize, f64> {
     let n = a.nrows();
     let m = t.n_in;
     debug_assert_eq!(t.n_out, n);
     let tc = t.transpose();
-    let chunks: Vec<(usize, usize)> = (0..m).step_by(CHUNK).map(|s| (s, (s + CHUNK).min(m))).collect();
+    let chunks: Vec<(usize, usize)> = (0..m)
+        .step_by(CHUNK)
+        .map(|s| (s, (s + CHUNK).min(m)))
+        .collect();
     let parts: Vec<(Vec<usize>, Vec<usize>, Vec<f64>)> = chunks
         .par_iter()
         .map_init(
-            || (vec![0.0f64; n], vec![false; n], Vec::<usize>::new(), vec![0.0f64; m], vec![false; m], Vec::<usize>::new()),
+            || {
+                (
+                    vec![0.0f64; n],
+                    vec![false; n],
+                    Vec::<usize>::new(),
+                    vec![0.0f64; m],
+                    vec![false; m],
+                    Vec::<usize>::new(),
+                )
+            },
             |(w, wmark, wlist, acc, amark, alist), &(c0, c1)| {
                 let mut counts = Vec::with_capacity(c1 - c0);
                 let mut rows = Vec::new();
@@ -209,7 +233,12 @@ fn mirror_lower(m: usize, lp: &[usize], li: &[usize], lv: &[f64]) -> SparseColMa
 /// dropped), `cols` the kept columns in their new order. Row order within a
 /// column follows the input (sorted input and increasing `new_row` give
 /// sorted output).
-pub(crate) fn submatrix(a: SparseColMatRef<'_, usize, f64>, new_row: &[usize], n_rows: usize, cols: &[usize]) -> SparseColMat<usize, f64> {
+pub(crate) fn submatrix(
+    a: SparseColMatRef<'_, usize, f64>,
+    new_row: &[usize],
+    n_rows: usize,
+    cols: &[usize],
+) -> SparseColMat<usize, f64> {
     let mut col_ptr = Vec::with_capacity(cols.len() + 1);
     col_ptr.push(0);
     let mut row_idx = Vec::new();
@@ -224,7 +253,8 @@ pub(crate) fn submatrix(a: SparseColMatRef<'_, usize, f64>, new_row: &[usize], n
         }
         col_ptr.push(row_idx.len());
     }
-    let symbolic = SymbolicSparseColMat::new_unsorted_checked(n_rows, cols.len(), col_ptr, None, row_idx);
+    let symbolic =
+        SymbolicSparseColMat::new_unsorted_checked(n_rows, cols.len(), col_ptr, None, row_idx);
     SparseColMat::new(symbolic, val)
 }
 
@@ -238,7 +268,14 @@ pub(crate) fn spmm(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>) -> Ma
 /// `Aᵀ B` (dense), parallel.
 pub(crate) fn gram(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
     let mut out = Mat::zeros(a.ncols(), b.ncols());
-    matmul(out.as_mut(), Accum::Replace, a.transpose(), b, 1.0, Par::rayon(0));
+    matmul(
+        out.as_mut(),
+        Accum::Replace,
+        a.transpose(),
+        b,
+        1.0,
+        Par::rayon(0),
+    );
     out
 }
 
@@ -282,7 +319,13 @@ mod tests {
         ];
         let tm = RowMap::from_rows(5, &rows);
         let c = congruence(a.as_ref(), &tm);
-        let td = Mat::from_fn(n, 5, |i, j| rows[i].iter().filter(|e| e.0 == j).map(|e| e.1).sum::<f64>());
+        let td = Mat::from_fn(n, 5, |i, j| {
+            rows[i]
+                .iter()
+                .filter(|e| e.0 == j)
+                .map(|e| e.1)
+                .sum::<f64>()
+        });
         let ref_c = td.transpose() * a.to_dense() * &td;
         let cd = c.to_dense();
         assert!((&cd - &ref_c).norm_max() < 1e-13);

@@ -96,6 +96,13 @@ pub struct ReductionConfig {
     /// Craig–Bampton / Guyan: solve the reduced eigenproblem so that the
     /// final basis is M-orthonormal and K-diagonal.
     pub orthonormalize: bool,
+    /// Run the eigen solver's Sturm check (one extra `LDLᵀ` factorisation
+    /// proving that no mode below the last one was skipped). `None`: on for
+    /// modal bases, where the modes are the result; off for the
+    /// fixed-interface modes of Craig–Bampton, which only enrich a
+    /// Rayleigh–Ritz basis (a skipped mode costs accuracy, never validity:
+    /// the reduced frequencies stay upper bounds), see [`Self::sturm_check`].
+    pub sturm_check: Option<bool>,
 }
 
 impl Default for ReductionConfig {
@@ -108,6 +115,7 @@ impl Default for ReductionConfig {
             modes: None,
             fmax: None,
             orthonormalize: true,
+            sturm_check: None,
         }
     }
 }
@@ -123,8 +131,16 @@ impl ReductionConfig {
         }
     }
 
+    /// Whether the eigen solve of this method runs the Sturm check.
+    pub fn sturm_check(&self) -> bool {
+        self.sturm_check.unwrap_or(self.method == Method::Modal)
+    }
+
     /// The interface with this name.
     pub fn interface(&self, name: &str) -> Option<(usize, &InterfaceSpec)> {
-        self.interfaces.iter().enumerate().find(|(_, i)| i.name == name)
+        self.interfaces
+            .iter()
+            .enumerate()
+            .find(|(_, i)| i.name == name)
     }
 }

@@ -26,6 +26,7 @@ pub fn header(sensors: &[Sensor], sys: &System) -> Vec<String> {
             }
             Sensor::Energy => h.extend(["kinetic", "strain", "potential", "total"].map(String::from)),
             Sensor::Momentum => h.extend(["px", "py", "pz", "hx", "hy", "hz"].map(String::from)),
+            Sensor::JointAngle(j) => h.push(format!("{}.angle", sys.joints[*j].name)),
         }
     }
     h
@@ -68,6 +69,13 @@ pub fn values(sensors: &[Sensor], sys: &mut System, st: &State) -> Vec<f64> {
             Sensor::Momentum => {
                 let (p, h) = sys.momenta(&st.q, &st.v);
                 v.extend(p.iter().chain(h.iter()));
+            }
+            Sensor::JointAngle(j) => {
+                let joint = sys.joints[*j].clone();
+                let ea = sys.marker(&joint.a, &st.q, &st.v);
+                let eb = sys.marker(&joint.b, &st.q, &st.v);
+                let xa = ea.axes.column(0);
+                v.push(xa.dot(&eb.axes.column(1)).atan2(xa.dot(&eb.axes.column(0))));
             }
         }
     }

@@ -26,7 +26,9 @@ pub fn run(a: ConfigArgs) -> Result<()> {
         print!("{}", Config::example());
         return Ok(());
     }
-    let Some(file) = a.file else { bail!("give --example, or a configuration FILE to check") };
+    let Some(file) = a.file else {
+        bail!("give --example, or a configuration FILE to check")
+    };
     let config = Config::load(&file)?;
     if let Some(m) = &a.mesh {
         let mut mesh = Mesh::read(m)?;

@@ -8,7 +8,9 @@ use clap::Args;
 use ffr_reduce::config::{Config, Overrides};
 use ffr_reduce::fem::{self, Material};
 use ffr_reduce::mesh::{LengthUnit, Mesh};
-use ffr_reduce::reduce::{self, Coupling, InterfaceSpec, Method, ModeKind, Reduction, ReduceProgress, Reference};
+use ffr_reduce::reduce::{
+    self, Coupling, InterfaceSpec, Method, ModeKind, ReduceProgress, Reduction, Reference,
+};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -72,10 +74,14 @@ fn parse_reference(s: &str) -> Result<Reference> {
     let (kind, rest) = s.split_once(':').map_or((s, None), |(k, r)| (k, Some(r)));
     Ok(match (kind, rest) {
         ("free", None) => Reference::Free,
-        ("clamped", Some(i)) if !i.is_empty() => Reference::Clamped { interface: i.to_string() },
+        ("clamped", Some(i)) if !i.is_empty() => Reference::Clamped {
+            interface: i.to_string(),
+        },
         ("three-point", Some(p)) => {
             let v: Vec<String> = p.split(',').map(|x| x.trim().to_string()).collect();
-            let Ok(points) = <[String; 3]>::try_from(v) else { bail!("--reference three-point:A,B,C needs exactly three names, got '{p}'") };
+            let Ok(points) = <[String; 3]>::try_from(v) else {
+                bail!("--reference three-point:A,B,C needs exactly three names, got '{p}'")
+            };
             Reference::ThreePoint { points }
         }
         _ => bail!("--reference '{s}': expected free, clamped:INTERFACE or three-point:A,B,C"),
@@ -83,8 +89,12 @@ fn parse_reference(s: &str) -> Result<Reference> {
 }
 
 fn parse_interface(s: &str) -> Result<InterfaceSpec> {
-    let Some((name, spec)) = s.split_once('=') else { bail!("--interface '{s}': expected GROUP=rbe2 or GROUP=rbe3") };
-    let (coupling, master) = spec.split_once('@').map_or((spec, None), |(c, m)| (c, Some(m)));
+    let Some((name, spec)) = s.split_once('=') else {
+        bail!("--interface '{s}': expected GROUP=rbe2 or GROUP=rbe3")
+    };
+    let (coupling, master) = spec
+        .split_once('@')
+        .map_or((spec, None), |(c, m)| (c, Some(m)));
     let coupling = match coupling.trim() {
         "rbe2" => Coupling::Rbe2,
         "rbe3" => Coupling::Rbe3,
@@ -93,19 +103,43 @@ fn parse_interface(s: &str) -> Result<InterfaceSpec> {
     let master = match master {
         None => None,
         Some(m) => {
-            let v: Vec<f64> = m.split(',').map(|x| x.trim().parse::<f64>()).collect::<Result<_, _>>().with_context(|| format!("--interface '{s}': the master must be x,y,z"))?;
-            let Ok(p) = <[f64; 3]>::try_from(v) else { bail!("--interface '{s}': the master must be three numbers x,y,z") };
+            let v: Vec<f64> = m
+                .split(',')
+                .map(|x| x.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .with_context(|| format!("--interface '{s}': the master must be x,y,z"))?;
+            let Ok(p) = <[f64; 3]>::try_from(v) else {
+                bail!("--interface '{s}': the master must be three numbers x,y,z")
+            };
             Some(p)
         }
     };
-    Ok(InterfaceSpec { name: name.trim().to_string(), coupling, master })
+    Ok(InterfaceSpec {
+        name: name.trim().to_string(),
+        coupling,
+        master,
+    })
 }
 
 fn parse_material(s: &str) -> Result<(String, Material)> {
-    let Some((name, values)) = s.split_once('=') else { bail!("--material '{s}': expected GROUP=E,NU,RHO") };
-    let v: Vec<f64> = values.split(',').map(|x| x.trim().parse::<f64>()).collect::<Result<_, _>>().with_context(|| format!("--material '{s}': E, NU and RHO must be numbers"))?;
-    let [e, nu, rho] = v[..] else { bail!("--material '{s}': expected three numbers E,NU,RHO, got {}", v.len()) };
-    Ok((name.trim().to_string(), Material::try_new(e, nu, rho).with_context(|| format!("--material '{s}'"))?))
+    let Some((name, values)) = s.split_once('=') else {
+        bail!("--material '{s}': expected GROUP=E,NU,RHO")
+    };
+    let v: Vec<f64> = values
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("--material '{s}': E, NU and RHO must be numbers"))?;
+    let [e, nu, rho] = v[..] else {
+        bail!(
+            "--material '{s}': expected three numbers E,NU,RHO, got {}",
+            v.len()
+        )
+    };
+    Ok((
+        name.trim().to_string(),
+        Material::try_new(e, nu, rho).with_context(|| format!("--material '{s}'"))?,
+    ))
 }
 
 impl ReduceArgs {
@@ -128,8 +162,16 @@ impl ReduceArgs {
         });
         config.apply(Overrides {
             length_unit: self.length_unit,
-            materials: self.material.iter().map(|m| parse_material(m)).collect::<Result<_>>()?,
-            interfaces: self.interface.iter().map(|i| parse_interface(i)).collect::<Result<_>>()?,
+            materials: self
+                .material
+                .iter()
+                .map(|m| parse_material(m))
+                .collect::<Result<_>>()?,
+            interfaces: self
+                .interface
+                .iter()
+                .map(|i| parse_interface(i))
+                .collect::<Result<_>>()?,
             reference: self.reference.as_deref().map(parse_reference).transpose()?,
             method,
             modes: self.modes,
@@ -159,7 +201,9 @@ pub fn prepare(a: &ReduceArgs) -> Result<(Mesh, Config, Reduction)> {
     let spinner = Spinner::new(!a.quiet, "reduce");
     let mut on_progress = |p: ReduceProgress| match p {
         ReduceProgress::Stage { stage } => spinner.message(stage),
-        ReduceProgress::Eigen { stage, progress } => spinner.message(&format!("{stage}: {progress:?}")),
+        ReduceProgress::Eigen { stage, progress } => {
+            spinner.message(&format!("{stage}: {progress:?}"))
+        }
     };
     let result = reduce::run(&mesh, &asm, &config.reduction(), &mut on_progress);
     spinner.finish();
@@ -172,7 +216,10 @@ fn kind_name(k: &ModeKind) -> String {
     match k {
         ModeKind::Elastic => "elastic".into(),
         ModeKind::FixedInterface => "fixed-interface".into(),
-        ModeKind::Constraint { interface, dof } => format!("constraint {interface} {}", ["x", "y", "z", "rx", "ry", "rz"][*dof]),
+        ModeKind::Constraint { interface, dof } => format!(
+            "constraint {interface} {}",
+            ["x", "y", "z", "rx", "ry", "rz"][*dof]
+        ),
     }
 }
 
@@ -238,28 +285,71 @@ pub fn run(a: ReduceArgs) -> Result<()> {
         }
     }
     let cfg = config.reduction();
-    println!("mesh         {} ({} nodes, {} DOF; {} retained after constraints)", a.mesh.display(), mesh.nodes.len(), rep.full_dofs, rep.constrained_dofs);
-    println!("config       {}", config.source.as_ref().map_or_else(|| "defaults (no configuration file)".to_string(), |p| p.display().to_string()));
+    println!(
+        "mesh         {} ({} nodes, {} DOF; {} retained after constraints)",
+        a.mesh.display(),
+        mesh.nodes.len(),
+        rep.full_dofs,
+        rep.constrained_dofs
+    );
+    println!(
+        "config       {}",
+        config.source.as_ref().map_or_else(
+            || "defaults (no configuration file)".to_string(),
+            |p| p.display().to_string()
+        )
+    );
     let reference = match &cfg.reference {
         Reference::Free => "free (mean axes: centre of mass, principal axes)".to_string(),
         Reference::Clamped { interface } => format!("clamped at '{interface}'"),
-        Reference::ThreePoint { points } => format!("three-point A '{}', B '{}', C '{}'", points[0], points[1], points[2]),
+        Reference::ThreePoint { points } => format!(
+            "three-point A '{}', B '{}', C '{}'",
+            points[0], points[1], points[2]
+        ),
     };
     println!("reference    {reference}");
-    println!("frame        origin {} m, axes x̄ {} ȳ {} z̄ {}", v3(b.frame.origin, 6), v3(b.frame.axes[0], 6), v3(b.frame.axes[1], 6), v3(b.frame.axes[2], 6));
+    println!(
+        "frame        origin {} m, axes x̄ {} ȳ {} z̄ {}",
+        v3(b.frame.origin, 6),
+        v3(b.frame.axes[0], 6),
+        v3(b.frame.axes[1], 6),
+        v3(b.frame.axes[2], 6)
+    );
     let size = match (cfg.method, cfg.modes, cfg.fmax) {
         (Method::Guyan, _, _) => String::new(),
-        (_, _, Some(f)) => format!(", modes below {} Hz{}", g(f, 6), cfg.modes.map_or(String::new(), |n| format!(" (at most {n})"))),
+        (_, _, Some(f)) => format!(
+            ", modes below {} Hz{}",
+            g(f, 6),
+            cfg.modes
+                .map_or(String::new(), |n| format!(" (at most {n})"))
+        ),
         _ => format!(", {} modes", cfg.mode_count()),
     };
-    let ortho = if cfg.method == Method::Modal { String::new() } else { format!(", orthonormalize {}", cfg.orthonormalize) };
-    println!("method       {}{size}{ortho}: {} basis vectors", cfg.method.name(), b.modes.ncols());
+    let ortho = if cfg.method == Method::Modal {
+        String::new()
+    } else {
+        format!(", orthonormalize {}", cfg.orthonormalize)
+    };
+    println!(
+        "method       {}{size}{ortho}: {} basis vectors",
+        cfg.method.name(),
+        b.modes.ncols()
+    );
     if !rep.dropped_rigid_hz.is_empty() {
         println!("rigid modes  6 dropped (mean axes); mean-axis residuals {:.1e} (translation), {:.1e} (rotation)", rep.mean_axis.translation, rep.mean_axis.rotation);
     }
     if !rep.interfaces.is_empty() {
         println!("interfaces");
-        println!("  {:<20} {:<8} {:>7} {:<8} {:>12}  {:<34} {}", "name", "coupling", "nodes", "weights", "measure", "master (mesh frame) [m]", "master (body frame) [m]");
+        println!(
+            "  {:<20} {:<8} {:>7} {:<8} {:>12}  {:<34} {}",
+            "name",
+            "coupling",
+            "nodes",
+            "weights",
+            "measure",
+            "master (mesh frame) [m]",
+            "master (body frame) [m]"
+        );
         for i in &rep.interfaces {
             println!(
                 "  {:<20} {:<8} {:>7} {:<8} {:>12}  {:<34} {}",
@@ -275,10 +365,19 @@ pub fn run(a: ReduceArgs) -> Result<()> {
     }
     println!("{:>5} {:>16}  kind", "mode", "frequency [Hz]");
     for (i, m) in b.mode_info.iter().enumerate() {
-        println!("{:>5} {:>16}  {}", i + 1, g(m.frequency_hz, 9), kind_name(&m.kind));
+        println!(
+            "{:>5} {:>16}  {}",
+            i + 1,
+            g(m.frequency_hz, 9),
+            kind_name(&m.kind)
+        );
     }
     if a.verbose {
-        let t: Vec<String> = rep.timings.iter().map(|(k, v)| format!("{k} {v:.3} s")).collect();
+        let t: Vec<String> = rep
+            .timings
+            .iter()
+            .map(|(k, v)| format!("{k} {v:.3} s"))
+            .collect();
         println!("time         {}", t.join(", "));
         for e in &rep.eigen {
             println!(
@@ -286,7 +385,8 @@ pub fn run(a: ReduceArgs) -> Result<()> {
                 e.stage,
                 e.modes,
                 e.max_residual,
-                e.sturm_passed.map_or("not run", |p| if p { "passed" } else { "FAILED" }),
+                e.sturm_passed
+                    .map_or("not run", |p| if p { "passed" } else { "FAILED" }),
                 e.stats.total_seconds
             );
         }

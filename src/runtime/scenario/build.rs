@@ -350,7 +350,10 @@ pub(crate) fn build(ctx: &Ctx, raw: RawScenario, base: &Path, loader: &mut dyn F
     };
     for (i, sr) in ro.sensors.iter().enumerate() {
         let key = format!("output.sensors[{i}]");
-        let takes_body = !matches!(sr.kind, RawSensorType::ConstraintViolation | RawSensorType::Energy | RawSensorType::Momentum);
+        let takes_body = !matches!(sr.kind, RawSensorType::ConstraintViolation | RawSensorType::Energy | RawSensorType::Momentum | RawSensorType::JointAngle);
+        if sr.kind != RawSensorType::JointAngle && sr.joint.is_some() {
+            return Err(ctx.err(format!("{key}.joint"), "`joint` applies to joint_angle sensors only"));
+        }
         if !takes_body && sr.body.is_some() {
             return Err(ctx.err(format!("{key}.body"), "this sensor records the whole system and takes no `body`"));
         }
@@ -392,6 +395,14 @@ pub(crate) fn build(ctx: &Ctx, raw: RawScenario, base: &Path, loader: &mut dyn F
             RawSensorType::ConstraintViolation => Sensor::ConstraintViolation,
             RawSensorType::Energy => Sensor::Energy,
             RawSensorType::Momentum => Sensor::Momentum,
+            RawSensorType::JointAngle => {
+                let name = sr.joint.as_deref().ok_or_else(|| ctx.err(format!("{key}.joint"), "missing key `joint` (the name of a revolute joint)"))?;
+                let j = sys.joints.iter().position(|j| j.name == name).ok_or_else(|| ctx.err(format!("{key}.joint"), format!("no joint called \"{name}\"")))?;
+                if !matches!(sys.joints[j].kind, JointKind::Revolute | JointKind::RotationDriver(_)) {
+                    return Err(ctx.err(format!("{key}.joint"), format!("joint \"{name}\" is not revolute")));
+                }
+                Sensor::JointAngle(j)
+            }
         });
     }
     let output = OutputSpec { file: out_file, every: every("output.interval", ro.interval)?, sensors };

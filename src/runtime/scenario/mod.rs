@@ -117,6 +117,9 @@ pub enum Sensor {
     Energy,
     /// Linear momentum and angular momentum about the origin.
     Momentum,
+    /// Rotation angle of a revolute joint (index): `atan2(x_a·y_b, x_a·x_b)`,
+    /// marker a about the joint axis relative to marker b, in (−π, π].
+    JointAngle(usize),
 }
 
 /// The CSV output.

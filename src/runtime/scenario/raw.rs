@@ -150,6 +150,7 @@ pub(crate) enum RawSensorType {
     ConstraintViolation,
     Energy,
     Momentum,
+    JointAngle,
 }
 
 #[derive(Deserialize, Debug)]
@@ -161,6 +162,7 @@ pub(crate) struct RawSensor {
     pub(crate) interface: Option<String>,
     pub(crate) point: Option<[f64; 3]>,
     pub(crate) modes: Option<Vec<usize>>,
+    pub(crate) joint: Option<String>,
 }
 
 #[derive(Deserialize, Debug)]
