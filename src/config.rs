@@ -515,6 +515,7 @@ impl Config {
             modes: self.modes,
             fmax: self.fmax,
             orthonormalize: self.orthonormalize,
+            sturm_check: None,
         }
     }
 
