@@ -90,6 +90,7 @@ fn main() {
         modes: Some(modes),
         fmax: None,
         orthonormalize: true,
+        sturm_check: None,
     };
     let (mut best_eigen, mut best_cb) = (f64::INFINITY, f64::INFINITY);
     for round in 0..repeat {
