@@ -27,13 +27,22 @@ fn main() {
         match a.as_str() {
             "--modes" => modes = args.next().and_then(|v| v.parse().ok()).expect("--modes N"),
             "--synthetic" => synthetic = true,
-            "--threads" => threads = args.next().and_then(|v| v.parse().ok()).expect("--threads N"),
+            "--threads" => {
+                threads = args
+                    .next()
+                    .and_then(|v| v.parse().ok())
+                    .expect("--threads N")
+            }
             _ => mesh_path = Some(PathBuf::from(a)),
         }
     }
-    let mesh_path = mesh_path.expect("usage: body_bench MESH [--modes 20] [--synthetic] [--threads N]");
+    let mesh_path =
+        mesh_path.expect("usage: body_bench MESH [--modes 20] [--synthetic] [--threads N]");
     if threads > 0 {
-        rayon::ThreadPoolBuilder::new().num_threads(threads).build_global().unwrap();
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build_global()
+            .unwrap();
     }
     let mesh = Mesh::read(&mesh_path).expect("mesh");
     let materials = MaterialAssignment::default();
@@ -41,7 +50,13 @@ fn main() {
     let (asm, basis) = if synthetic {
         body_common::synthetic_basis(&mesh, &materials, modes)
     } else {
-        body_common::free_basis(&mesh, &materials, modes, body_common::Frame::CenterOfMass, &[])
+        body_common::free_basis(
+            &mesh,
+            &materials,
+            modes,
+            body_common::Frame::CenterOfMass,
+            &[],
+        )
     };
     println!(
         "mesh {}: {} nodes, {} DOF, {} modes ({}), basis in {:.2} s, {} threads",
@@ -49,7 +64,11 @@ fn main() {
         mesh.nodes.len(),
         3 * mesh.nodes.len(),
         modes,
-        if synthetic { "synthetic" } else { "eigen::solve" },
+        if synthetic {
+            "synthetic"
+        } else {
+            "eigen::solve"
+        },
         t.elapsed().as_secs_f64(),
         rayon::current_num_threads()
     );
@@ -61,12 +80,16 @@ fn main() {
         best = best.min(t.elapsed().as_secs_f64());
         std::hint::black_box(inv);
     }
-    println!("Invariants::compute            {:8.1} ms (best of 5; budget 500 ms)", best * 1e3);
+    println!(
+        "Invariants::compute            {:8.1} ms (best of 5; budget 500 ms)",
+        best * 1e3
+    );
 
     let dir = std::env::temp_dir().join(format!("ffr-body-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     for full in [false, true] {
-        let source = BodySource::from_mesh_file(&mesh_path, serde_json::json!({"bench": true})).unwrap();
+        let source =
+            BodySource::from_mesh_file(&mesh_path, serde_json::json!({"bench": true})).unwrap();
         let elements = full.then(|| ElementSet::from_mesh(&mesh));
         let body = Body::from_basis(&basis, ms, source, &Damping::Uniform(0.01), elements).unwrap();
         let path = dir.join(if full { "full.ffrb" } else { "small.ffrb" });
@@ -87,7 +110,11 @@ fn main() {
         times.sort_by(f64::total_cmp);
         println!(
             "{:<30} {:8.3} ms save, {:8.3} ms load (median of {reps}{}), {:.1} kB",
-            if full { "body with full modes" } else { "body without full modes" },
+            if full {
+                "body with full modes"
+            } else {
+                "body without full modes"
+            },
             save * 1e3,
             times[reps / 2] * 1e3,
             if full { "" } else { "; budget 5 ms" },

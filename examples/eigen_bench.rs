@@ -259,6 +259,13 @@ fn main() {
         s.symbolic_seconds, s.factor_seconds, s.solve_seconds, s.block_solves, s.rhs_solved, s.ortho_seconds, s.ritz_seconds, s.sturm_seconds
     );
     println!(
+        "  ortho = M-products {:.3} s + Gram–Schmidt {:.3} s + restarts {:.3} s + block normalisation {:.3} s",
+        s.spmm_seconds,
+        s.gs_seconds,
+        s.restart_seconds,
+        s.ortho_seconds - s.spmm_seconds - s.gs_seconds - s.restart_seconds
+    );
+    println!(
         "  shift {:.4e}, λ_d {:.4e}, block {}, cycles {}, factorisations {}, nnz(L) = {}, spmm columns {}, second passes {}, deflations {}",
         s.shift, s.lambda_diag, s.block_size, s.cycles, s.factorisations, s.factor_nnz, s.spmm_columns, s.second_passes, s.deflations
     );

@@ -35,12 +35,29 @@ fn run(mesh_path: &Path, config: &Path, out: &Path) -> Result<(), Box<dyn std::e
         ConfigDamping::None => Damping::None,
         ConfigDamping::Ratio(z) => Damping::Uniform(*z),
         ConfigDamping::Ratios(v) => Damping::Ratios(v.clone()),
-        ConfigDamping::Rayleigh { alpha, beta } => Damping::Rayleigh { alpha: *alpha, beta: *beta },
+        ConfigDamping::Rayleigh { alpha, beta } => Damping::Rayleigh {
+            alpha: *alpha,
+            beta: *beta,
+        },
     };
-    let elements = cfg.output.store_full_modes.then(|| ElementSet::from_mesh(&mesh));
+    let elements = cfg
+        .output
+        .store_full_modes
+        .then(|| ElementSet::from_mesh(&mesh));
     let body = Body::from_basis(&basis, asm.scalar_mass.as_ref(), source, &damping, elements)?;
     body.save(out)?;
-    let f: Vec<String> = body.metadata.modes.iter().map(|m| format!("{:.2}", m.frequency_hz)).collect();
-    eprintln!("wrote {}: {} modes ({} Hz), mass {:.4} kg", out.display(), body.mode_count(), f.join(", "), body.mass());
+    let f: Vec<String> = body
+        .metadata
+        .modes
+        .iter()
+        .map(|m| format!("{:.2}", m.frequency_hz))
+        .collect();
+    eprintln!(
+        "wrote {}: {} modes ({} Hz), mass {:.4} kg",
+        out.display(),
+        body.mode_count(),
+        f.join(", "),
+        body.mass()
+    );
     Ok(())
 }

@@ -14,8 +14,10 @@
 //! beam), reference free, `craig-bampton`, N normal modes, orthonormalised —
 //! everything after assembly: constraint elimination, the static constraint
 //! modes, the fixed-interface eigen solve, the reduced eigenproblem and the
-//! expansion. With `--repeat R` each is run R times alternately and the best
-//! times are compared. Prints both times and their ratio.
+//! expansion. The fixed-interface solve runs without the Sturm check (the
+//! reduction's default for Craig–Bampton; `--sturm-check true` to run it).
+//! With `--repeat R` each is run R times alternately and the best times are
+//! compared. Prints both times and their ratio.
 
 use ffr_reduce::eigen::{self, EigenOptions};
 use ffr_reduce::reduce::{self, Coupling, InterfaceSpec, Method, ReductionConfig, Reference};
@@ -35,6 +37,7 @@ fn main() {
     let mut names = vec!["fixed".to_string(), "tip".to_string()];
     let mut coupling = Coupling::Rbe2;
     let mut repeat = 1usize;
+    let mut sturm_check = None;
     let mut i = 0;
     while i < args.len() {
         let next = |i: &mut usize| {
@@ -54,6 +57,7 @@ fn main() {
                 }
             }
             "--repeat" => repeat = next(&mut i).parse().expect("--repeat R"),
+            "--sturm-check" => sturm_check = Some(next(&mut i) == "true"),
             "--threads" => {
                 let t: usize = next(&mut i).parse().expect("--threads N");
                 rayon::ThreadPoolBuilder::new()
@@ -90,7 +94,7 @@ fn main() {
         modes: Some(modes),
         fmax: None,
         orthonormalize: true,
-        sturm_check: None,
+        sturm_check,
     };
     let (mut best_eigen, mut best_cb) = (f64::INFINITY, f64::INFINITY);
     for round in 0..repeat {

@@ -11,10 +11,14 @@
 //! frequencies 40 Hz … 4 kHz; the hinge (axis y) is at the clamped end. With
 //! a body file, the hinge is at interface IFACE. Prints one JSON line.
 
+#![allow(clippy::needless_range_loop)]
+
 use faer::Mat;
 use ffr_reduce::body::Body;
 use ffr_reduce::runtime::kinematics::{frame_from_axis, V3};
-use ffr_reduce::runtime::{BodyInit, Integrator, Joint, JointKind, Marker, Options, SimBody, State, System};
+use ffr_reduce::runtime::{
+    BodyInit, Integrator, Joint, JointKind, Marker, Options, SimBody, State, System,
+};
 use std::time::Instant;
 
 fn synthetic(m: usize) -> SimBody {
@@ -27,7 +31,16 @@ fn synthetic(m: usize) -> SimBody {
         }
     }
     let n = x.len();
-    let mi: Vec<f64> = (0..n).map(|i| mass / (4.0 * (ns - 1) as f64) * if i / 4 == 0 || i / 4 == ns - 1 { 0.5 } else { 1.0 }).collect();
+    let mi: Vec<f64> = (0..n)
+        .map(|i| {
+            mass / (4.0 * (ns - 1) as f64)
+                * if i / 4 == 0 || i / 4 == ns - 1 {
+                    0.5
+                } else {
+                    1.0
+                }
+        })
+        .collect();
     let mut phi = vec![vec![0.0; m]; 3 * n];
     for c in 0..m {
         let kk = (c / 3) as f64;
@@ -49,7 +62,11 @@ fn synthetic(m: usize) -> SimBody {
         }
     }
     // M-orthonormalise (Gram–Schmidt twice, lumped M).
-    let dot = |a: &[f64], b: &[f64]| (0..n).map(|i| mi[i] * (0..3).map(|k| a[3 * i + k] * b[3 * i + k]).sum::<f64>()).sum::<f64>();
+    let dot = |a: &[f64], b: &[f64]| {
+        (0..n)
+            .map(|i| mi[i] * (0..3).map(|k| a[3 * i + k] * b[3 * i + k]).sum::<f64>())
+            .sum::<f64>()
+    };
     let mut cols: Vec<Vec<f64>> = (0..m).map(|c| phi.iter().map(|r| r[c]).collect()).collect();
     for c in 0..m {
         for _ in 0..2 {
@@ -81,7 +98,13 @@ fn synthetic(m: usize) -> SimBody {
         s_kl: std::array::from_fn(|kl| Mat::from_fn(m, m, |a, b| q(&s(kl / 3, a), &s(kl % 3, b)))),
         i_kl: std::array::from_fn(|kl| (0..m).map(|c| q(&xk(kl / 3), &s(kl % 3, c))).collect()),
         m_ff: Mat::from_fn(m, m, |a, b| (0..3).map(|k| q(&s(k, a), &s(k, b))).sum()),
-        k_ff: Mat::from_fn(m, m, |a, b| if a == b { (2.0 * std::f64::consts::PI * freqs[a]).powi(2) } else { 0.0 }),
+        k_ff: Mat::from_fn(m, m, |a, b| {
+            if a == b {
+                (2.0 * std::f64::consts::PI * freqs[a]).powi(2)
+            } else {
+                0.0
+            }
+        }),
         d_ff: Mat::zeros(m, m),
     };
     let mut b = SimBody::from_invariants("beam", &inv, vec![]).unwrap();
@@ -101,7 +124,8 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let (body, iface) = match args.get(1) {
         Some(path) => {
-            let b = Body::load(std::path::Path::new(path)).unwrap_or_else(|e| panic!("{path}: {e}"));
+            let b =
+                Body::load(std::path::Path::new(path)).unwrap_or_else(|e| panic!("{path}: {e}"));
             let iface = args.get(2).cloned().unwrap_or_else(|| "fixed".into());
             (SimBody::flexible("beam", &b).unwrap(), Some(iface))
         }
@@ -116,20 +140,44 @@ fn main() {
     let axes = frame_from_axis(&V3::y());
     let a = match &iface {
         Some(name) => {
-            let i = sys.bodies[b].interface(name).unwrap_or_else(|| panic!("no interface {name}"));
+            let i = sys.bodies[b]
+                .interface(name)
+                .unwrap_or_else(|| panic!("no interface {name}"));
             Marker::interface(b, &sys.bodies[b], i, axes)
         }
         None => Marker::body_point(b, &sys.bodies[b], V3::zeros(), axes),
     };
     let nq = sys.nq();
     let (mut q, mut v) = (vec![0.0; nq], vec![0.0; nq]);
-    sys.set_initial(b, &BodyInit::default(), &mut q, &mut v).unwrap();
+    sys.set_initial(b, &BodyInit::default(), &mut q, &mut v)
+        .unwrap();
     let p0 = sys.marker(&a, &q, &v).p;
-    sys.add_joint(Joint { name: "hinge".into(), kind: JointKind::Revolute, a, b: Marker::ground(p0, axes) }).unwrap();
-    let opts = Options { step: h, rho_inf: rho, ..Default::default() };
+    sys.add_joint(Joint {
+        name: "hinge".into(),
+        kind: JointKind::Revolute,
+        a,
+        b: Marker::ground(p0, axes),
+    })
+    .unwrap();
+    let opts = Options {
+        step: h,
+        rho_inf: rho,
+        ..Default::default()
+    };
     let t0 = Instant::now();
     let c0 = cpu_seconds();
-    let mut it = Integrator::new(sys, State { t: 0.0, q, v, qdd: vec![], lambda: vec![] }, opts).unwrap();
+    let mut it = Integrator::new(
+        sys,
+        State {
+            t: 0.0,
+            q,
+            v,
+            qdd: vec![],
+            lambda: vec![],
+        },
+        opts,
+    )
+    .unwrap();
     for _ in 0..steps {
         it.step().unwrap();
     }
@@ -140,7 +188,10 @@ fn main() {
     };
     let o = it.sys.bodies[0].offset;
     let th = &it.state.q[o + 3..o + 7];
-    let angle = 2.0 * th[2].atan2(th[0]);
+    let a = ffr_reduce::runtime::kinematics::rotation(&ffr_reduce::runtime::kinematics::Quat::new(
+        th[0], th[1], th[2], th[3],
+    ));
+    let angle = (-a[(2, 0)]).atan2(a[(0, 0)]); // rotation about y
     println!(
         "{{\"modes\": {nm}, \"steps\": {steps}, \"step\": {h}, \"rho_inf\": {rho}, \"seconds\": {wall:.4}, \"cpu_seconds\": {cpu}, \"us_per_step\": {:.3}, \"newton_iterations\": {}, \"factorisations\": {}, \"final_angle\": {angle:.9}, \"final_q2\": {:.6e}}}",
         1e6 * wall / steps as f64,

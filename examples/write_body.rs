@@ -31,7 +31,8 @@ fn main() {
 fn run() -> Result<(), String> {
     let mut args = std::env::args().skip(1);
     let mut positional = Vec::new();
-    let (mut modes, mut frame, mut full, mut damping) = (12usize, body_common::Frame::Mesh, true, Damping::None);
+    let (mut modes, mut frame, mut full, mut damping) =
+        (12usize, body_common::Frame::Mesh, true, Damping::None);
     let mut interfaces: Vec<String> = Vec::new();
     let mut material = Material::STEEL;
     let mut threads = 0usize;
@@ -43,14 +44,18 @@ fn run() -> Result<(), String> {
                 frame = match value()?.as_str() {
                     "mesh" => body_common::Frame::Mesh,
                     "com" => body_common::Frame::CenterOfMass,
-                    "rotated" => body_common::Frame::Rotated(body_common::rotation([1.0, 2.0, 3.0], 0.7)),
+                    "rotated" => {
+                        body_common::Frame::Rotated(body_common::rotation([1.0, 2.0, 3.0], 0.7))
+                    }
                     f => return Err(format!("unknown frame {f}")),
                 }
             }
             "--interface" => interfaces.push(value()?),
             "--no-full-modes" => full = false,
             "--threads" => threads = value()?.parse().map_err(|e| format!("--threads: {e}"))?,
-            "--zeta" => damping = Damping::Uniform(value()?.parse().map_err(|e| format!("--zeta: {e}"))?),
+            "--zeta" => {
+                damping = Damping::Uniform(value()?.parse().map_err(|e| format!("--zeta: {e}"))?)
+            }
             "--rayleigh" => {
                 let v = value()?;
                 let (x, y) = v.split_once(',').ok_or("--rayleigh ALPHA,BETA")?;
@@ -65,19 +70,32 @@ fn run() -> Result<(), String> {
                     .map(|x| x.parse::<f64>())
                     .collect::<Result<_, _>>()
                     .map_err(|e| e.to_string())?;
-                let [e, nu, rho] = v[..] else { return Err("--material E,NU,RHO".into()) };
+                let [e, nu, rho] = v[..] else {
+                    return Err("--material E,NU,RHO".into());
+                };
                 material = Material::try_new(e, nu, rho).map_err(|e| e.to_string())?;
             }
             _ => positional.push(PathBuf::from(a)),
         }
     }
-    let [mesh_path, out] = &positional[..] else { return Err("usage: write_body MESH OUT.ffrb [options]".into()) };
+    let [mesh_path, out] = &positional[..] else {
+        return Err("usage: write_body MESH OUT.ffrb [options]".into());
+    };
     if threads > 0 {
-        rayon::ThreadPoolBuilder::new().num_threads(threads).build_global().map_err(|e| e.to_string())?;
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build_global()
+            .map_err(|e| e.to_string())?;
     }
     let mesh = Mesh::read(mesh_path).map_err(|e| e.to_string())?;
     let names: Vec<&str> = interfaces.iter().map(String::as_str).collect();
-    let (asm, basis) = body_common::free_basis(&mesh, &MaterialAssignment::uniform(material), modes, frame, &names);
+    let (asm, basis) = body_common::free_basis(
+        &mesh,
+        &MaterialAssignment::uniform(material),
+        modes,
+        frame,
+        &names,
+    );
     let config = serde_json::json!({
         "tool": "examples/write_body",
         "modes": modes,
@@ -86,8 +104,8 @@ fn run() -> Result<(), String> {
     });
     let source = BodySource::from_mesh_file(mesh_path, config).map_err(|e| e.to_string())?;
     let elements = full.then(|| ElementSet::from_mesh(&mesh));
-    let body =
-        Body::from_basis(&basis, asm.scalar_mass.as_ref(), source, &damping, elements).map_err(|e| e.to_string())?;
+    let body = Body::from_basis(&basis, asm.scalar_mass.as_ref(), source, &damping, elements)
+        .map_err(|e| e.to_string())?;
     body.save(out).map_err(|e| e.to_string())?;
     println!("{}", out.display());
     Ok(())

@@ -23,6 +23,7 @@
 //! modes = 12                         # elastic / fixed-interface normal modes
 //! # fmax = 2000                      # Hz: all modes below (with modes: at most that many)
 //! orthonormalize = true
+//! # sturm_check = true               # default: modal on, craig-bampton off
 //! [damping]                          # one of:
 //! ratio = 0.02                       # ratios = [..] | rayleigh = [alpha, beta]
 //! [output]
@@ -134,6 +135,8 @@ pub struct Config {
     pub fmax: Option<f64>,
     /// Orthonormalise Craig–Bampton / Guyan bases.
     pub orthonormalize: bool,
+    /// Sturm check of the eigen solve (`None`: modal on, Craig–Bampton off).
+    pub sturm_check: Option<bool>,
     /// Damping.
     pub damping: Damping,
     /// Output.
@@ -153,6 +156,7 @@ impl Default for Config {
             modes: None,
             fmax: None,
             orthonormalize: true,
+            sturm_check: None,
             damping: Damping::None,
             output: Output::default(),
         }
@@ -179,6 +183,8 @@ pub struct Overrides {
     pub fmax: Option<f64>,
     /// `--orthonormalize true|false`.
     pub orthonormalize: Option<bool>,
+    /// `--sturm-check true|false`.
+    pub sturm_check: Option<bool>,
     /// `--output FILE`.
     pub output_file: Option<PathBuf>,
 }
@@ -330,6 +336,7 @@ impl Config {
         c.modes = red.modes;
         c.fmax = red.fmax;
         c.orthonormalize = red.orthonormalize.unwrap_or(true);
+        c.sturm_check = red.sturm_check;
         if let Some(d) = raw.damping {
             c.damping =
                 damping(d.get_ref()).map_err(|(k, m)| invalid(&format!("damping{k}"), m))?;
@@ -405,6 +412,9 @@ impl Config {
         }
         if let Some(b) = o.orthonormalize {
             self.orthonormalize = b;
+        }
+        if let Some(b) = o.sturm_check {
+            self.sturm_check = Some(b);
         }
         if let Some(f) = o.output_file {
             self.output.file = Some(f);
@@ -515,7 +525,7 @@ impl Config {
             modes: self.modes,
             fmax: self.fmax,
             orthonormalize: self.orthonormalize,
-            sturm_check: None,
+            sturm_check: self.sturm_check,
         }
     }
 
@@ -558,6 +568,7 @@ impl Config {
                 "modes": self.reduction().mode_count(),
                 "fmax": self.fmax,
                 "orthonormalize": self.orthonormalize,
+                "sturm_check": self.reduction().sturm_check(),
             },
             "damping": damping,
             "output": { "file": self.output.file.as_ref().map(|p| p.display().to_string()), "store_full_modes": self.output.store_full_modes },

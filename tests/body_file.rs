@@ -15,8 +15,17 @@ use std::time::Instant;
 fn mesh() -> Mesh {
     let mut mesh = common::box_hex8([0.5, 0.1, 0.08], [6, 2, 2], [0.0, 0.0, 0.0]);
     for (tag, name, x) in [(2, "root", 0.0), (3, "tip", 0.5)] {
-        let nodes: Vec<usize> = (0..mesh.nodes.len()).filter(|&i| (mesh.nodes[i][0] - x).abs() < 1e-12).collect();
-        mesh.groups.push(PhysicalGroup { dim: 2, tag, name: name.into(), entities: vec![], element_count: 0, nodes });
+        let nodes: Vec<usize> = (0..mesh.nodes.len())
+            .filter(|&i| (mesh.nodes[i][0] - x).abs() < 1e-12)
+            .collect();
+        mesh.groups.push(PhysicalGroup {
+            dim: 2,
+            tag,
+            name: name.into(),
+            entities: vec![],
+            element_count: 0,
+            nodes,
+        });
     }
     mesh
 }
@@ -36,8 +45,17 @@ fn body(full: bool) -> Body {
         config: serde_json::json!({"method": "modal", "modes": 5, "a": [1, 2, {"z": null, "b": true}]}),
     };
     let elements = full.then(|| ElementSet::from_mesh(&mesh));
-    Body::from_basis(&basis, asm.scalar_mass.as_ref(), source, &Damping::Rayleigh { alpha: 0.5, beta: 2e-5 }, elements)
-        .unwrap()
+    Body::from_basis(
+        &basis,
+        asm.scalar_mass.as_ref(),
+        source,
+        &Damping::Rayleigh {
+            alpha: 0.5,
+            beta: 2e-5,
+        },
+        elements,
+    )
+    .unwrap()
 }
 
 fn tmp(name: &str) -> PathBuf {
@@ -108,25 +126,44 @@ fn layout_is_safetensors_with_sorted_names_and_metadata() {
     let mut sorted = names.clone();
     sorted.sort();
     assert_eq!(names, sorted, "tensors stored in name order");
-    for name in ["invariants/S_kl", "modes/full", "mesh/elements/hex8/connectivity", "interfaces/root/rotation"] {
+    for name in [
+        "invariants/S_kl",
+        "modes/full",
+        "mesh/elements/hex8/connectivity",
+        "interfaces/root/rotation",
+    ] {
         assert!(st.names().contains(&name), "{name} missing");
     }
     assert_eq!(st.tensor("invariants/S_kl").unwrap().shape(), &[3, 3, 5, 5]);
-    assert_eq!(st.tensor("modes/full").unwrap().shape(), &[mesh().nodes.len(), 3, 5]);
-    assert_eq!(st.tensor("modes/node_tags").unwrap().dtype(), safetensors::Dtype::I64);
+    assert_eq!(
+        st.tensor("modes/full").unwrap().shape(),
+        &[mesh().nodes.len(), 3, 5]
+    );
+    assert_eq!(
+        st.tensor("modes/node_tags").unwrap().dtype(),
+        safetensors::Dtype::I64
+    );
 }
 
 #[test]
 fn files_that_are_not_body_files() {
     let st_plain = safetensors::serialize(
-        [("x", safetensors::tensor::TensorView::new(safetensors::Dtype::F64, vec![1], &[0u8; 8]).unwrap())],
+        [(
+            "x",
+            safetensors::tensor::TensorView::new(safetensors::Dtype::F64, vec![1], &[0u8; 8])
+                .unwrap(),
+        )],
         None,
     )
     .unwrap();
     let mut other_meta = std::collections::HashMap::new();
     other_meta.insert("format".to_string(), "pt".to_string());
     let st_pt = safetensors::serialize(
-        [("x", safetensors::tensor::TensorView::new(safetensors::Dtype::F64, vec![1], &[0u8; 8]).unwrap())],
+        [(
+            "x",
+            safetensors::tensor::TensorView::new(safetensors::Dtype::F64, vec![1], &[0u8; 8])
+                .unwrap(),
+        )],
         Some(other_meta),
     )
     .unwrap();
@@ -134,10 +171,22 @@ fn files_that_are_not_body_files() {
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
         ("empty", vec![], "too short"),
         ("short", b"abc".to_vec(), "too short"),
-        ("text", b"this is not a body file at all".to_vec(), "no safetensors JSON header"),
+        (
+            "text",
+            b"this is not a body file at all".to_vec(),
+            "no safetensors JSON header",
+        ),
         ("mesh", msh, "no safetensors JSON header"),
-        ("json", br#"{"a": 1}"#.to_vec(), "is not that of a safetensors container"),
-        ("long json", br#"{"a": 1, "b": [1, 2, 3]}"#.to_vec(), "no safetensors JSON header"),
+        (
+            "json",
+            br#"{"a": 1}"#.to_vec(),
+            "is not that of a safetensors container",
+        ),
+        (
+            "long json",
+            br#"{"a": 1, "b": [1, 2, 3]}"#.to_vec(),
+            "no safetensors JSON header",
+        ),
         ("plain safetensors", st_plain, "without __metadata__"),
         ("other format", st_pt, "format 'pt'"),
     ];
@@ -145,55 +194,97 @@ fn files_that_are_not_body_files() {
         let e = load_err(&bytes);
         let msg = e.to_string();
         assert!(matches!(e, BodyError::NotBodyFile { .. }), "{what}: {msg}");
-        assert!(msg.contains("bad.ffrb is not an ffr-reduce body file") && msg.contains(words), "{what}: {msg}");
+        assert!(
+            msg.contains("bad.ffrb is not an ffr-reduce body file") && msg.contains(words),
+            "{what}: {msg}"
+        );
     }
     let missing = Body::load(Path::new("/nonexistent/dir/x.ffrb")).unwrap_err();
-    assert!(missing.to_string().contains("/nonexistent/dir/x.ffrb"), "{missing}");
+    assert!(
+        missing.to_string().contains("/nonexistent/dir/x.ffrb"),
+        "{missing}"
+    );
 }
 
 #[test]
 fn truncated_files() {
     let bytes = body(false).to_bytes().unwrap();
     let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
-    for cut in [9, 100, n, n + 8, n + 9, bytes.len() / 2, bytes.len() - 8, bytes.len() - 1] {
+    for cut in [
+        9,
+        100,
+        n,
+        n + 8,
+        n + 9,
+        bytes.len() / 2,
+        bytes.len() - 8,
+        bytes.len() - 1,
+    ] {
         let e = load_err(&bytes[..cut]);
         let msg = e.to_string();
-        assert!(matches!(e, BodyError::Truncated { .. }), "cut at {cut}: {msg}");
+        assert!(
+            matches!(e, BodyError::Truncated { .. }),
+            "cut at {cut}: {msg}"
+        );
         assert!(msg.contains("bad.ffrb is truncated"), "{msg}");
     }
     let mut longer = bytes.clone();
     longer.extend_from_slice(b"garbage!");
-    assert!(load_err(&longer).to_string().contains("8 unexpected bytes after the last tensor"));
+    assert!(load_err(&longer)
+        .to_string()
+        .contains("8 unexpected bytes after the last tensor"));
 }
 
 #[test]
 fn wrong_shapes_dtypes_and_missing_tensors() {
     let bytes = body(true).to_bytes().unwrap();
-    let shape = rewrite(&bytes, |h| h["invariants/K_ff"]["shape"] = serde_json::json!([1, 25]));
+    let shape = rewrite(&bytes, |h| {
+        h["invariants/K_ff"]["shape"] = serde_json::json!([1, 25])
+    });
     let msg = load_err(&shape).to_string();
-    assert!(msg.contains("corrupt") && msg.contains("'invariants/K_ff' has shape [1, 25], expected [5, 5]"), "{msg}");
-    let dtype = rewrite(&bytes, |h| h["modes/node_tags"]["dtype"] = serde_json::json!("F64"));
+    assert!(
+        msg.contains("corrupt")
+            && msg.contains("'invariants/K_ff' has shape [1, 25], expected [5, 5]"),
+        "{msg}"
+    );
+    let dtype = rewrite(&bytes, |h| {
+        h["modes/node_tags"]["dtype"] = serde_json::json!("F64")
+    });
     let msg = load_err(&dtype).to_string();
-    assert!(msg.contains("'modes/node_tags' has dtype F64, expected I64"), "{msg}");
+    assert!(
+        msg.contains("'modes/node_tags' has dtype F64, expected I64"),
+        "{msg}"
+    );
     let renamed = rewrite(&bytes, |h| {
         let v = h.remove("invariants/D_ff").unwrap();
         h.insert("invariants/D_fx".into(), v);
     });
     let msg = load_err(&renamed).to_string();
     assert!(msg.contains("tensor 'invariants/D_ff' is missing"), "{msg}");
-    let bad_offsets = rewrite(&bytes, |h| h["invariants/mass"]["data_offsets"] = serde_json::json!([0, 4]));
+    let bad_offsets = rewrite(&bytes, |h| {
+        h["invariants/mass"]["data_offsets"] = serde_json::json!([0, 4])
+    });
     assert!(matches!(load_err(&bad_offsets), BodyError::Corrupt { .. }));
     let bad_doc = rewrite(&bytes, |h| {
         let md = h["__metadata__"].as_object_mut().unwrap();
-        let doc = md["ffrb"].as_str().unwrap().replace("\"mode_count\":5", "\"mode_count\":4");
+        let doc = md["ffrb"]
+            .as_str()
+            .unwrap()
+            .replace("\"mode_count\":5", "\"mode_count\":4");
         md.insert("ffrb".into(), Value::String(doc));
     });
     let msg = load_err(&bad_doc).to_string();
-    assert!(msg.contains("mode table has 5 entries, mode_count is 4"), "{msg}");
+    assert!(
+        msg.contains("mode table has 5 entries, mode_count is 4"),
+        "{msg}"
+    );
     let mut damaged = bytes.clone();
     damaged[9] = b'x'; // {"__metadata__" → {x__metadata__"
     let e = load_err(&damaged);
-    assert!(matches!(e, BodyError::Corrupt { .. }) && e.to_string().contains("not valid JSON"), "{e}");
+    assert!(
+        matches!(e, BodyError::Corrupt { .. }) && e.to_string().contains("not valid JSON"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -204,7 +295,11 @@ fn newer_format_version_is_refused() {
     });
     let e = load_err(&newer);
     assert!(matches!(e, BodyError::NewerVersion { version: 2, .. }));
-    assert!(e.to_string().contains("written by a newer ffr-reduce (format_version 2 > 1)"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("written by a newer ffr-reduce (format_version 2 > 1)"),
+        "{e}"
+    );
 }
 
 /// Deterministic pseudo-random mutations: truncations, byte flips in the
@@ -226,7 +321,11 @@ fn corrupted_files_never_panic() {
     }
     for i in 0..1500 {
         let mut b = bytes.clone();
-        let pos = if i % 2 == 0 { 8 + (next() as usize) % n } else { (next() as usize) % b.len() };
+        let pos = if i % 2 == 0 {
+            8 + (next() as usize) % n
+        } else {
+            (next() as usize) % b.len()
+        };
         b[pos] ^= 1 << (next() % 8);
         if i % 7 == 0 {
             let p2 = (next() as usize) % b.len();

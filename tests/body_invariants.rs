@@ -16,15 +16,28 @@ const ORIGIN: [f64; 3] = [0.3, -0.1, 0.7];
 const RHO: f64 = 2700.0;
 
 fn material() -> MaterialAssignment {
-    MaterialAssignment::uniform(Material { youngs_modulus: 70e9, poisson_ratio: 0.33, density: RHO })
+    MaterialAssignment::uniform(Material {
+        youngs_modulus: 70e9,
+        poisson_ratio: 0.33,
+        density: RHO,
+    })
 }
 
 /// The box with surface groups `left` (x = x0) and `right` (x = x0 + L).
 fn box_mesh(n: [usize; 3]) -> Mesh {
     let mut mesh = common::box_hex8(L, n, ORIGIN);
     for (tag, name, x) in [(2, "left", ORIGIN[0]), (3, "right", ORIGIN[0] + L[0])] {
-        let nodes: Vec<usize> = (0..mesh.nodes.len()).filter(|&i| (mesh.nodes[i][0] - x).abs() < 1e-12).collect();
-        mesh.groups.push(PhysicalGroup { dim: 2, tag, name: name.into(), entities: vec![], element_count: 0, nodes });
+        let nodes: Vec<usize> = (0..mesh.nodes.len())
+            .filter(|&i| (mesh.nodes[i][0] - x).abs() < 1e-12)
+            .collect();
+        mesh.groups.push(PhysicalGroup {
+            dim: 2,
+            tag,
+            name: name.into(),
+            entities: vec![],
+            element_count: 0,
+            nodes,
+        });
     }
     mesh
 }
@@ -84,7 +97,10 @@ fn box_mass_properties_are_analytic_in_every_frame() {
         for p in 0..3 {
             for q in 0..3 {
                 let expected: f64 = (0..3).map(|k| a[p][k] * j[k] * a[q][k]).sum();
-                assert!(rel(mp.inertia[p][q], expected, j[0]) < 1e-12, "{frame:?}: J[{p}][{q}]");
+                assert!(
+                    rel(mp.inertia[p][q], expected, j[0]) < 1e-12,
+                    "{frame:?}: J[{p}][{q}]"
+                );
                 assert_eq!(mp.inertia[p][q], mp.inertia[q][p]);
             }
         }
@@ -116,17 +132,30 @@ fn invariants_match_dense_quadratic_forms() {
         assert!(rel(inv.first_moment[k], form(&x(k), &one)[(0, 0)], scale) < 1e-13);
         let sb = form(&one, &phi(k));
         for j in 0..m {
-            assert!((inv.s_bar[(k, j)] - sb[(0, j)]).abs() < 1e-12 * scale.sqrt(), "S̄[{k}][{j}]");
+            assert!(
+                (inv.s_bar[(k, j)] - sb[(0, j)]).abs() < 1e-12 * scale.sqrt(),
+                "S̄[{k}][{j}]"
+            );
         }
         for l in 0..3 {
             assert!(rel(inv.second_moment[k][l], form(&x(k), &x(l))[(0, 0)], scale) < 1e-13);
             let ikl = form(&x(k), &phi(l));
             let skl = form(&phi(k), &phi(l));
             for i in 0..m {
-                assert!((inv.i_kl(k, l)[i] - ikl[(0, i)]).abs() < 1e-12 * scale.sqrt(), "Ī_{k}{l}");
+                assert!(
+                    (inv.i_kl(k, l)[i] - ikl[(0, i)]).abs() < 1e-12 * scale.sqrt(),
+                    "Ī_{k}{l}"
+                );
                 for j in 0..m {
-                    assert!((inv.s_kl(k, l)[(i, j)] - skl[(i, j)]).abs() < 1e-12, "S̄_{k}{l}[{i},{j}]");
-                    assert_eq!(inv.s_kl(k, l)[(i, j)], inv.s_kl(l, k)[(j, i)], "S̄_lk = S̄_klᵀ exactly");
+                    assert!(
+                        (inv.s_kl(k, l)[(i, j)] - skl[(i, j)]).abs() < 1e-12,
+                        "S̄_{k}{l}[{i},{j}]"
+                    );
+                    assert_eq!(
+                        inv.s_kl(k, l)[(i, j)],
+                        inv.s_kl(l, k)[(j, i)],
+                        "S̄_lk = S̄_klᵀ exactly"
+                    );
                 }
             }
         }
@@ -146,14 +175,26 @@ fn invariants_match_dense_quadratic_forms() {
 #[test]
 fn free_modes_satisfy_the_mean_axis_conditions() {
     let mesh = box_mesh([6, 2, 2]);
-    let b = body(&mesh, 6, Frame::Rotated(body_common::rotation([3.0, -1.0, 2.0], 1.1)), &Damping::None);
+    let b = body(
+        &mesh,
+        6,
+        Frame::Rotated(body_common::rotation([3.0, -1.0, 2.0], 1.1)),
+        &Damping::None,
+    );
     let inv = &b.invariants;
     let scale = (inv.mass * inv.second_moment[0][0]).sqrt();
     for j in 0..6 {
         for k in 0..3 {
-            assert!(inv.s_bar[(k, j)].abs() < 1e-8 * inv.mass.sqrt(), "S̄[{k}][{j}] = {}", inv.s_bar[(k, j)]);
+            assert!(
+                inv.s_bar[(k, j)].abs() < 1e-8 * inv.mass.sqrt(),
+                "S̄[{k}][{j}] = {}",
+                inv.s_bar[(k, j)]
+            );
             for l in 0..3 {
-                assert!((inv.i_kl(k, l)[j] - inv.i_kl(l, k)[j]).abs() < 1e-8 * scale, "Ī antisymmetric part");
+                assert!(
+                    (inv.i_kl(k, l)[j] - inv.i_kl(l, k)[j]).abs() < 1e-8 * scale,
+                    "Ī antisymmetric part"
+                );
             }
         }
     }
@@ -164,13 +205,25 @@ fn damping_models() {
     let mesh = box_mesh([4, 2, 1]);
     let (asm, basis) = body_common::free_basis(&mesh, &material(), 4, Frame::CenterOfMass, &[]);
     let ms = asm.scalar_mass.as_ref();
-    let ray = Invariants::compute(&basis, ms, &Damping::Rayleigh { alpha: 2.0, beta: 1e-4 }).unwrap();
+    let ray = Invariants::compute(
+        &basis,
+        ms,
+        &Damping::Rayleigh {
+            alpha: 2.0,
+            beta: 1e-4,
+        },
+    )
+    .unwrap();
     let zeta = Invariants::compute(&basis, ms, &Damping::Uniform(0.05)).unwrap();
-    let ratios = Invariants::compute(&basis, ms, &Damping::Ratios(vec![0.01, 0.02, 0.03, 0.04])).unwrap();
+    let ratios =
+        Invariants::compute(&basis, ms, &Damping::Ratios(vec![0.01, 0.02, 0.03, 0.04])).unwrap();
     for i in 0..4 {
         for j in 0..4 {
             let expected = 2.0 * ray.m_ff[(i, j)] + 1e-4 * ray.k_ff[(i, j)];
-            assert_eq!(ray.d_ff[(i, j)], 0.5 * (expected + 2.0 * ray.m_ff[(j, i)] + 1e-4 * ray.k_ff[(j, i)]));
+            assert_eq!(
+                ray.d_ff[(i, j)],
+                0.5 * (expected + 2.0 * ray.m_ff[(j, i)] + 1e-4 * ray.k_ff[(j, i)])
+            );
         }
         let w = basis.stiffness[(i, i)].sqrt();
         // modal basis: D_ii = 2 ζ ω (either branch of Damping::matrix)
@@ -187,12 +240,21 @@ fn invariants_and_file_do_not_depend_on_thread_count() {
     let fine = common::box_hex8(L, [30, 6, 6], ORIGIN);
     let (asm, basis) = body_common::synthetic_basis(&fine, &material(), 7);
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| {
-            Body::from_basis(&basis, asm.scalar_mass.as_ref(), BodySource::default(), &Damping::Uniform(0.02), None)
-                .unwrap()
-                .to_bytes()
-                .unwrap()
+            Body::from_basis(
+                &basis,
+                asm.scalar_mass.as_ref(),
+                BodySource::default(),
+                &Damping::Uniform(0.02),
+                None,
+            )
+            .unwrap()
+            .to_bytes()
+            .unwrap()
         })
     };
     let one = run(1);

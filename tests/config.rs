@@ -63,6 +63,7 @@ fn defaults_free_body_twelve_modes_steel() {
     assert_eq!(c.materials.default, Material::STEEL);
     let j = c.to_json();
     assert_eq!(j["reduction"]["modes"], 12);
+    assert_eq!(j["reduction"]["sturm_check"], true);
     assert_eq!(j["reference"]["condition"], "free");
     assert_eq!(j["material"]["default"]["E"], 210e9);
     assert!(j["damping"].is_null());
@@ -89,6 +90,7 @@ points = ["bolt", "tip", "corner"]
 [reduction]
 method = "modal"
 fmax = 1500.0
+sturm_check = false
 [damping]
 rayleigh = [0.1, 1e-5]
 [output]
@@ -123,6 +125,8 @@ store_full_modes = true
     assert_eq!(j["interfaces"][1]["master"], serde_json::Value::Null);
     assert_eq!(j["reference"]["points"][2], "corner");
     assert_eq!(j["reduction"]["fmax"], 1500.0);
+    assert_eq!(j["reduction"]["sturm_check"], false);
+    assert!(!c.reduction().sturm_check());
     assert_eq!(j["output"]["store_full_modes"], true);
 }
 

@@ -10,7 +10,10 @@ fn box_mass_properties_are_exact() {
     let (l, c0) = ([0.7, 0.3, 0.2], [0.1, -0.4, 2.0]);
     let mesh = common::box_hex8(l, [7, 3, 2], c0);
     let rho = 2700.0;
-    let mat = Material { density: rho, ..Material::STEEL };
+    let mat = Material {
+        density: rho,
+        ..Material::STEEL
+    };
     let asm = fem::assemble(&mesh, &MaterialAssignment::uniform(mat)).unwrap();
     let p = MassProperties::from_scalar_mass(&asm.scalar_mass, &mesh.nodes);
     let v = l[0] * l[1] * l[2];
@@ -19,7 +22,10 @@ fn box_mass_properties_are_exact() {
     assert!(rel(asm.volume(), v) < 1e-12);
     assert!(rel(p.mass, m) < 1e-12);
     for k in 0..3 {
-        assert!(rel(p.center_of_mass[k], c0[k] + l[k] / 2.0) < 1e-12, "c[{k}]");
+        assert!(
+            rel(p.center_of_mass[k], c0[k] + l[k] / 2.0) < 1e-12,
+            "c[{k}]"
+        );
     }
     let j = [
         m / 12.0 * (l[1] * l[1] + l[2] * l[2]),
@@ -29,7 +35,11 @@ fn box_mass_properties_are_exact() {
     for a in 0..3 {
         for b in 0..3 {
             let expected = if a == b { j[a] } else { 0.0 };
-            assert!((p.inertia[a][b] - expected).abs() < 1e-12 * j[0], "J[{a}][{b}] = {}", p.inertia[a][b]);
+            assert!(
+                (p.inertia[a][b] - expected).abs() < 1e-12 * j[0],
+                "J[{a}][{b}] = {}",
+                p.inertia[a][b]
+            );
         }
     }
 }
@@ -39,7 +49,10 @@ fn result_does_not_depend_on_thread_count() {
     let mesh = common::box_hex8([1.0, 0.2, 0.1], [10, 3, 2], [0.0; 3]);
     let m = MaterialAssignment::default();
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| fem::assemble(&mesh, &m).unwrap())
     };
     let (a, b) = (run(1), run(3));
@@ -56,7 +69,11 @@ fn vector_mass_is_scalar_mass_kron_identity() {
     let n = ms.nrows();
     for i in 0..3 * n {
         for j in 0..3 * n {
-            let expected = if i % 3 == j % 3 { ms[(i / 3, j / 3)] } else { 0.0 };
+            let expected = if i % 3 == j % 3 {
+                ms[(i / 3, j / 3)]
+            } else {
+                0.0
+            };
             assert_eq!(m[(i, j)], expected);
         }
     }
@@ -78,13 +95,18 @@ fn components_count_disconnected_parts() {
     let other = common::box_hex8([1.0, 0.5, 0.25], [2, 1, 1], [3.0, 0.0, 0.0]);
     let offset = mesh.nodes.len();
     mesh.nodes.extend_from_slice(&other.nodes);
-    mesh.node_tags.extend(other.node_tags.iter().map(|t| t + 1000));
+    mesh.node_tags
+        .extend(other.node_tags.iter().map(|t| t + 1000));
     let b = &other.blocks[0];
-    mesh.blocks[0].connectivity.extend(b.connectivity.iter().map(|&a| a + offset));
+    mesh.blocks[0]
+        .connectivity
+        .extend(b.connectivity.iter().map(|&a| a + offset));
     mesh.blocks[0].tags.extend(b.tags.iter().map(|t| t + 1000));
     mesh.blocks[0].entities.extend_from_slice(&b.entities);
     let asm = fem::assemble(&mesh, &MaterialAssignment::default()).unwrap();
     let (component, count) = asm.pattern.components();
     assert_eq!(count, 2);
-    assert!(component[..offset].iter().all(|&c| c == 0) && component[offset..].iter().all(|&c| c == 1));
+    assert!(
+        component[..offset].iter().all(|&c| c == 0) && component[offset..].iter().all(|&c| c == 1)
+    );
 }

@@ -27,7 +27,11 @@ fn mesh_of(kind: ElementKind, distort: bool) -> Mesh {
         x
     };
     let nc = kind.corner_count();
-    let nodes: Vec<[f64; 3]> = reference.iter().enumerate().map(|(i, &xi)| map(xi, i < nc)).collect();
+    let nodes: Vec<[f64; 3]> = reference
+        .iter()
+        .enumerate()
+        .map(|(i, &xi)| map(xi, i < nc))
+        .collect();
     let n = nodes.len();
     Mesh {
         path: PathBuf::from(format!("{kind}-patch.msh")),
@@ -73,7 +77,11 @@ fn dot(x: &[f64], y: &[f64]) -> f64 {
     x.iter().zip(y).map(|(a, b)| a * b).sum()
 }
 
-const MAT: Material = Material { youngs_modulus: 1.0e3, poisson_ratio: 0.27, density: 2.5 };
+const MAT: Material = Material {
+    youngs_modulus: 1.0e3,
+    poisson_ratio: 0.27,
+    density: 2.5,
+};
 
 fn check_patch(kind: ElementKind, distort: bool) {
     let mesh = mesh_of(kind, distort);
@@ -93,12 +101,20 @@ fn check_patch(kind: ElementKind, distort: bool) {
                 } else {
                     let mut w = [0.0; 3];
                     w[m - 3] = 1.0;
-                    [w[1] * x[2] - w[2] * x[1], w[2] * x[0] - w[0] * x[2], w[0] * x[1] - w[1] * x[0]]
+                    [
+                        w[1] * x[2] - w[2] * x[1],
+                        w[2] * x[0] - w[0] * x[2],
+                        w[0] * x[1] - w[1] * x[0],
+                    ]
                 }
             })
             .collect();
         let f = apply(k, &u);
-        assert!(norm(&f) <= 1e-11 * kscale * norm(&u), "{kind} distort={distort}: rigid mode {m} gives force {:e}", norm(&f));
+        assert!(
+            norm(&f) <= 1e-11 * kscale * norm(&u),
+            "{kind} distort={distort}: rigid mode {m} gives force {:e}",
+            norm(&f)
+        );
     }
     // Linear field u = G x: energy ½ uᵀ K u = ½ V (λ tr(ε)² + 2μ ε:ε), ε = sym(G).
     let g = [[0.3, -0.1, 0.2], [0.05, -0.2, 0.15], [0.1, 0.25, 0.4]];
@@ -125,13 +141,19 @@ fn check_patch(kind: ElementKind, distort: bool) {
     // Mass is ρ V; the first moment of the mass equals ρ ∫x dV, which for the
     // isoparametric element equals Σ_q w det J x(ξ_q): here check m = ρ V and symmetry.
     let props = MassProperties::from_scalar_mass(&asm.scalar_mass, &mesh.nodes);
-    assert!((props.mass - MAT.density * asm.volume()).abs() <= 1e-13 * props.mass, "{kind}: mass");
+    assert!(
+        (props.mass - MAT.density * asm.volume()).abs() <= 1e-13 * props.mass,
+        "{kind}: mass"
+    );
     let ms = asm.scalar_mass.as_ref().to_dense();
     let kd = k.as_ref().to_dense();
     for (a, n) in [(&ms, ms.nrows()), (&kd, kd.nrows())] {
         for i in 0..n {
             for j in 0..n {
-                assert!((a[(i, j)] - a[(j, i)]).abs() <= 1e-14 * a[(i, i)].abs().max(a[(j, j)].abs()), "{kind}: symmetry");
+                assert!(
+                    (a[(i, j)] - a[(j, i)]).abs() <= 1e-14 * a[(i, i)].abs().max(a[(j, j)].abs()),
+                    "{kind}: symmetry"
+                );
             }
         }
     }
@@ -158,7 +180,8 @@ fn affine_element_volume_is_exact() {
     // Reference volumes: tet 1/6, hex 8, wedge 1/2 × 2 = 1; det A of the map.
     let det_a = {
         let a = [[1.1, 0.2, -0.1], [0.1, 0.9, 0.3], [-0.2, 0.1, 1.3]];
-        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
             + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
     };
     for kind in ElementKind::ALL {
@@ -169,7 +192,10 @@ fn affine_element_volume_is_exact() {
         };
         let asm = fem::assemble(&mesh_of(kind, false), &MaterialAssignment::uniform(MAT)).unwrap();
         let v = asm.volume();
-        assert!((v - reference_volume * det_a).abs() <= 1e-14 * v, "{kind}: volume {v}");
+        assert!(
+            (v - reference_volume * det_a).abs() <= 1e-14 * v,
+            "{kind}: volume {v}"
+        );
     }
 }
 
@@ -180,8 +206,13 @@ fn inverted_element_is_reported_with_its_tag() {
         for p in &mut mesh.nodes {
             p[2] = -p[2]; // a reflection turns the element inside out
         }
-        let err = fem::assemble(&mesh, &MaterialAssignment::uniform(MAT)).unwrap_err().to_string();
-        assert!(err.contains("non-positive Jacobian") && err.contains(": 7"), "{kind}: {err}");
+        let err = fem::assemble(&mesh, &MaterialAssignment::uniform(MAT))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("non-positive Jacobian") && err.contains(": 7"),
+            "{kind}: {err}"
+        );
         assert!(err.contains(&format!("{kind}-patch.msh")), "{err}");
     }
 }
@@ -189,16 +220,28 @@ fn inverted_element_is_reported_with_its_tag() {
 #[test]
 fn unknown_material_group_lists_valid_ones() {
     let mesh = mesh_of(ElementKind::Tet4, false);
-    let m = MaterialAssignment { default: MAT, groups: vec![("housing".into(), MAT)] };
+    let m = MaterialAssignment {
+        default: MAT,
+        groups: vec![("housing".into(), MAT)],
+    };
     let err = fem::assemble(&mesh, &m).unwrap_err().to_string();
-    assert!(err.contains("'housing'") && err.contains("volume groups: part"), "{err}");
+    assert!(
+        err.contains("'housing'") && err.contains("volume groups: part"),
+        "{err}"
+    );
 }
 
 #[test]
 fn group_material_overrides_default() {
     let mesh = mesh_of(ElementKind::Hex8, false);
-    let heavy = Material { density: 10.0, ..MAT };
-    let m = MaterialAssignment { default: MAT, groups: vec![("part".into(), heavy)] };
+    let heavy = Material {
+        density: 10.0,
+        ..MAT
+    };
+    let m = MaterialAssignment {
+        default: MAT,
+        groups: vec![("part".into(), heavy)],
+    };
     let asm = fem::assemble(&mesh, &m).unwrap();
     let props = MassProperties::from_scalar_mass(&asm.scalar_mass, &mesh.nodes);
     assert!((props.mass - 10.0 * asm.volume()).abs() <= 1e-13 * props.mass);

@@ -23,8 +23,8 @@ fn tributary_weights_are_areas() {
     let total: f64 = t.weights.iter().sum();
     assert!((total - 0.005).abs() < 1e-15, "{total}");
     assert!(t.weights.iter().all(|&w| w > 0.0));
-    // HRZ on an 8-node quad: corners 1/36 of the facet area... per facet the
-    // corner share is smaller than the mid-side share.
+    // HRZ gives the corners of an 8-node face a smaller share than the
+    // mid-side nodes (consistent nodal areas would be negative there).
     let (mut corner, mut mid) = (f64::INFINITY, 0.0f64);
     for (&a, &w) in g.nodes.iter().zip(&t.weights) {
         let p = mesh.nodes[a];

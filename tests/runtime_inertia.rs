@@ -5,6 +5,8 @@
 //! eq. 7), by hyper-dual numbers (exact second derivatives), at random
 //! states: Lagrange's `M = ∂²T/∂q̇²`, `Q_v = ∂T/∂q − d/dt(∂T/∂q̇)|_{q̈=0}`.
 
+#![allow(clippy::needless_range_loop)]
+
 mod runtime_support;
 
 use ffr_reduce::runtime::BodyInertia;
@@ -35,14 +37,24 @@ impl Sub for Hd {
 impl Mul for Hd {
     type Output = Hd;
     fn mul(self, o: Hd) -> Hd {
-        Hd(self.0 * o.0, self.0 * o.1 + self.1 * o.0, self.0 * o.2 + self.2 * o.0, self.0 * o.3 + self.1 * o.2 + self.2 * o.1 + self.3 * o.0)
+        Hd(
+            self.0 * o.0,
+            self.0 * o.1 + self.1 * o.0,
+            self.0 * o.2 + self.2 * o.0,
+            self.0 * o.3 + self.1 * o.2 + self.2 * o.1 + self.3 * o.0,
+        )
     }
 }
 impl Div for Hd {
     type Output = Hd;
     fn div(self, o: Hd) -> Hd {
         let a = o.0;
-        let inv = Hd(1.0 / a, -o.1 / (a * a), -o.2 / (a * a), -o.3 / (a * a) + 2.0 * o.1 * o.2 / (a * a * a));
+        let inv = Hd(
+            1.0 / a,
+            -o.1 / (a * a),
+            -o.2 / (a * a),
+            -o.3 / (a * a) + 2.0 * o.1 * o.2 / (a * a * a),
+        );
         self * inv
     }
 }
@@ -56,9 +68,21 @@ fn positions(fe: &FeModel, q: &[Hd]) -> Vec<[Hd; 3]> {
     let nn = e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3;
     // A(θ/|θ|) = A(θ)/|θ|², A(θ) the quadratic form.
     let a = [
-        [d + two * e1 * e1, two * (e1 * e2 - e0 * e3), two * (e1 * e3 + e0 * e2)],
-        [two * (e1 * e2 + e0 * e3), d + two * e2 * e2, two * (e2 * e3 - e0 * e1)],
-        [two * (e1 * e3 - e0 * e2), two * (e2 * e3 + e0 * e1), d + two * e3 * e3],
+        [
+            d + two * e1 * e1,
+            two * (e1 * e2 - e0 * e3),
+            two * (e1 * e3 + e0 * e2),
+        ],
+        [
+            two * (e1 * e2 + e0 * e3),
+            d + two * e2 * e2,
+            two * (e2 * e3 - e0 * e1),
+        ],
+        [
+            two * (e1 * e3 - e0 * e2),
+            two * (e2 * e3 + e0 * e1),
+            d + two * e3 * e3,
+        ],
     ];
     (0..fe.n())
         .map(|i| {
@@ -160,11 +184,21 @@ fn mass_matrix_and_quadratic_velocity_match_fe_kinetic_energy() {
                 for b in 0..nq {
                     let e = (mb[(a, b)] - mr[a][b]).abs() / mscale;
                     worst_m = worst_m.max(e);
-                    assert!(e < 1e-8, "case {case}: M[{a}][{b}] = {} vs FE {} (rel {e:.2e})", mb[(a, b)], mr[a][b]);
+                    assert!(
+                        e < 1e-8,
+                        "case {case}: M[{a}][{b}] = {} vs FE {} (rel {e:.2e})",
+                        mb[(a, b)],
+                        mr[a][b]
+                    );
                 }
                 let e = (qb[a] - qr[a]).abs() / qscale;
                 worst_q = worst_q.max(e);
-                assert!(e < 1e-8, "case {case}: Q_v[{a}] = {} vs FE {} (rel {e:.2e})", qb[a], qr[a]);
+                assert!(
+                    e < 1e-8,
+                    "case {case}: Q_v[{a}] = {} vs FE {} (rel {e:.2e})",
+                    qb[a],
+                    qr[a]
+                );
             }
         }
     }

@@ -2,11 +2,16 @@
 //! physics of each joint type and force element, and the constraint
 //! violation of every joint along each run (≤ 1e-10).
 
+#![allow(clippy::needless_range_loop)]
+
 mod runtime_support;
 
 use faer::Mat;
 use ffr_reduce::runtime::kinematics::{frame_from_axis, from_axis_angle, rotation, Quat, M3, V3};
-use ffr_reduce::runtime::{BodyInit, Force, Integrator, Joint, JointKind, Marker, Options, SimBody, SimError, State, System, TimeFn, VecFn};
+use ffr_reduce::runtime::{
+    BodyInit, Force, Integrator, Joint, JointKind, Marker, Options, SimBody, SimError, State,
+    System, TimeFn, VecFn,
+};
 use runtime_support::{beam_model, diag, Rng};
 
 fn state_of(sys: &System, inits: &[BodyInit]) -> State {
@@ -15,7 +20,13 @@ fn state_of(sys: &System, inits: &[BodyInit]) -> State {
     for (i, init) in inits.iter().enumerate() {
         sys.set_initial(i, init, &mut q, &mut v).unwrap();
     }
-    State { t: 0.0, q, v, qdd: vec![], lambda: vec![] }
+    State {
+        t: 0.0,
+        q,
+        v,
+        qdd: vec![],
+        lambda: vec![],
+    }
 }
 
 fn max_violation(it: &mut Integrator) -> f64 {
@@ -29,17 +40,38 @@ fn max_violation(it: &mut Integrator) -> f64 {
 fn flex_beam(name: &str) -> SimBody {
     let fe = beam_model(5, 1.0, 0.1, 6.0, 4);
     let freqs = [6.0, 7.0, 40.0, 45.0];
-    let k = diag(&freqs.iter().map(|f| (2.0 * std::f64::consts::PI * f).powi(2)).collect::<Vec<_>>());
+    let k = diag(
+        &freqs
+            .iter()
+            .map(|f| (2.0 * std::f64::consts::PI * f).powi(2))
+            .collect::<Vec<_>>(),
+    );
     let inv = fe.invariants(k, diag(&[0.0; 4]));
     let tip = fe.n() - 2;
     let mut rng = Rng::new(3);
     let rot = Mat::from_fn(3, 4, |_, _| 0.3 * rng.next());
-    let root = ffr_reduce::body::Interface { name: "root".into(), coupling: ffr_reduce::reduce::Coupling::Rbe2, position: [0.0; 3], translation: Mat::zeros(3, 4), rotation: Mat::zeros(3, 4) };
+    let root = ffr_reduce::body::Interface {
+        name: "root".into(),
+        coupling: ffr_reduce::reduce::Coupling::Rbe2,
+        position: [0.0; 3],
+        translation: Mat::zeros(3, 4),
+        rotation: Mat::zeros(3, 4),
+    };
     SimBody::from_invariants(name, &inv, vec![root, fe.node_interface("tip", tip, rot)]).unwrap()
 }
 
 fn rigid(name: &str, m: f64, c: [f64; 3]) -> SimBody {
-    SimBody::rigid(name, m, c, [[0.02, 0.001, 0.0], [0.001, 0.03, 0.002], [0.0, 0.002, 0.025]]).unwrap()
+    SimBody::rigid(
+        name,
+        m,
+        c,
+        [
+            [0.02, 0.001, 0.0],
+            [0.001, 0.03, 0.002],
+            [0.0, 0.002, 0.025],
+        ],
+    )
+    .unwrap()
 }
 
 /// `C_q v` equals the central difference of `C` along random tangent
@@ -51,7 +83,12 @@ fn constraint_jacobians_match_finite_differences() {
         JointKind::Spherical,
         JointKind::Revolute,
         JointKind::Prismatic,
-        JointKind::RotationDriver(TimeFn::Sine { amplitude: 0.3, frequency: 1.0, phase: 0.2, offset: 0.1 }),
+        JointKind::RotationDriver(TimeFn::Sine {
+            amplitude: 0.3,
+            frequency: 1.0,
+            phase: 0.2,
+            offset: 0.1,
+        }),
     ];
     let mut rng = Rng::new(5);
     for kind in kinds {
@@ -61,7 +98,13 @@ fn constraint_jacobians_match_finite_differences() {
         let axes = frame_from_axis(&V3::new(0.3, 1.0, -0.2));
         let ma = Marker::interface(a, &sys.bodies[a], 1, axes);
         let mb = Marker::interface(b, &sys.bodies[b], 1, axes.transpose());
-        sys.add_joint(Joint { name: "j".into(), kind: kind.clone(), a: ma, b: mb }).unwrap();
+        sys.add_joint(Joint {
+            name: "j".into(),
+            kind: kind.clone(),
+            a: ma,
+            b: mb,
+        })
+        .unwrap();
         let nq = sys.nq();
         let mut q: Vec<f64> = (0..nq).map(|_| 0.5 * rng.next()).collect();
         for body in [0, 1] {
@@ -73,7 +116,17 @@ fn constraint_jacobians_match_finite_differences() {
         let (z, lam) = (vec![0.0; nq], vec![0.0; nc]);
         let (mut r, mut c) = (vec![0.0; nq], vec![0.0; nc]);
         let mut cq = Mat::<f64>::zeros(nc, nq);
-        sys.residual(0.7, &q, &z, &z, &lam, false, &mut r, Some(&mut c), Some(cq.as_mut()));
+        sys.residual(
+            0.7,
+            &q,
+            &z,
+            &z,
+            &lam,
+            false,
+            &mut r,
+            Some(&mut c),
+            Some(cq.as_mut()),
+        );
         for _ in 0..4 {
             let mut d: Vec<f64> = (0..nq).map(|_| rng.next()).collect();
             for body in [0, 1] {
@@ -88,7 +141,10 @@ fn constraint_jacobians_match_finite_differences() {
             for i in 2..nc {
                 let fd = (cp[i] - cm[i]) / (2.0 * h);
                 let an: f64 = (0..nq).map(|j| cq[(i, j)] * d[j]).sum();
-                assert!((fd - an).abs() < 1e-7 * (1.0 + an.abs()), "{kind:?} row {i}: C_q d = {an}, finite difference {fd}");
+                assert!(
+                    (fd - an).abs() < 1e-7 * (1.0 + an.abs()),
+                    "{kind:?} row {i}: C_q d = {an}, finite difference {fd}"
+                );
             }
         }
     }
@@ -104,9 +160,25 @@ fn prismatic_slider_under_gravity() {
     let n = V3::new(1.0, 0.0, -1.0).normalize();
     let axes = frame_from_axis(&n);
     let a = Marker::body_point(b, &sys.bodies[b], V3::zeros(), axes);
-    sys.add_joint(Joint { name: "rail".into(), kind: JointKind::Prismatic, a, b: Marker::ground(V3::zeros(), axes) }).unwrap();
+    sys.add_joint(Joint {
+        name: "rail".into(),
+        kind: JointKind::Prismatic,
+        a,
+        b: Marker::ground(V3::zeros(), axes),
+    })
+    .unwrap();
     let st = state_of(&sys, &[BodyInit::default()]);
-    let mut it = Integrator::new(sys, st, Options { step: 1e-3, rho_inf: 0.7, newton_tol: 1e-10, ..Default::default() }).unwrap();
+    let mut it = Integrator::new(
+        sys,
+        st,
+        Options {
+            step: 1e-3,
+            rho_inf: 0.7,
+            newton_tol: 1e-10,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let mut worst = 0.0f64;
     it.run(1.0, |it| -> Result<(), SimError> {
         worst = worst.max(max_violation(it));
@@ -116,7 +188,10 @@ fn prismatic_slider_under_gravity() {
     let r = V3::new(it.state.q[0], it.state.q[1], it.state.q[2]);
     let s_exact = 0.5 * 9.81 * n.z.abs() * 1.0;
     let s = r.dot(&n);
-    eprintln!("prismatic: s = {s:.12} vs {s_exact:.12}, off-axis {:.2e}, violation ≤ {worst:.2e}", (r - s * n).norm());
+    eprintln!(
+        "prismatic: s = {s:.12} vs {s_exact:.12}, off-axis {:.2e}, violation ≤ {worst:.2e}",
+        (r - s * n).norm()
+    );
     assert!((s - s_exact).abs() < 1e-9 * s_exact);
     assert!((r - s * n).norm() < 1e-10 && worst <= 1e-10);
 }
@@ -126,13 +201,44 @@ fn prismatic_slider_under_gravity() {
 #[test]
 fn spherical_top_conserves_energy() {
     let mut sys = System::new([0.0, 0.0, -9.81]);
-    let b = sys.add_body(SimBody::rigid("top", 1.5, [0.0, 0.0, 0.2], [[0.02, 0.0, 0.0], [0.0, 0.02, 0.0], [0.0, 0.0, 0.035]]).unwrap());
+    let b = sys.add_body(
+        SimBody::rigid(
+            "top",
+            1.5,
+            [0.0, 0.0, 0.2],
+            [[0.02, 0.0, 0.0], [0.0, 0.02, 0.0], [0.0, 0.0, 0.035]],
+        )
+        .unwrap(),
+    );
     let a = Marker::body_point(b, &sys.bodies[b], V3::zeros(), M3::identity());
-    sys.add_joint(Joint { name: "tip".into(), kind: JointKind::Spherical, a, b: Marker::ground(V3::zeros(), M3::identity()) }).unwrap();
-    let init = BodyInit { orientation: from_axis_angle(&V3::x(), 0.4), angular_velocity: rotation(&from_axis_angle(&V3::x(), 0.4)) * V3::new(0.0, 0.0, 30.0), ..Default::default() };
+    sys.add_joint(Joint {
+        name: "tip".into(),
+        kind: JointKind::Spherical,
+        a,
+        b: Marker::ground(V3::zeros(), M3::identity()),
+    })
+    .unwrap();
+    let init = BodyInit {
+        orientation: from_axis_angle(&V3::x(), 0.4),
+        angular_velocity: rotation(&from_axis_angle(&V3::x(), 0.4)) * V3::new(0.0, 0.0, 30.0),
+        ..Default::default()
+    };
     let st = state_of(&sys, &[init]);
-    let mut it = Integrator::new(sys, st, Options { step: 2e-4, rho_inf: 1.0, newton_tol: 1e-10, ..Default::default() }).unwrap();
-    let e0 = it.sys.energies(&it.state.q.clone(), &it.state.v.clone()).total();
+    let mut it = Integrator::new(
+        sys,
+        st,
+        Options {
+            step: 2e-4,
+            rho_inf: 1.0,
+            newton_tol: 1e-10,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let e0 = it
+        .sys
+        .energies(&it.state.q.clone(), &it.state.v.clone())
+        .total();
     let (mut de, mut worst) = (0.0f64, 0.0f64);
     it.run(2.0, |it| -> Result<(), SimError> {
         let (q, v) = (it.state.q.clone(), it.state.v.clone());
@@ -141,7 +247,10 @@ fn spherical_top_conserves_energy() {
         Ok(())
     })
     .unwrap();
-    eprintln!("spherical top: |ΔE|/E ≤ {de:.2e}, violation ≤ {worst:.2e}, {:?}", it.stats);
+    eprintln!(
+        "spherical top: |ΔE|/E ≤ {de:.2e}, violation ≤ {worst:.2e}, {:?}",
+        it.stats
+    );
     assert!(de < 1e-6 && worst <= 1e-10);
 }
 
@@ -153,8 +262,24 @@ fn fixed_joint_merges_bodies() {
     let build = |merged: bool| {
         let mut sys = System::new([0.0, 0.0, -9.81]);
         let a = if merged {
-            let mut inv = ffr_reduce::runtime::rigid_invariants(ma, ca, [[0.02, 0.001, 0.0], [0.001, 0.03, 0.002], [0.0, 0.002, 0.025]]);
-            let ib = ffr_reduce::runtime::rigid_invariants(mb, cb, [[0.02, 0.001, 0.0], [0.001, 0.03, 0.002], [0.0, 0.002, 0.025]]);
+            let mut inv = ffr_reduce::runtime::rigid_invariants(
+                ma,
+                ca,
+                [
+                    [0.02, 0.001, 0.0],
+                    [0.001, 0.03, 0.002],
+                    [0.0, 0.002, 0.025],
+                ],
+            );
+            let ib = ffr_reduce::runtime::rigid_invariants(
+                mb,
+                cb,
+                [
+                    [0.02, 0.001, 0.0],
+                    [0.001, 0.03, 0.002],
+                    [0.0, 0.002, 0.025],
+                ],
+            );
             inv.mass += ib.mass;
             for k in 0..3 {
                 inv.first_moment[k] += ib.first_moment[k];
@@ -168,17 +293,39 @@ fn fixed_joint_merges_bodies() {
         };
         let axes = frame_from_axis(&V3::new(0.0, 1.0, 0.3));
         let m = Marker::body_point(a, &sys.bodies[a], V3::zeros(), axes);
-        sys.add_joint(Joint { name: "hinge".into(), kind: JointKind::Revolute, a: m, b: Marker::ground(V3::zeros(), axes) }).unwrap();
+        sys.add_joint(Joint {
+            name: "hinge".into(),
+            kind: JointKind::Revolute,
+            a: m,
+            b: Marker::ground(V3::zeros(), axes),
+        })
+        .unwrap();
         let mut inits = vec![BodyInit::default()];
         if !merged {
             let b = sys.add_body(rigid("b", mb, cb));
             let pa = Marker::body_point(a, &sys.bodies[a], V3::new(0.7, 0.0, 0.0), M3::identity());
             let pb = Marker::body_point(b, &sys.bodies[b], V3::new(0.7, 0.0, 0.0), M3::identity());
-            sys.add_joint(Joint { name: "weld".into(), kind: JointKind::Fixed, a: pb, b: pa }).unwrap();
+            sys.add_joint(Joint {
+                name: "weld".into(),
+                kind: JointKind::Fixed,
+                a: pb,
+                b: pa,
+            })
+            .unwrap();
             inits.push(BodyInit::default());
         }
         let st = state_of(&sys, &inits);
-        Integrator::new(sys, st, Options { step: 1e-3, rho_inf: 0.9, newton_tol: 1e-10, ..Default::default() }).unwrap()
+        Integrator::new(
+            sys,
+            st,
+            Options {
+                step: 1e-3,
+                rho_inf: 0.9,
+                newton_tol: 1e-10,
+                ..Default::default()
+            },
+        )
+        .unwrap()
     };
     let (mut one, mut two) = (build(true), build(false));
     let mut dev = 0.0f64;
@@ -186,7 +333,11 @@ fn fixed_joint_merges_bodies() {
     for _ in 0..1000 {
         one.step().unwrap();
         two.step().unwrap();
-        dev = dev.max((0..7).map(|k| (one.state.q[k] - two.state.q[k]).abs()).fold(0.0, f64::max));
+        dev = dev.max(
+            (0..7)
+                .map(|k| (one.state.q[k] - two.state.q[k]).abs())
+                .fold(0.0, f64::max),
+        );
         worst = worst.max(max_violation(&mut two));
     }
     eprintln!("fixed joint: deviation from merged body {dev:.2e}, violation ≤ {worst:.2e}");
@@ -200,10 +351,31 @@ fn rotation_driver_tracks_angle() {
     let b = sys.add_body(rigid("crank", 1.0, [0.3, 0.0, 0.0]));
     let axes = frame_from_axis(&V3::z());
     let a = Marker::body_point(b, &sys.bodies[b], V3::zeros(), axes);
-    let phi = TimeFn::Sine { amplitude: 0.8, frequency: 0.5, phase: 0.0, offset: 0.0 };
-    sys.add_joint(Joint { name: "motor".into(), kind: JointKind::RotationDriver(phi.clone()), a, b: Marker::ground(V3::zeros(), axes) }).unwrap();
+    let phi = TimeFn::Sine {
+        amplitude: 0.8,
+        frequency: 0.5,
+        phase: 0.0,
+        offset: 0.0,
+    };
+    sys.add_joint(Joint {
+        name: "motor".into(),
+        kind: JointKind::RotationDriver(phi.clone()),
+        a,
+        b: Marker::ground(V3::zeros(), axes),
+    })
+    .unwrap();
     let st = state_of(&sys, &[BodyInit::default()]);
-    let mut it = Integrator::new(sys, st, Options { step: 1e-3, rho_inf: 0.8, newton_tol: 1e-10, ..Default::default() }).unwrap();
+    let mut it = Integrator::new(
+        sys,
+        st,
+        Options {
+            step: 1e-3,
+            rho_inf: 0.8,
+            newton_tol: 1e-10,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let (mut dev, mut worst) = (0.0f64, 0.0f64);
     it.run(2.0, |it| -> Result<(), SimError> {
         let q = &it.state.q;
@@ -227,14 +399,41 @@ fn spring_damper_oscillator() {
         let b = sys.add_body(rigid("mass", m, [0.0; 3]));
         let axes = frame_from_axis(&V3::x());
         let a = Marker::body_point(b, &sys.bodies[b], V3::zeros(), axes);
-        sys.add_joint(Joint { name: "rail".into(), kind: JointKind::Prismatic, a, b: Marker::ground(V3::zeros(), axes) }).unwrap();
+        sys.add_joint(Joint {
+            name: "rail".into(),
+            kind: JointKind::Prismatic,
+            a,
+            b: Marker::ground(V3::zeros(), axes),
+        })
+        .unwrap();
         let pa = Marker::body_point(b, &sys.bodies[b], V3::zeros(), M3::identity());
-        sys.add_force(Force::SpringDamper { name: "spring".into(), a: pa, b: Marker::ground(V3::new(-0.5, 0.0, 0.0), M3::identity()), stiffness: k, damping: c, length: 0.5 }).unwrap();
-        let init = BodyInit { position: V3::new(0.01, 0.0, 0.0), ..Default::default() };
+        sys.add_force(Force::SpringDamper {
+            name: "spring".into(),
+            a: pa,
+            b: Marker::ground(V3::new(-0.5, 0.0, 0.0), M3::identity()),
+            stiffness: k,
+            damping: c,
+            length: 0.5,
+        })
+        .unwrap();
+        let init = BodyInit {
+            position: V3::new(0.01, 0.0, 0.0),
+            ..Default::default()
+        };
         let st = state_of(&sys, &[init]);
         let w = (k / m).sqrt();
         let period = 2.0 * std::f64::consts::PI / w;
-        let mut it = Integrator::new(sys, st, Options { step: period / 500.0, rho_inf: 1.0, newton_tol: 1e-10, ..Default::default() }).unwrap();
+        let mut it = Integrator::new(
+            sys,
+            st,
+            Options {
+                step: period / 500.0,
+                rho_inf: 1.0,
+                newton_tol: 1e-10,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         let mut prev = (0.0, it.state.q[0]);
         let mut cross = Vec::new();
         let mut worst = 0.0f64;
@@ -254,7 +453,9 @@ fn spring_damper_oscillator() {
         let rel = (2.0 * std::f64::consts::PI * f - wd).abs() / wd;
         let x_end = it.state.q[0];
         let t_end = it.state.t;
-        let exact = 0.01 * (-zeta * w * t_end).exp() * ((wd * t_end).cos() + zeta * w / wd * (wd * t_end).sin());
+        let exact = 0.01
+            * (-zeta * w * t_end).exp()
+            * ((wd * t_end).cos() + zeta * w / wd * (wd * t_end).sin());
         eprintln!("spring c = {c}: frequency error {rel:.2e}, x(T) = {x_end:.6e} vs {exact:.6e}, violation ≤ {worst:.2e}");
         assert!(rel < 1e-4 && (x_end - exact).abs() < 1e-3 * 0.01 && worst <= 1e-10);
     }
@@ -270,12 +471,43 @@ fn point_load_static_deflection() {
     beam.set_modal_damping(0.9);
     let b = sys.add_body(beam);
     let root = Marker::interface(b, &sys.bodies[b], 0, M3::identity());
-    sys.add_joint(Joint { name: "clamp".into(), kind: JointKind::Fixed, a: root, b: Marker::ground(V3::zeros(), M3::identity()) }).unwrap();
+    sys.add_joint(Joint {
+        name: "clamp".into(),
+        kind: JointKind::Fixed,
+        a: root,
+        b: Marker::ground(V3::zeros(), M3::identity()),
+    })
+    .unwrap();
     let tip = Marker::interface(b, &sys.bodies[b], 1, M3::identity());
     let (f, t) = (V3::new(0.0, 3.0, -20.0), V3::new(1.0, -2.0, 0.5));
-    sys.add_force(Force::Point { name: "load".into(), marker: tip, force: Some(VecFn::Scaled(f, TimeFn::SmoothStep { t0: 0.0, t1: 0.2, v0: 0.0, v1: 1.0 })), torque: Some(VecFn::Table(vec![(0.0, V3::zeros()), (0.2, t)])), follower: false }).unwrap();
+    sys.add_force(Force::Point {
+        name: "load".into(),
+        marker: tip,
+        force: Some(VecFn::Scaled(
+            f,
+            TimeFn::SmoothStep {
+                t0: 0.0,
+                t1: 0.2,
+                v0: 0.0,
+                v1: 1.0,
+            },
+        )),
+        torque: Some(VecFn::Table(vec![(0.0, V3::zeros()), (0.2, t)])),
+        follower: false,
+    })
+    .unwrap();
     let st = state_of(&sys, &[BodyInit::default()]);
-    let mut it = Integrator::new(sys, st, Options { step: 1e-3, rho_inf: 0.6, newton_tol: 1e-10, ..Default::default() }).unwrap();
+    let mut it = Integrator::new(
+        sys,
+        st,
+        Options {
+            step: 1e-3,
+            rho_inf: 0.6,
+            newton_tol: 1e-10,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let mut worst = 0.0f64;
     it.run(4.0, |it| -> Result<(), SimError> {
         worst = worst.max(max_violation(it));
@@ -285,12 +517,25 @@ fn point_load_static_deflection() {
     let body = &it.sys.bodies[0];
     let i = &body.interfaces[1];
     let nm = 4;
-    let rhs: Vec<f64> = (0..nm).map(|c| (0..3).map(|k| i.translation[(k, c)] * f[k] + i.rotation[(k, c)] * t[k]).sum()).collect();
+    let rhs: Vec<f64> = (0..nm)
+        .map(|c| {
+            (0..3)
+                .map(|k| i.translation[(k, c)] * f[k] + i.rotation[(k, c)] * t[k])
+                .sum()
+        })
+        .collect();
     let mut worst_rel = 0.0f64;
     for c in 0..nm {
         let expect = rhs[c] / body.k_ff[c * nm + c];
         let got = it.state.q[7 + c];
-        worst_rel = worst_rel.max((got - expect).abs() / rhs.iter().zip(0..nm).map(|(r, d)| (r / body.k_ff[d * nm + d]).abs()).fold(0.0, f64::max));
+        worst_rel = worst_rel.max(
+            (got - expect).abs()
+                / rhs
+                    .iter()
+                    .zip(0..nm)
+                    .map(|(r, d)| (r / body.k_ff[d * nm + d]).abs())
+                    .fold(0.0, f64::max),
+        );
     }
     eprintln!("point load: static modal coordinates within {worst_rel:.2e} (relative), violation ≤ {worst:.2e}");
     assert!(worst_rel < 1e-8 && worst <= 1e-10);
@@ -304,14 +549,43 @@ fn flexible_pendulum_on_flexible_interface() {
     let mut sys = System::new([0.0, 0.0, -9.81]);
     let b = sys.add_body(flex_beam("beam"));
     let axes = frame_from_axis(&V3::y());
-    let init = BodyInit { orientation: from_axis_angle(&V3::y(), 0.3), ..Default::default() };
+    let init = BodyInit {
+        orientation: from_axis_angle(&V3::y(), 0.3),
+        ..Default::default()
+    };
     let a0 = rotation(&init.orientation);
     let tip = Marker::interface(b, &sys.bodies[b], 1, a0.transpose() * axes);
-    let p0 = sys.marker(&tip, &state_of(&sys, &[init.clone()]).q, &vec![0.0; sys.nq()]).p;
-    sys.add_joint(Joint { name: "hinge".into(), kind: JointKind::Revolute, a: tip, b: Marker::ground(p0, axes) }).unwrap();
+    let p0 = sys
+        .marker(
+            &tip,
+            &state_of(&sys, &[init.clone()]).q,
+            &vec![0.0; sys.nq()],
+        )
+        .p;
+    sys.add_joint(Joint {
+        name: "hinge".into(),
+        kind: JointKind::Revolute,
+        a: tip,
+        b: Marker::ground(p0, axes),
+    })
+    .unwrap();
     let st = state_of(&sys, &[init]);
-    let mut it = Integrator::new(sys, st, Options { step: 2e-4, rho_inf: 1.0, newton_tol: 1e-10, ..Default::default() }).unwrap();
-    assert!(it.initial_correction.0 < 1e-12, "consistent start: {:?}", it.initial_correction);
+    let mut it = Integrator::new(
+        sys,
+        st,
+        Options {
+            step: 2e-4,
+            rho_inf: 1.0,
+            newton_tol: 1e-10,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        it.initial_correction.0 < 1e-12,
+        "consistent start: {:?}",
+        it.initial_correction
+    );
     let e0 = it.sys.energies(&it.state.q.clone(), &it.state.v.clone());
     let (mut de, mut worst) = (0.0f64, 0.0f64);
     let scale = 6.0 * 9.81 * 1.0;

@@ -2,6 +2,8 @@
 //! and what was expected, a rigid scenario, and a flexible pendulum from a
 //! body file (`Body::save` → `ffr-sim`) with CSV and gmsh animation output.
 
+#![allow(clippy::needless_range_loop)]
+
 mod runtime_support;
 
 use ffr_reduce::body::Body;
@@ -89,8 +91,15 @@ fn bad_scenarios_name_the_key_and_what_was_expected() {
             Err(e) => e,
         };
         let shown = e.to_string();
-        assert!(e.key == *key || (key.is_empty() && !shown.is_empty()), "key `{}` instead of `{key}` in: {shown}", e.key);
-        assert!(shown.contains(msg) || (msg == &"TOML parse error" && e.location.is_some()), "message lacks '{msg}': {shown}");
+        assert!(
+            e.key == *key || (key.is_empty() && !shown.is_empty()),
+            "key `{}` instead of `{key}` in: {shown}",
+            e.key
+        );
+        assert!(
+            shown.contains(msg) || (msg == &"TOML parse error" && e.location.is_some()),
+            "message lacks '{msg}': {shown}"
+        );
     }
 }
 
@@ -98,21 +107,45 @@ fn bad_scenarios_name_the_key_and_what_was_expected() {
 fn rigid_double_pendulum_scenario_runs() {
     let sc = parse(RIGID).unwrap();
     let h = header(&sc.output.sensors, &sc.system);
-    assert_eq!(h, ["t", "bob.x", "bob.y", "bob.z", "hinge.violation", "knee.violation", "euler.violation", "kinetic", "strain", "potential", "total"]);
+    assert_eq!(
+        h,
+        [
+            "t",
+            "bob.x",
+            "bob.y",
+            "bob.z",
+            "hinge.violation",
+            "knee.violation",
+            "euler.violation",
+            "kinetic",
+            "strain",
+            "potential",
+            "total"
+        ]
+    );
     let mut it = Integrator::new(sc.system, sc.state, sc.options).unwrap();
     let e0 = values(&sc.output.sensors, &mut it.sys, &it.state)[10];
     let mut worst = 0.0f64;
     let sensors = sc.output.sensors.clone();
-    it.run(sc.end_time, |it| -> Result<(), ffr_reduce::runtime::SimError> {
-        let v = values(&sensors, &mut it.sys, &it.state);
-        worst = worst.max(v[4]).max(v[5]).max(v[6]);
-        Ok(())
-    })
+    it.run(
+        sc.end_time,
+        |it| -> Result<(), ffr_reduce::runtime::SimError> {
+            let v = values(&sensors, &mut it.sys, &it.state);
+            worst = worst.max(v[4]).max(v[5]).max(v[6]);
+            Ok(())
+        },
+    )
     .unwrap();
     let v = values(&sensors, &mut it.sys, &it.state);
-    eprintln!("rigid scenario: t = {}, energy {e0} → {}, violation ≤ {worst:.2e}", v[0], v[10]);
+    eprintln!(
+        "rigid scenario: t = {}, energy {e0} → {}, violation ≤ {worst:.2e}",
+        v[0], v[10]
+    );
     assert!((v[0] - 1.0).abs() < 1e-12 && worst <= 1e-10);
-    assert!((v[10] - e0).abs() < 1e-2 * 9.81 * 3.0, "energy drift too large with rho_inf = 0.9");
+    assert!(
+        (v[10] - e0).abs() < 1e-2 * 9.81 * 3.0,
+        "energy drift too large with rho_inf = 0.9"
+    );
 }
 
 fn tmpdir(name: &str) -> PathBuf {
@@ -128,7 +161,13 @@ fn ffr_sim_runs_a_flexible_pendulum_from_a_body_file() {
     let dir = tmpdir("pendulum");
     let fe = beam_model(6, 1.0, 0.1, 10.0, 3);
     let k = diag(&[8.0f64, 20.0, 60.0].map(|f| (2.0 * std::f64::consts::PI * f).powi(2)));
-    let root = ffr_reduce::body::Interface { name: "fixed".into(), coupling: ffr_reduce::reduce::Coupling::Rbe2, position: [0.0; 3], translation: faer::Mat::zeros(3, 3), rotation: faer::Mat::zeros(3, 3) };
+    let root = ffr_reduce::body::Interface {
+        name: "fixed".into(),
+        coupling: ffr_reduce::reduce::Coupling::Rbe2,
+        position: [0.0; 3],
+        translation: faer::Mat::zeros(3, 3),
+        rotation: faer::Mat::zeros(3, 3),
+    };
     let tip = fe.node_interface("tip", fe.n() - 2, faer::Mat::zeros(3, 3));
     let body = synthetic_body(&fe, k, diag(&[0.0; 3]), vec![root, tip], true);
     body.save(&dir.join("beam.ffrb")).unwrap();
@@ -166,14 +205,39 @@ file = "anim.msh"
 interval = 0.05
 "#;
     std::fs::write(dir.join("pendulum.toml"), scenario).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_ffr-sim")).arg(dir.join("pendulum.toml")).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_ffr-sim"))
+        .arg(dir.join("pendulum.toml"))
+        .output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "ffr-sim failed: {stderr}");
     let csv = std::fs::read_to_string(dir.join("out.csv")).unwrap();
     let mut lines = csv.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-    assert_eq!(head, ["t", "beam.e0", "beam.e1", "beam.e2", "beam.e3", "beam.tip.x", "beam.tip.y", "beam.tip.z", "beam.q1", "beam.q2", "hinge.violation", "euler.violation", "kinetic", "strain", "potential", "total"]);
-    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(
+        head,
+        [
+            "t",
+            "beam.e0",
+            "beam.e1",
+            "beam.e2",
+            "beam.e3",
+            "beam.tip.x",
+            "beam.tip.y",
+            "beam.tip.z",
+            "beam.q1",
+            "beam.q2",
+            "hinge.violation",
+            "euler.violation",
+            "kinetic",
+            "strain",
+            "potential",
+            "total"
+        ]
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
     assert_eq!(rows.len(), 51);
     assert!((rows[50][0] - 0.5).abs() < 1e-12);
     for r in &rows {
@@ -186,10 +250,23 @@ interval = 0.05
     assert_eq!(msh.matches("$NodeData").count(), 11);
     assert!(msh.contains("$Elements\n5\n"));
     // A bad scenario: non-zero exit status and a message naming the key.
-    std::fs::write(dir.join("bad.toml"), scenario.replace("axis = [0, 1, 0]", "axis = [0, 1, 0]\nangle = { type = \"spline\" }")).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_ffr-sim")).arg(dir.join("bad.toml")).output().unwrap();
+    std::fs::write(
+        dir.join("bad.toml"),
+        scenario.replace(
+            "axis = [0, 1, 0]",
+            "axis = [0, 1, 0]\nangle = { type = \"spline\" }",
+        ),
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_ffr-sim"))
+        .arg(dir.join("bad.toml"))
+        .output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
-    assert!(stderr.contains("joint[0].angle.type") && stderr.contains("unknown variant `spline`"), "{stderr}");
+    assert!(
+        stderr.contains("joint[0].angle.type") && stderr.contains("unknown variant `spline`"),
+        "{stderr}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

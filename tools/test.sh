@@ -95,7 +95,6 @@ export FFR_REDUCE_BIN="$ROOT/target/release/ffr-reduce"
 [ -x "$FFR_REDUCE_BIN" ] || die "$FFR_REDUCE_BIN was not built"
 step "pytest tests/python (FFR_REDUCE_BIN=$FFR_REDUCE_BIN)"
 export PYTHONDONTWRITEBYTECODE=1
-# test_reduce.py, test_modes.py: work in progress (issues 4, 3), run by hand.
-"$VENV/bin/python" -m pytest -p no:cacheprovider -ra --ignore=tests/python/test_reduce.py --ignore=tests/python/test_modes.py tests/python
+"$VENV/bin/python" -m pytest -p no:cacheprovider -ra tests/python
 
 step "all tests passed in $(( $(date +%s) - START )) s"

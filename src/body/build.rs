@@ -23,9 +23,15 @@ pub struct BodySource {
 impl BodySource {
     /// Name and SHA-256 of the mesh file at `path`, with `config`.
     pub fn from_mesh_file(path: &Path, config: serde_json::Value) -> Result<BodySource, BodyError> {
-        let bytes = std::fs::read(path).map_err(|source| BodyError::Io { path: path.to_path_buf(), source })?;
+        let bytes = std::fs::read(path).map_err(|source| BodyError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Ok(BodySource {
-            mesh_name: path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+            mesh_name: path
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default(),
             mesh_sha256: sha256_hex(&bytes),
             config,
         })
@@ -35,7 +41,14 @@ impl BodySource {
 /// HRZ lumping of `M_s`: the diagonal scaled to the total mass.
 fn hrz_lumped(ms: SparseColMatRef<'_, usize, f64>, mass: f64) -> Vec<f64> {
     let diag: Vec<f64> = (0..ms.ncols())
-        .map(|j| ms.row_idx_of_col_raw(j).iter().zip(ms.val_of_col(j)).filter(|(&i, _)| i == j).map(|(_, v)| v).sum())
+        .map(|j| {
+            ms.row_idx_of_col_raw(j)
+                .iter()
+                .zip(ms.val_of_col(j))
+                .filter(|(&i, _)| i == j)
+                .map(|(_, v)| v)
+                .sum()
+        })
         .collect();
     let total: f64 = diag.iter().sum();
     diag.iter().map(|d| d * mass / total).collect()
@@ -43,7 +56,10 @@ fn hrz_lumped(ms: SparseColMatRef<'_, usize, f64>, mass: f64) -> Vec<f64> {
 
 /// Lowercase hex SHA-256 of `bytes`.
 pub fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 impl Body {
@@ -69,7 +85,10 @@ impl Body {
         }
         let n = basis.nodes.len();
         if basis.node_tags.len() != n {
-            return Err(BodyError::Invalid(format!("{} node tags for {n} nodes", basis.node_tags.len())));
+            return Err(BodyError::Invalid(format!(
+                "{} node tags for {n} nodes",
+                basis.node_tags.len()
+            )));
         }
         let invariants = Invariants::compute(basis, scalar_mass, damping)?;
         let interfaces: Vec<Interface> = basis
@@ -85,10 +104,16 @@ impl Body {
             .collect();
         for (i, a) in interfaces.iter().enumerate() {
             if interfaces[..i].iter().any(|b| b.name == a.name) {
-                return Err(BodyError::Invalid(format!("interface name '{}' is used twice", a.name)));
+                return Err(BodyError::Invalid(format!(
+                    "interface name '{}' is used twice",
+                    a.name
+                )));
             }
             if a.translation.shape() != (3, m) || a.rotation.shape() != (3, m) {
-                return Err(BodyError::Invalid(format!("interface '{}': mode shapes are not 3 × {m}", a.name)));
+                return Err(BodyError::Invalid(format!(
+                    "interface '{}': mode shapes are not 3 × {m}",
+                    a.name
+                )));
             }
         }
         let full_modes = match elements {
@@ -96,10 +121,15 @@ impl Body {
             Some(elements) => {
                 for set in &elements {
                     if set.connectivity.len() != set.len() * set.kind.node_count() {
-                        return Err(BodyError::Invalid(format!("{} connectivity has the wrong length", set.kind)));
+                        return Err(BodyError::Invalid(format!(
+                            "{} connectivity has the wrong length",
+                            set.kind
+                        )));
                     }
                     if let Some(&bad) = set.connectivity.iter().find(|&&i| i >= n) {
-                        return Err(BodyError::Invalid(format!("element node index {bad} ≥ {n} nodes")));
+                        return Err(BodyError::Invalid(format!(
+                            "element node index {bad} ≥ {n} nodes"
+                        )));
                     }
                 }
                 Some(FullModes {
@@ -121,6 +151,11 @@ impl Body {
             modes: basis.mode_info.clone(),
             damping: damping.clone(),
         };
-        Ok(Body { metadata, invariants, interfaces, full_modes })
+        Ok(Body {
+            metadata,
+            invariants,
+            interfaces,
+            full_modes,
+        })
     }
 }

@@ -29,7 +29,11 @@ pub enum BodyError {
          upgrade ffr-reduce to read it",
         path.display()
     )]
-    NewerVersion { path: PathBuf, version: u64, supported: u64 },
+    NewerVersion {
+        path: PathBuf,
+        version: u64,
+        supported: u64,
+    },
     /// A body file whose content is inconsistent (missing tensor, wrong
     /// shape or dtype, bad header field, non-finite value).
     #[error("{} is a corrupt body file: {reason}", path.display())]

@@ -82,14 +82,32 @@ struct Tensor {
     data: Vec<u8>,
 }
 
-fn f64_tensor(name: impl Into<String>, shape: Vec<usize>, values: impl Iterator<Item = f64>) -> Tensor {
+fn f64_tensor(
+    name: impl Into<String>,
+    shape: Vec<usize>,
+    values: impl Iterator<Item = f64>,
+) -> Tensor {
     let data = values.flat_map(f64::to_le_bytes).collect();
-    Tensor { name: name.into(), dtype: Dtype::F64, shape, data }
+    Tensor {
+        name: name.into(),
+        dtype: Dtype::F64,
+        shape,
+        data,
+    }
 }
 
-fn i64_tensor(name: impl Into<String>, shape: Vec<usize>, values: impl Iterator<Item = i64>) -> Tensor {
+fn i64_tensor(
+    name: impl Into<String>,
+    shape: Vec<usize>,
+    values: impl Iterator<Item = i64>,
+) -> Tensor {
     let data = values.flat_map(i64::to_le_bytes).collect();
-    Tensor { name: name.into(), dtype: Dtype::I64, shape, data }
+    Tensor {
+        name: name.into(),
+        dtype: Dtype::I64,
+        shape,
+        data,
+    }
 }
 
 /// Row-major values of a matrix.
@@ -102,27 +120,67 @@ fn tensors(body: &Body) -> Vec<Tensor> {
     let m = inv.mode_count();
     let mut t = vec![
         f64_tensor("invariants/mass", vec![], std::iter::once(inv.mass)),
-        f64_tensor("invariants/first_moment", vec![3], inv.first_moment.into_iter()),
-        f64_tensor("invariants/second_moment", vec![3, 3], inv.second_moment.into_iter().flatten()),
+        f64_tensor(
+            "invariants/first_moment",
+            vec![3],
+            inv.first_moment.into_iter(),
+        ),
+        f64_tensor(
+            "invariants/second_moment",
+            vec![3, 3],
+            inv.second_moment.into_iter().flatten(),
+        ),
         f64_tensor("invariants/S_bar", vec![3, m], rows(&inv.s_bar)),
-        f64_tensor("invariants/I_kl", vec![3, 3, m], inv.i_kl.iter().flatten().copied()),
-        f64_tensor("invariants/S_kl", vec![3, 3, m, m], inv.s_kl.iter().flat_map(rows)),
+        f64_tensor(
+            "invariants/I_kl",
+            vec![3, 3, m],
+            inv.i_kl.iter().flatten().copied(),
+        ),
+        f64_tensor(
+            "invariants/S_kl",
+            vec![3, 3, m, m],
+            inv.s_kl.iter().flat_map(rows),
+        ),
         f64_tensor("invariants/m_ff", vec![m, m], rows(&inv.m_ff)),
         f64_tensor("invariants/K_ff", vec![m, m], rows(&inv.k_ff)),
         f64_tensor("invariants/D_ff", vec![m, m], rows(&inv.d_ff)),
     ];
     for i in &body.interfaces {
         let p = format!("interfaces/{}", i.name);
-        t.push(f64_tensor(format!("{p}/position"), vec![3], i.position.into_iter()));
-        t.push(f64_tensor(format!("{p}/translation"), vec![3, m], rows(&i.translation)));
-        t.push(f64_tensor(format!("{p}/rotation"), vec![3, m], rows(&i.rotation)));
+        t.push(f64_tensor(
+            format!("{p}/position"),
+            vec![3],
+            i.position.into_iter(),
+        ));
+        t.push(f64_tensor(
+            format!("{p}/translation"),
+            vec![3, m],
+            rows(&i.translation),
+        ));
+        t.push(f64_tensor(
+            format!("{p}/rotation"),
+            vec![3, m],
+            rows(&i.rotation),
+        ));
     }
     if let Some(f) = &body.full_modes {
         let n = f.node_count();
         t.push(f64_tensor("modes/full", vec![n, 3, m], rows(&f.modes)));
-        t.push(i64_tensor("modes/node_tags", vec![n], f.node_tags.iter().map(|&x| x as i64)));
-        t.push(f64_tensor("modes/positions", vec![n, 3], f.positions.iter().flatten().copied()));
-        t.push(f64_tensor("modes/lumped_mass", vec![n], f.lumped_mass.iter().copied()));
+        t.push(i64_tensor(
+            "modes/node_tags",
+            vec![n],
+            f.node_tags.iter().map(|&x| x as i64),
+        ));
+        t.push(f64_tensor(
+            "modes/positions",
+            vec![n, 3],
+            f.positions.iter().flatten().copied(),
+        ));
+        t.push(f64_tensor(
+            "modes/lumped_mass",
+            vec![n],
+            f.lumped_mass.iter().copied(),
+        ));
         for s in &f.elements {
             let p = format!("mesh/elements/{}", s.kind.name());
             let nn = s.kind.node_count();
@@ -131,7 +189,11 @@ fn tensors(body: &Body) -> Vec<Tensor> {
                 vec![s.len(), nn],
                 s.connectivity.iter().map(|&x| x as i64),
             ));
-            t.push(i64_tensor(format!("{p}/tags"), vec![s.len()], s.tags.iter().map(|&x| x as i64)));
+            t.push(i64_tensor(
+                format!("{p}/tags"),
+                vec![s.len()],
+                s.tags.iter().map(|&x| x as i64),
+            ));
         }
     }
     t.sort_by(|a, b| a.name.cmp(&b.name));
@@ -144,7 +206,10 @@ impl Body {
         let tensors = tensors(self);
         for w in tensors.windows(2) {
             if w[0].name == w[1].name {
-                return Err(BodyError::Invalid(format!("two tensors named '{}'", w[0].name)));
+                return Err(BodyError::Invalid(format!(
+                    "two tensors named '{}'",
+                    w[0].name
+                )));
             }
         }
         let mut meta = Map::new();
@@ -162,7 +227,8 @@ impl Body {
             );
             offset = end;
         }
-        let mut json = serde_json::to_vec(&Value::Object(head)).map_err(|e| BodyError::Invalid(e.to_string()))?;
+        let mut json = serde_json::to_vec(&Value::Object(head))
+            .map_err(|e| BodyError::Invalid(e.to_string()))?;
         json.resize(json.len().next_multiple_of(8), b' ');
         let mut out = Vec::with_capacity(8 + json.len() + offset);
         out.extend_from_slice(&(json.len() as u64).to_le_bytes());
@@ -177,13 +243,20 @@ impl Body {
     /// write leaves any previous file untouched.
     pub fn save(&self, path: &Path) -> Result<(), BodyError> {
         let bytes = self.to_bytes()?;
-        crate::io::write_atomic(path, |w: &mut dyn Write| w.write_all(&bytes))
-            .map_err(|source| BodyError::Io { path: path.to_path_buf(), source })
+        crate::io::write_atomic(path, |w: &mut dyn Write| w.write_all(&bytes)).map_err(|source| {
+            BodyError::Io {
+                path: path.to_path_buf(),
+                source,
+            }
+        })
     }
 
     /// Reads and checks a body file.
     pub fn load(path: &Path) -> Result<Body, BodyError> {
-        let bytes = std::fs::read(path).map_err(|source| BodyError::Io { path: path.to_path_buf(), source })?;
+        let bytes = std::fs::read(path).map_err(|source| BodyError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Body::from_bytes(&bytes, path)
     }
 
@@ -204,23 +277,41 @@ struct Reader<'a> {
 
 impl<'a> Reader<'a> {
     fn corrupt(&self, reason: impl Into<String>) -> BodyError {
-        BodyError::Corrupt { path: self.path.to_path_buf(), reason: reason.into() }
+        BodyError::Corrupt {
+            path: self.path.to_path_buf(),
+            reason: reason.into(),
+        }
     }
 
     fn new(bytes: &'a [u8], path: &'a Path) -> Result<Reader<'a>, BodyError> {
-        let not_body = |reason: String| BodyError::NotBodyFile { path: path.to_path_buf(), reason };
-        let truncated = |reason: String| BodyError::Truncated { path: path.to_path_buf(), reason };
-        let corrupt = |reason: String| BodyError::Corrupt { path: path.to_path_buf(), reason };
+        let not_body = |reason: String| BodyError::NotBodyFile {
+            path: path.to_path_buf(),
+            reason,
+        };
+        let truncated = |reason: String| BodyError::Truncated {
+            path: path.to_path_buf(),
+            reason,
+        };
+        let corrupt = |reason: String| BodyError::Corrupt {
+            path: path.to_path_buf(),
+            reason,
+        };
         let len = bytes.len() as u64;
         if len < 8 {
-            return Err(not_body(format!("{len} bytes is too short for a safetensors container")));
+            return Err(not_body(format!(
+                "{len} bytes is too short for a safetensors container"
+            )));
         }
         let hlen = u64::from_le_bytes(bytes[..8].try_into().expect("8 bytes"));
         if bytes.len() > 8 && bytes[8] != b'{' {
-            return Err(not_body("no safetensors JSON header after the length field".into()));
+            return Err(not_body(
+                "no safetensors JSON header after the length field".into(),
+            ));
         }
         if hlen == 0 || hlen > MAX_HEADER {
-            return Err(not_body(format!("header length field {hlen} is not that of a safetensors container")));
+            return Err(not_body(format!(
+                "header length field {hlen} is not that of a safetensors container"
+            )));
         }
         if 8 + hlen > len {
             return Err(truncated(format!(
@@ -237,23 +328,43 @@ impl<'a> Reader<'a> {
                 not_body(format!("the header is not valid JSON ({e})"))
             }
         })?;
-        let head = head.as_object().ok_or_else(|| not_body("the header is not a JSON object".into()))?;
+        let head = head
+            .as_object()
+            .ok_or_else(|| not_body("the header is not a JSON object".into()))?;
         let meta = match head.get("__metadata__") {
             Some(Value::Object(m)) => m.clone(),
-            _ => return Err(not_body("safetensors file without __metadata__ (no ffrb format name)".into())),
+            _ => {
+                return Err(not_body(
+                    "safetensors file without __metadata__ (no ffrb format name)".into(),
+                ))
+            }
         };
         match meta.get("format").and_then(Value::as_str) {
             Some(FORMAT) => {}
-            Some(other) => return Err(not_body(format!("safetensors file of format '{other}', expected '{FORMAT}'"))),
-            None => return Err(not_body(format!("safetensors file without format = \"{FORMAT}\""))),
+            Some(other) => {
+                return Err(not_body(format!(
+                    "safetensors file of format '{other}', expected '{FORMAT}'"
+                )))
+            }
+            None => {
+                return Err(not_body(format!(
+                    "safetensors file without format = \"{FORMAT}\""
+                )))
+            }
         }
         let version = meta
             .get("format_version")
             .and_then(Value::as_str)
             .and_then(|v| v.trim().parse::<u64>().ok())
-            .ok_or_else(|| corrupt("__metadata__.format_version is missing or not an integer".into()))?;
+            .ok_or_else(|| {
+                corrupt("__metadata__.format_version is missing or not an integer".into())
+            })?;
         if version > FORMAT_VERSION {
-            return Err(BodyError::NewerVersion { path: path.to_path_buf(), version, supported: FORMAT_VERSION });
+            return Err(BodyError::NewerVersion {
+                path: path.to_path_buf(),
+                version,
+                supported: FORMAT_VERSION,
+            });
         }
         if version == 0 {
             return Err(corrupt("format_version 0 does not exist".into()));
@@ -276,25 +387,38 @@ impl<'a> Reader<'a> {
             )));
         }
         if end < have {
-            return Err(corrupt(format!("{} unexpected bytes after the last tensor", have - end)));
+            return Err(corrupt(format!(
+                "{} unexpected bytes after the last tensor",
+                have - end
+            )));
         }
-        let st =
-            safetensors::SafeTensors::deserialize(bytes).map_err(|e| corrupt(format!("invalid container: {e}")))?;
+        let st = safetensors::SafeTensors::deserialize(bytes)
+            .map_err(|e| corrupt(format!("invalid container: {e}")))?;
         Ok(Reader { path, st, meta })
     }
 
     /// The raw bytes of tensor `name`, checked for dtype and shape.
     fn raw(&self, name: &str, dtype: Dtype, shape: &[usize]) -> Result<&'a [u8], BodyError> {
-        let t = self.st.tensor(name).map_err(|_| self.corrupt(format!("tensor '{name}' is missing")))?;
+        let t = self
+            .st
+            .tensor(name)
+            .map_err(|_| self.corrupt(format!("tensor '{name}' is missing")))?;
         let want = match dtype {
             Dtype::F64 => safetensors::Dtype::F64,
             Dtype::I64 => safetensors::Dtype::I64,
         };
         if t.dtype() != want {
-            return Err(self.corrupt(format!("tensor '{name}' has dtype {:?}, expected {}", t.dtype(), dtype.name())));
+            return Err(self.corrupt(format!(
+                "tensor '{name}' has dtype {:?}, expected {}",
+                t.dtype(),
+                dtype.name()
+            )));
         }
         if t.shape() != shape {
-            return Err(self.corrupt(format!("tensor '{name}' has shape {:?}, expected {shape:?}", t.shape())));
+            return Err(self.corrupt(format!(
+                "tensor '{name}' has shape {:?}, expected {shape:?}",
+                t.shape()
+            )));
         }
         Ok(t.data())
     }
@@ -306,7 +430,9 @@ impl<'a> Reader<'a> {
             .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
             .collect();
         if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-            return Err(self.corrupt(format!("tensor '{name}' holds a non-finite value at flat index {i}")));
+            return Err(self.corrupt(format!(
+                "tensor '{name}' holds a non-finite value at flat index {i}"
+            )));
         }
         Ok(v)
     }
@@ -333,7 +459,11 @@ impl<'a> Reader<'a> {
         let doc: Value = serde_json::from_str(doc_text)
             .map_err(|e| self.corrupt(format!("the ffrb header is not valid JSON ({e})")))?;
         let (metadata, layout) = header::parse(&doc).map_err(|e| self.corrupt(e))?;
-        let Layout { mode_count: m, interfaces: names, full } = layout;
+        let Layout {
+            mode_count: m,
+            interfaces: names,
+            full,
+        } = layout;
         let mass = self.f64s("invariants/mass", &[])?[0];
         if mass <= 0.0 {
             return Err(self.corrupt(format!("mass {mass} is not positive")));
@@ -369,7 +499,12 @@ impl<'a> Reader<'a> {
             None => None,
             Some(f) => Some(self.full_modes(&f, m)?),
         };
-        Ok(Body { metadata, invariants, interfaces, full_modes })
+        Ok(Body {
+            metadata,
+            invariants,
+            interfaces,
+            full_modes,
+        })
     }
 
     fn full_modes(&self, f: &FullLayout, m: usize) -> Result<FullModes, BodyError> {
@@ -386,7 +521,9 @@ impl<'a> Reader<'a> {
             let p = format!("mesh/elements/{}", kind.name());
             let conn = self.i64s(&format!("{p}/connectivity"), &[count, kind.node_count()])?;
             if let Some(bad) = conn.iter().find(|&&i| i < 0 || i as u64 >= n as u64) {
-                return Err(self.corrupt(format!("{kind} connectivity refers to node index {bad} of {n}")));
+                return Err(self.corrupt(format!(
+                    "{kind} connectivity refers to node index {bad} of {n}"
+                )));
             }
             let etags = self.i64s(&format!("{p}/tags"), &[count])?;
             if let Some(t) = etags.iter().find(|&&t| t < 0) {

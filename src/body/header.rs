@@ -61,7 +61,10 @@ pub fn mode_kind_label(kind: &ModeKind) -> String {
         ModeKind::Elastic => "elastic".into(),
         ModeKind::FixedInterface => "fixed-interface".into(),
         ModeKind::Constraint { interface, dof } => {
-            let d = ["x", "y", "z", "rx", "ry", "rz"].get(*dof).copied().unwrap_or("?");
+            let d = ["x", "y", "z", "rx", "ry", "rz"]
+                .get(*dof)
+                .copied()
+                .unwrap_or("?");
             format!("constraint {interface}.{d}")
         }
     }
@@ -101,27 +104,40 @@ fn field<'a>(o: &'a Map<String, Value>, key: &str) -> Result<&'a Value, String> 
 }
 
 fn string(v: &Value, what: &str) -> Result<String, String> {
-    v.as_str().map(str::to_string).ok_or_else(|| format!("{what} is not a string"))
+    v.as_str()
+        .map(str::to_string)
+        .ok_or_else(|| format!("{what} is not a string"))
 }
 
 fn count(v: &Value, what: &str) -> Result<usize, String> {
-    v.as_u64().and_then(|x| usize::try_from(x).ok()).ok_or_else(|| format!("{what} is not a non-negative integer"))
+    v.as_u64()
+        .and_then(|x| usize::try_from(x).ok())
+        .ok_or_else(|| format!("{what} is not a non-negative integer"))
 }
 
 fn vec3(v: &Value, what: &str) -> Result<[f64; 3], String> {
-    let a = v.as_array().filter(|a| a.len() == 3).ok_or_else(|| format!("{what} is not a 3-vector"))?;
+    let a = v
+        .as_array()
+        .filter(|a| a.len() == 3)
+        .ok_or_else(|| format!("{what} is not a 3-vector"))?;
     let mut out = [0.0; 3];
     for (o, x) in out.iter_mut().zip(a) {
-        *o = x.as_f64().ok_or_else(|| format!("{what} holds a non-number"))?;
+        *o = x
+            .as_f64()
+            .ok_or_else(|| format!("{what} holds a non-number"))?;
     }
     Ok(out)
 }
 
 fn mode_info(v: &Value, i: usize) -> Result<ModeInfo, String> {
     let what = format!("mode {}", i + 1);
-    let o = v.as_object().ok_or_else(|| format!("{what} is not an object"))?;
-    let frequency_hz =
-        o.get("frequency_hz").and_then(Value::as_f64).ok_or_else(|| format!("{what} has no frequency"))?;
+    let o = v
+        .as_object()
+        .ok_or_else(|| format!("{what} is not an object"))?;
+    let frequency_hz = o
+        .get("frequency_hz")
+        .and_then(Value::as_f64)
+        .ok_or_else(|| format!("{what} has no frequency"))?;
     let kind = match o.get("kind").and_then(Value::as_str) {
         Some("elastic") => ModeKind::Elastic,
         Some("fixed_interface") => ModeKind::FixedInterface,
@@ -142,24 +158,51 @@ fn mode_info(v: &Value, i: usize) -> Result<ModeInfo, String> {
 
 /// Parses the header document into the metadata and the tensor layout.
 pub(crate) fn parse(doc: &Value) -> Result<(BodyMetadata, Layout), String> {
-    let o = doc.as_object().ok_or("the ffrb header is not a JSON object")?;
-    let tool = field(o, "tool")?.as_object().ok_or("'tool' is not an object")?;
-    let mesh = field(o, "mesh")?.as_object().ok_or("'mesh' is not an object")?;
-    let frame = field(o, "frame")?.as_object().ok_or("'frame' is not an object")?;
-    let axes_v = field(frame, "axes")?.as_array().filter(|a| a.len() == 3).ok_or("frame axes are not 3 × 3")?;
+    let o = doc
+        .as_object()
+        .ok_or("the ffrb header is not a JSON object")?;
+    let tool = field(o, "tool")?
+        .as_object()
+        .ok_or("'tool' is not an object")?;
+    let mesh = field(o, "mesh")?
+        .as_object()
+        .ok_or("'mesh' is not an object")?;
+    let frame = field(o, "frame")?
+        .as_object()
+        .ok_or("'frame' is not an object")?;
+    let axes_v = field(frame, "axes")?
+        .as_array()
+        .filter(|a| a.len() == 3)
+        .ok_or("frame axes are not 3 × 3")?;
     let mut frame_axes = [[0.0; 3]; 3];
     for (row, v) in frame_axes.iter_mut().zip(axes_v) {
         *row = vec3(v, "a frame axis")?;
     }
     let mode_count = count(field(o, "mode_count")?, "mode_count")?;
-    let modes_v = field(o, "modes")?.as_array().ok_or("'modes' is not an array")?;
+    let modes_v = field(o, "modes")?
+        .as_array()
+        .ok_or("'modes' is not an array")?;
     if modes_v.len() != mode_count {
-        return Err(format!("the mode table has {} entries, mode_count is {mode_count}", modes_v.len()));
+        return Err(format!(
+            "the mode table has {} entries, mode_count is {mode_count}",
+            modes_v.len()
+        ));
     }
-    let modes = modes_v.iter().enumerate().map(|(i, v)| mode_info(v, i)).collect::<Result<Vec<_>, _>>()?;
+    let modes = modes_v
+        .iter()
+        .enumerate()
+        .map(|(i, v)| mode_info(v, i))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut interfaces = Vec::new();
-    for (i, v) in field(o, "interfaces")?.as_array().ok_or("'interfaces' is not an array")?.iter().enumerate() {
-        let io = v.as_object().ok_or_else(|| format!("interface {} is not an object", i + 1))?;
+    for (i, v) in field(o, "interfaces")?
+        .as_array()
+        .ok_or("'interfaces' is not an array")?
+        .iter()
+        .enumerate()
+    {
+        let io = v
+            .as_object()
+            .ok_or_else(|| format!("interface {} is not an object", i + 1))?;
         let name = string(field(io, "name")?, "an interface name")?;
         let coupling = match io.get("coupling").and_then(Value::as_str) {
             Some("rbe2") => Coupling::Rbe2,
@@ -177,9 +220,15 @@ pub(crate) fn parse(doc: &Value) -> Result<(BodyMetadata, Layout), String> {
             let fo = v.as_object().ok_or("'full_modes' is not an object")?;
             let node_count = count(field(fo, "node_count")?, "full_modes.node_count")?;
             let mut blocks = Vec::new();
-            for b in field(fo, "element_blocks")?.as_array().ok_or("element_blocks is not an array")? {
+            for b in field(fo, "element_blocks")?
+                .as_array()
+                .ok_or("element_blocks is not an array")?
+            {
                 let bo = b.as_object().ok_or("an element block is not an object")?;
-                let t = bo.get("gmsh_type").and_then(Value::as_i64).ok_or("an element block has no gmsh_type")?;
+                let t = bo
+                    .get("gmsh_type")
+                    .and_then(Value::as_i64)
+                    .ok_or("an element block has no gmsh_type")?;
                 let kind = i32::try_from(t)
                     .ok()
                     .and_then(ElementKind::from_gmsh_type)
@@ -203,5 +252,12 @@ pub(crate) fn parse(doc: &Value) -> Result<(BodyMetadata, Layout), String> {
         modes,
         damping,
     };
-    Ok((metadata, Layout { mode_count, interfaces, full }))
+    Ok((
+        metadata,
+        Layout {
+            mode_count,
+            interfaces,
+            full,
+        },
+    ))
 }

@@ -64,7 +64,13 @@ impl Invariants {
         scalar_mass: SparseColMatRef<'_, usize, f64>,
         damping: &Damping,
     ) -> Result<Invariants, BodyError> {
-        Self::from_parts(&basis.nodes, basis.modes.as_ref(), scalar_mass, basis.stiffness.as_ref(), damping)
+        Self::from_parts(
+            &basis.nodes,
+            basis.modes.as_ref(),
+            scalar_mass,
+            basis.stiffness.as_ref(),
+            damping,
+        )
     }
 
     /// [`Invariants::compute`] from the pieces: body-frame nodal positions
@@ -87,7 +93,10 @@ impl Invariants {
             )));
         }
         if modes.nrows() != 3 * n {
-            return Err(BodyError::Invalid(format!("basis has {} rows, expected 3 × {n} nodes", modes.nrows())));
+            return Err(BodyError::Invalid(format!(
+                "basis has {} rows, expected 3 × {n} nodes",
+                modes.nrows()
+            )));
         }
         if stiffness.nrows() != m || stiffness.ncols() != m {
             return Err(BodyError::Invalid(format!(
@@ -101,7 +110,9 @@ impl Invariants {
         let at = |r: usize, c: usize| 0.5 * (g[r * w + c] + g[c * w + r]);
         let mass = at(0, 0);
         if !(mass > 0.0 && mass.is_finite()) {
-            return Err(BodyError::Invalid(format!("total mass 1ᵀ M_s 1 = {mass} is not positive")));
+            return Err(BodyError::Invalid(format!(
+                "total mass 1ᵀ M_s 1 = {mass} is not positive"
+            )));
         }
         let first_moment = [at(1, 0), at(2, 0), at(3, 0)];
         let mut second_moment = [[0.0; 3]; 3];
@@ -120,15 +131,31 @@ impl Invariants {
             let (k, l) = (kl / 3, kl % 3);
             Mat::from_fn(m, m, |i, j| at(phi(k) + i, phi(l) + j))
         });
-        let m_ff = Mat::from_fn(m, m, |i, j| s_kl[0][(i, j)] + s_kl[4][(i, j)] + s_kl[8][(i, j)]);
+        let m_ff = Mat::from_fn(m, m, |i, j| {
+            s_kl[0][(i, j)] + s_kl[4][(i, j)] + s_kl[8][(i, j)]
+        });
         let k_ff = Mat::from_fn(m, m, |i, j| 0.5 * (stiffness[(i, j)] + stiffness[(j, i)]));
         let d_ff = damping.matrix(m_ff.as_ref(), k_ff.as_ref())?;
-        Ok(Invariants { mass, first_moment, second_moment, s_bar, s_kl, i_kl, m_ff, k_ff, d_ff })
+        Ok(Invariants {
+            mass,
+            first_moment,
+            second_moment,
+            s_bar,
+            s_kl,
+            i_kl,
+            m_ff,
+            k_ff,
+            d_ff,
+        })
     }
 }
 
 /// `G = Pᵀ M_s P` (w × w, row-major) for `P = [1 x₁ x₂ x₃ Φ₁ Φ₂ Φ₃]`.
-fn gram(nodes: &[[f64; 3]], modes: MatRef<'_, f64>, ms: SparseColMatRef<'_, usize, f64>) -> Vec<f64> {
+fn gram(
+    nodes: &[[f64; 3]],
+    modes: MatRef<'_, f64>,
+    ms: SparseColMatRef<'_, usize, f64>,
+) -> Vec<f64> {
     let n = nodes.len();
     let m = modes.ncols();
     let w = 4 + 3 * m;
@@ -162,7 +189,14 @@ fn gram(nodes: &[[f64; 3]], modes: MatRef<'_, f64>, ms: SparseColMatRef<'_, usiz
             let pc = MatRef::from_row_major_slice(&p[r0 * w..(r0 + len) * w], len, w);
             let yc = MatRef::from_row_major_slice(&y, len, w);
             let mut g = Mat::zeros(w, w);
-            matmul(g.as_mut(), Accum::Replace, pc.transpose(), yc, 1.0, Par::Seq);
+            matmul(
+                g.as_mut(),
+                Accum::Replace,
+                pc.transpose(),
+                yc,
+                1.0,
+                Par::Seq,
+            );
             g
         })
         .collect();
@@ -188,14 +222,26 @@ mod tests {
         let ms = SparseColMat::<usize, f64>::try_new_from_triplets(
             2,
             2,
-            &[Triplet::new(0, 0, 2.0), Triplet::new(1, 1, 2.0), Triplet::new(0, 1, 1.0), Triplet::new(1, 0, 1.0)],
+            &[
+                Triplet::new(0, 0, 2.0),
+                Triplet::new(1, 1, 2.0),
+                Triplet::new(0, 1, 1.0),
+                Triplet::new(1, 0, 1.0),
+            ],
         )
         .unwrap();
         let nodes = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
         // mode: node 1 moves in y by 1
         let modes = Mat::from_fn(6, 1, |r, _| if r == 4 { 1.0 } else { 0.0 });
         let k = Mat::from_fn(1, 1, |_, _| 5.0);
-        let inv = Invariants::from_parts(&nodes, modes.as_ref(), ms.as_ref(), k.as_ref(), &Damping::None).unwrap();
+        let inv = Invariants::from_parts(
+            &nodes,
+            modes.as_ref(),
+            ms.as_ref(),
+            k.as_ref(),
+            &Damping::None,
+        )
+        .unwrap();
         assert_eq!(inv.mass, 6.0);
         assert_eq!(inv.first_moment, [3.0, 0.0, 0.0]);
         assert_eq!(inv.second_moment[0][0], 2.0);

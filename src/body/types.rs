@@ -52,7 +52,11 @@ impl Invariants {
     /// Centre of mass `c = s̄ / m` in the body frame [m].
     pub fn center_of_mass(&self) -> [f64; 3] {
         let m = self.mass;
-        [self.first_moment[0] / m, self.first_moment[1] / m, self.first_moment[2] / m]
+        [
+            self.first_moment[0] / m,
+            self.first_moment[1] / m,
+            self.first_moment[2] / m,
+        ]
     }
 
     /// Rigid-body mass properties of the undeformed body, body frame:
@@ -64,7 +68,8 @@ impl Invariants {
         let mut about_c = [[0.0; 3]; 3];
         for k in 0..3 {
             for l in k..3 {
-                let v = 0.5 * (self.second_moment[k][l] + self.second_moment[l][k]) - m * c[k] * c[l];
+                let v =
+                    0.5 * (self.second_moment[k][l] + self.second_moment[l][k]) - m * c[k] * c[l];
                 about_c[k][l] = v;
                 about_c[l][k] = v;
             }
@@ -150,7 +155,11 @@ impl ElementSet {
     pub fn from_mesh(mesh: &crate::mesh::Mesh) -> Vec<ElementSet> {
         mesh.blocks
             .iter()
-            .map(|b| ElementSet { kind: b.kind, tags: b.tags.clone(), connectivity: b.connectivity.clone() })
+            .map(|b| ElementSet {
+                kind: b.kind,
+                tags: b.tags.clone(),
+                connectivity: b.connectivity.clone(),
+            })
             .collect()
     }
 }
@@ -181,7 +190,11 @@ impl FullModes {
 
     /// Displacement of node `i` in mode `j`, body axes.
     pub fn displacement(&self, i: usize, j: usize) -> [f64; 3] {
-        [self.modes[(3 * i, j)], self.modes[(3 * i + 1, j)], self.modes[(3 * i + 2, j)]]
+        [
+            self.modes[(3 * i, j)],
+            self.modes[(3 * i + 1, j)],
+            self.modes[(3 * i + 2, j)],
+        ]
     }
 }
 

@@ -90,13 +90,14 @@ pub(super) enum RawMethod {
 #[derive(Deserialize, Default)]
 #[serde(
     deny_unknown_fields,
-    expecting = "a table with `method`, `modes`, `fmax`, `orthonormalize`"
+    expecting = "a table with `method`, `modes`, `fmax`, `orthonormalize`, `sturm_check`"
 )]
 pub(super) struct RawReduction {
     pub(super) method: Option<RawMethod>,
     pub(super) modes: Option<usize>,
     pub(super) fmax: Option<f64>,
     pub(super) orthonormalize: Option<bool>,
+    pub(super) sturm_check: Option<bool>,
 }
 
 #[derive(Deserialize)]

@@ -232,127 +232,196 @@ pub(crate) fn solve(
     .min(n);
     let use_dense = lanczos::basis_size(nev0, b) + b > n;
 
-    let output = if use_dense {
-        if n > DENSE_LIMIT {
-            return Err(EigenError::Capacity);
-        }
-        stats.dense = true;
-        let shift = options.shift.unwrap_or(0.0);
-        if options.shift.is_some() {
-            cfg.order = Order::Magnitude;
-        }
-        stats.shift = shift;
-        let t = Instant::now();
-        let out = dense::dense_solve(k, m, &cfg, shift, target, &mut stats)?;
-        stats.ritz_seconds += t.elapsed().as_secs_f64();
-        out
-    } else {
-        lanczos_with_shift(
-            k,
-            m,
-            &pencil,
-            options,
-            &mut cfg,
-            target,
-            rigid_guess,
-            &mut stats,
-            progress,
-        )?
-    };
-
-    // Sort ascending, classify, select.
-    let mut idx: Vec<usize> = (0..output.res.lambda.len()).collect();
-    idx.sort_by(|&a, &c| output.res.lambda[a].total_cmp(&output.res.lambda[c]));
-    let lam_sorted: Vec<f64> = idx.iter().map(|&i| output.res.lambda[i]).collect();
-    let (rigid_all, _) = classify_rigid(&lam_sorted, lambda_diag, options.rigid_tolerance);
-    let mut chosen = Vec::new();
-    let mut elastic = 0;
-    for (pos, &i) in idx.iter().enumerate() {
-        if rigid_all[pos] && options.exclude_rigid {
-            chosen.push((i, true));
-        } else if elastic < count {
-            chosen.push((i, rigid_all[pos]));
-            elastic += 1;
-        }
-    }
-    let mut modes = Mat::zeros(n, chosen.len());
-    let mut eigenvalues = Vec::new();
-    let mut residuals = Vec::new();
-    let mut floors = Vec::new();
-    let mut rigid = Vec::new();
-    for (c, &(i, r)) in chosen.iter().enumerate() {
-        let col = output.vectors.col(i);
-        let (mut big, mut at) = (0.0f64, 0usize);
-        for row in 0..n {
-            if col[row].abs() > big {
-                big = col[row].abs();
-                at = row;
+    let concurrent = options.sturm_check
+        && options.shift.is_none()
+        && known_count.is_none()
+        && room_for_second_factor(&pencil);
+    let pencil = &pencil;
+    std::thread::scope(|scope| {
+        let mut pending = None;
+        let output = if use_dense {
+            if n > DENSE_LIMIT {
+                return Err(EigenError::Capacity);
             }
-        }
-        let sign = if col[at] < 0.0 { -1.0 } else { 1.0 };
-        for row in 0..n {
-            modes[(row, c)] = sign * col[row];
-        }
-        eigenvalues.push(output.res.lambda[i]);
-        residuals.push(output.res.residuals[i]);
-        floors.push(output.res.floors[i]);
-        rigid.push(r);
-    }
-
-    let sturm = if options.sturm_check && !eigenvalues.is_empty() {
-        let t = Instant::now();
-        let next = if chosen.len() < lam_sorted.len() {
-            Some(lam_sorted[chosen.len()])
+            stats.dense = true;
+            let shift = options.shift.unwrap_or(0.0);
+            if options.shift.is_some() {
+                cfg.order = Order::Magnitude;
+            }
+            stats.shift = shift;
+            let t = Instant::now();
+            let out = dense::dense_solve(k, m, &cfg, shift, target, &mut stats)?;
+            stats.ritz_seconds += t.elapsed().as_secs_f64();
+            out
         } else {
-            output.next.map(|(l, _)| l)
+            // The Sturm factorisation of a predicted σ' runs on a second thread
+            // during the last Lanczos cycles (when memory allows, see
+            // `room_for_second_factor`; the prediction is made in `lanczos`).
+            let mut predict = |shift: f64| {
+                if concurrent && pending.is_none() {
+                    pending =
+                        Some(scope.spawn(move || sturm::negatives_near(pencil, shift, Par::Seq)));
+                }
+            };
+            lanczos_with_shift(
+                k,
+                m,
+                pencil,
+                options,
+                &mut cfg,
+                target,
+                rigid_guess,
+                &mut stats,
+                progress,
+                &mut predict,
+            )?
         };
-        let window = cfg.order == Order::Magnitude;
-        let reuse = known_count.filter(|_| cap == chosen.len() && !window);
-        let floor = 1e-10 * lambda_diag;
-        let check = sturm::check_with(
-            &pencil,
-            &eigenvalues,
-            next,
-            window,
-            reuse,
-            floor,
-            par,
-            &mut |p| progress(p),
-        );
-        stats.sturm_seconds += t.elapsed().as_secs_f64();
-        match check {
-            Ok(check) => {
-                stats.factorisations += check.factorisations;
-                Some(check.verdict)
-            }
-            Err(e) => {
-                // The modes are good; only the proof is missing.
-                stats.warnings.push(format!("Sturm check not done: {e}"));
-                None
+
+        // Sort ascending, classify, select.
+        let mut idx: Vec<usize> = (0..output.res.lambda.len()).collect();
+        idx.sort_by(|&a, &c| output.res.lambda[a].total_cmp(&output.res.lambda[c]));
+        let lam_sorted: Vec<f64> = idx.iter().map(|&i| output.res.lambda[i]).collect();
+        let (rigid_all, _) = classify_rigid(&lam_sorted, lambda_diag, options.rigid_tolerance);
+        let mut chosen = Vec::new();
+        let mut elastic = 0;
+        for (pos, &i) in idx.iter().enumerate() {
+            if rigid_all[pos] && options.exclude_rigid {
+                chosen.push((i, true));
+            } else if elastic < count {
+                chosen.push((i, rigid_all[pos]));
+                elastic += 1;
             }
         }
-    } else {
-        known_count.map(|(shift, nu)| {
-            let below = eigenvalues.iter().filter(|&&l| l < shift).count();
-            SturmCheck {
-                shift,
-                negatives: nu,
-                expected: below,
-                passed: nu == below,
-                lower: None,
+        let mut modes = Mat::zeros(n, chosen.len());
+        let mut eigenvalues = Vec::new();
+        let mut residuals = Vec::new();
+        let mut floors = Vec::new();
+        let mut rigid = Vec::new();
+        for (c, &(i, r)) in chosen.iter().enumerate() {
+            let col = output.vectors.col(i);
+            let (mut big, mut at) = (0.0f64, 0usize);
+            for row in 0..n {
+                if col[row].abs() > big {
+                    big = col[row].abs();
+                    at = row;
+                }
             }
+            let sign = if col[at] < 0.0 { -1.0 } else { 1.0 };
+            for row in 0..n {
+                modes[(row, c)] = sign * col[row];
+            }
+            eigenvalues.push(output.res.lambda[i]);
+            residuals.push(output.res.residuals[i]);
+            floors.push(output.res.floors[i]);
+            rigid.push(r);
+        }
+
+        let sturm = if options.sturm_check && !eigenvalues.is_empty() {
+            let t = Instant::now();
+            let next = if chosen.len() < lam_sorted.len() {
+                Some(lam_sorted[chosen.len()])
+            } else {
+                output.next.map(|(l, _)| l)
+            };
+            let window = cfg.order == Order::Magnitude;
+            let reuse = known_count.filter(|_| cap == chosen.len() && !window);
+            let floor = 1e-10 * lambda_diag;
+            let last = eigenvalues
+                .iter()
+                .cloned()
+                .fold(f64::NEG_INFINITY, f64::max);
+            let predicted = pending
+                .take()
+                .and_then(|h| h.join().ok())
+                .and_then(|r| r.ok());
+            let concurrent_verdict = predicted
+                .filter(|&(shift, _)| shift > last && !window)
+                .and_then(|(shift, nu)| {
+                    let expected = eigenvalues.iter().filter(|&&l| l < shift).count();
+                    (nu == expected).then_some(SturmCheck {
+                        shift,
+                        negatives: nu,
+                        expected,
+                        passed: true,
+                        lower: None,
+                    })
+                });
+            if predicted.is_some() {
+                stats.factorisations += 1;
+            }
+            let check = match concurrent_verdict {
+                Some(verdict) => {
+                    progress(Progress::SturmCount {
+                        shift: verdict.shift,
+                        negatives: verdict.negatives,
+                    });
+                    Ok(sturm::Outcome {
+                        verdict,
+                        factorisations: 0,
+                    })
+                }
+                None => sturm::check_with(
+                    pencil,
+                    &eigenvalues,
+                    next,
+                    window,
+                    reuse,
+                    floor,
+                    par,
+                    &mut |p| progress(p),
+                ),
+            };
+            stats.sturm_seconds += t.elapsed().as_secs_f64();
+            match check {
+                Ok(check) => {
+                    stats.factorisations += check.factorisations;
+                    Some(check.verdict)
+                }
+                Err(e) => {
+                    // The modes are good; only the proof is missing.
+                    stats.warnings.push(format!("Sturm check not done: {e}"));
+                    None
+                }
+            }
+        } else {
+            known_count.map(|(shift, nu)| {
+                let below = eigenvalues.iter().filter(|&&l| l < shift).count();
+                SturmCheck {
+                    shift,
+                    negatives: nu,
+                    expected: below,
+                    passed: nu == below,
+                    lower: None,
+                }
+            })
+        };
+        stats.total_seconds = start.elapsed().as_secs_f64();
+        Ok(EigenSolution {
+            eigenvalues,
+            modes,
+            residuals,
+            residual_floors: floors,
+            rigid,
+            sturm,
+            stats,
         })
-    };
-    stats.total_seconds = start.elapsed().as_secs_f64();
-    Ok(EigenSolution {
-        eigenvalues,
-        modes,
-        residuals,
-        residual_floors: floors,
-        rigid,
-        sturm,
-        stats,
     })
+}
+
+/// Whether a second factor fits comfortably in memory (twice its size below
+/// half of `MemAvailable`), for the concurrent Sturm factorisation.
+fn room_for_second_factor(pencil: &Pencil) -> bool {
+    let need = 2.0 * 8.0 * pencil.factor_nnz() as f64;
+    let available = std::fs::read_to_string("/proc/meminfo").ok().and_then(|s| {
+        s.lines()
+            .find(|l| l.starts_with("MemAvailable:"))
+            .and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|v| v.parse::<f64>().ok())
+            })
+    });
+    available.is_some_and(|kb| need < 0.5 * kb * 1024.0)
 }
 
 /// Factorises at the shift (automatic or given; an automatic shift whose
@@ -369,6 +438,7 @@ fn lanczos_with_shift(
     rigid_guess: usize,
     stats: &mut EigenStats,
     progress: &mut dyn FnMut(Progress),
+    predict: &mut dyn FnMut(f64),
 ) -> Result<lanczos::Output, EigenError> {
     let par = cfg.par;
     let mut auto_attempts = 0;
@@ -434,6 +504,7 @@ fn lanczos_with_shift(
         rigid_guess,
         &mut counters,
         progress,
+        predict,
     );
     absorb(stats, &counters);
     let out = match result {
@@ -457,5 +528,8 @@ pub(crate) fn absorb(stats: &mut EigenStats, c: &Counters) {
     stats.refinements += c.refinements;
     stats.solve_seconds += c.solve_seconds;
     stats.ortho_seconds += c.ortho_seconds;
+    stats.spmm_seconds += c.spmm_seconds;
+    stats.gs_seconds += c.gs_seconds;
+    stats.restart_seconds += c.restart_seconds;
     stats.ritz_seconds += c.ritz_seconds;
 }

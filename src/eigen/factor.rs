@@ -35,6 +35,9 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 use std::time::Instant;
 
+/// Narrowest column group worth a thread of its own in a solve.
+const MIN_GROUP: usize = 16;
+
 /// Which numeric factorisation of `A(σ)` to compute.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub(crate) enum FactorKind {
@@ -246,15 +249,18 @@ impl Factor<'_> {
     /// `X ← (K − σM)⁻¹ X` for a block of right-hand sides.
     ///
     /// faer's supernodal solve is sequential over supernodes and its dense
-    /// kernels are too small to gain from threads, so the block is cut into
-    /// one group of columns per thread (`⌈b / threads⌉` columns each), each
-    /// group solved with `Par::Seq`: one pass over `L` per group, BLAS-3
-    /// within a group. Every column's result depends only on the group size,
-    /// so it is reproducible for a given thread count.
+    /// kernels are too small to gain from threads; for a few columns it is
+    /// bound by the memory bandwidth of streaming `L` (measured on the
+    /// 122k-DOF beam: 8 columns on one thread 0.26 s, split over two threads
+    /// 0.33 s). Wide blocks (Craig–Bampton constraint modes) are compute
+    /// bound: they are cut into one group of columns per thread, at least
+    /// `MIN_GROUP` wide, each solved with `Par::Seq`. A column's result
+    /// depends only on its group's width: reproducible for a given thread
+    /// count.
     pub(crate) fn solve_in_place(&self, x: MatMut<'_, f64>, par: Par) {
-        let threads = if std::env::var("EIGEN_SOLVE_SEQ").is_ok() { 1 } else { par.degree().max(1) };
         let cols = x.ncols();
-        if threads == 1 || cols <= 1 {
+        let threads = par.degree().max(1).min(cols / MIN_GROUP).max(1);
+        if threads == 1 {
             self.solve_group(x);
             return;
         }
@@ -464,4 +470,3 @@ mod tests {
         assert!(r.norm_max() < 1e-10 * b.norm_max());
     }
 }
-

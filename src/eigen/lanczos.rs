@@ -57,19 +57,24 @@
 //! the coupling becomes `B Y_k`, and the expansion continues from `V_next`
 //! (Wu & Simon's thick-restart Lanczos, the symmetric Krylov–Schur method).
 
+use super::block::State;
 use super::factor::Factor;
-use super::ops::{gram, mul, sub_mul, sym_spmm, SplitMix64};
-use super::residual::{diag_dots, refine, true_residuals, Residuals};
+use super::ops::{mul, SplitMix64};
+use super::residual::{refine, true_residuals, Residuals};
 use super::{classify_rigid, EigenError, Progress};
 use faer::sparse::SparseColMatRef;
-use faer::{Mat, MatMut, MatRef, Par};
+use faer::{Mat, Par};
 use std::time::Instant;
 
-/// The true residuals are computed once every wanted Ritz pair has an
-/// estimated relative residual in `T` below this value.
-const CHECK_ESTIMATE: f64 = 1e-6;
+/// Prior for the ratio true residual / estimate before the first check. The
+/// residual direction `V_next` carries the higher modes of the Krylov space,
+/// so `‖(K − σM) V_next c‖` exceeds `λ ‖M V_next c‖`: the ratio is ≳ 10
+/// (10–1000 observed); 30 avoids most failed first checks.
+const PRIOR_RATIO: f64 = 30.0;
+/// The Sturm shift is predicted when all wanted estimates are below this.
+const PREDICT_ESTIMATE: f64 = 1e-2;
 /// Rigid purification is done when `|σ| < PURIFY_RATIO · λ_e`.
-const PURIFY_RATIO: f64 = 1e-2;
+pub(super) const PURIFY_RATIO: f64 = 1e-2;
 /// Ritz pairs whose estimated relative residual in `T` is below this are
 /// locked at the next restart.
 const LOCK_TOLERANCE: f64 = 1e-14;
@@ -120,6 +125,9 @@ pub(crate) struct Counters {
     pub refinements: usize,
     pub solve_seconds: f64,
     pub ortho_seconds: f64,
+    pub spmm_seconds: f64,
+    pub gs_seconds: f64,
+    pub restart_seconds: f64,
     pub ritz_seconds: f64,
 }
 
@@ -130,291 +138,6 @@ pub(crate) struct Output {
     /// Ritz value following the wanted ones (in preference order) and its
     /// estimated residual in T, when available.
     pub next: Option<(f64, f64)>,
-}
-
-/// `(V_new, M V_new, B = V_newᵀ M W)` from [`State::normalise`].
-type NewBlock = (Mat<f64>, Mat<f64>, Mat<f64>);
-
-struct State<'a> {
-    m: SparseColMatRef<'a, usize, f64>,
-    factor: &'a Factor<'a>,
-    cfg: &'a Config,
-    n: usize,
-    b: usize,
-    /// Basis `V` (n × cap) and `M V`, kept up to date by the same linear
-    /// combinations, so that the Gram–Schmidt passes need no sparse product.
-    v: Mat<f64>,
-    mv: Mat<f64>,
-    h: Mat<f64>,
-    /// Leading columns of `V` that are locked (converged, deflated).
-    locked: usize,
-    rng: SplitMix64,
-    c: Counters,
-}
-
-/// Classical Gram–Schmidt is done twice for every block ("twice is
-/// enough"): once on the raw block `W = T V_j` with a fresh `M W`, and once on
-/// the normalised block `U` with the fresh `M U` that is needed anyway for the
-/// next right-hand side. A third pass (before normalising, on a fresh `M W`)
-/// is added when the first cancelled so much (`‖W_after‖ < REORTH_RATIO
-/// ‖W_raw‖`) that its own rounding, `≈ ε ‖W_raw‖`, is no longer small
-/// relative to what is left.
-const REORTH_RATIO: f64 = 1e-6;
-
-impl State<'_> {
-    fn spmm_m(&mut self, x: MatRef<'_, f64>) -> Mat<f64> {
-        let t = Instant::now();
-        let mut y = Mat::zeros(self.n, x.ncols());
-        sym_spmm(self.m, x, y.as_mut());
-        self.c.spmm_columns += x.ncols();
-        self.c.ortho_seconds += t.elapsed().as_secs_f64();
-        y
-    }
-
-    /// `W = A⁻¹ R` in place.
-    fn solve(&mut self, w: MatMut<'_, f64>) {
-        let t = Instant::now();
-        self.c.rhs_solved += w.ncols();
-        self.c.block_solves += 1;
-        self.factor.solve_in_place(w, self.cfg.par);
-        self.c.solve_seconds += t.elapsed().as_secs_f64();
-    }
-
-    /// One classical Gram–Schmidt pass of `(w, z = M w)` against
-    /// `V[:, 0..q]` in the M-inner product: `C = Vᵀz`, `w −= V C`,
-    /// `z −= (MV) C`. `z` must be accurate (a fresh product) on entry for `C`
-    /// to be; on exit it carries rounding of order `ε ‖z_entry‖`.
-    fn cgs_pass(&mut self, w: &mut Mat<f64>, z: &mut Mat<f64>, q: usize) -> Mat<f64> {
-        let t = Instant::now();
-        let vq = self.v.as_ref().subcols(0, q);
-        let c = gram(vq, z.as_ref());
-        sub_mul(w.as_mut(), vq, c.as_ref(), self.cfg.par);
-        sub_mul(
-            z.as_mut(),
-            self.mv.as_ref().subcols(0, q),
-            c.as_ref(),
-            self.cfg.par,
-        );
-        self.c.ortho_seconds += t.elapsed().as_secs_f64();
-        c
-    }
-
-    /// First Gram–Schmidt pass of `w` against `V[:, 0..q]` (plus an extra
-    /// one on a fresh `M w` after a catastrophic cancellation). Returns the
-    /// coefficients, `z ≈ M w` after the passes and the largest M-norm of
-    /// the columns before them.
-    fn orthogonalise(&mut self, w: &mut Mat<f64>, q: usize) -> (Mat<f64>, Mat<f64>, f64) {
-        let mut z = self.spmm_m(w.as_ref());
-        let before = m_norms(w.as_ref(), z.as_ref());
-        let raw = before.iter().cloned().fold(0.0, f64::max);
-        if q == 0 {
-            return (Mat::zeros(0, w.ncols()), z, raw);
-        }
-        let mut coef = self.cgs_pass(w, &mut z, q);
-        let after = m_norms(w.as_ref(), z.as_ref());
-        if after
-            .iter()
-            .zip(&before)
-            .any(|(&a, &b)| a < REORTH_RATIO * b)
-        {
-            self.c.second_passes += 1;
-            z = self.spmm_m(w.as_ref());
-            coef += self.cgs_pass(w, &mut z, q);
-        }
-        (coef, z, raw)
-    }
-
-    /// M-orthonormalises the block `w` (orthogonalised once against
-    /// `V[:, 0..q]`), with `z ≈ M w`. Returns `(V_new, M V_new, B = V_newᵀ M w)`.
-    ///
-    /// `U = w Q Λ^{-1/2}` from the eigen-decomposition `wᵀMw = Q Λ Qᵀ`;
-    /// directions with `Λ_i ≤ (1e-10 ‖w_raw‖)²` (an invariant subspace was
-    /// reached) are replaced by random vectors. Then `M U` is computed, the
-    /// second Gram–Schmidt pass is made on `(U, M U)`, and the Gram matrix of
-    /// `U` is used once more to make the block orthonormal to rounding in the
-    /// true M-inner product.
-    fn normalise(
-        &mut self,
-        w: &Mat<f64>,
-        z: &Mat<f64>,
-        q: usize,
-        raw: f64,
-    ) -> Result<NewBlock, EigenError> {
-        let b = w.ncols();
-        let t = Instant::now();
-        let (evec, eval) = sym_eig(gram(w.as_ref(), z.as_ref()))?;
-        let scale = raw.max(f64::MIN_POSITIVE);
-        let good: Vec<usize> = (0..b)
-            .filter(|&i| eval[i] > (1e-10 * scale).powi(2))
-            .collect();
-        let mut tmat = Mat::zeros(b, good.len());
-        for (c, &i) in good.iter().enumerate() {
-            let s = eval[i].sqrt().recip();
-            for r in 0..b {
-                tmat[(r, c)] = evec[(r, i)] * s;
-            }
-        }
-        let mut u = Mat::zeros(self.n, b);
-        u.as_mut().subcols_mut(0, good.len()).copy_from(mul(
-            w.as_ref(),
-            tmat.as_ref(),
-            self.cfg.par,
-        ));
-        self.c.ortho_seconds += t.elapsed().as_secs_f64();
-        let deflated = good.len() < b;
-        if deflated {
-            // Invariant subspace reached: continue with random directions.
-            self.c.deflations += 1;
-            let d = b - good.len();
-            let mut r = Mat::zeros(self.n, d);
-            self.rng.fill(r.as_mut());
-            u.as_mut().subcols_mut(good.len(), d).copy_from(&r);
-        }
-        let mut mu = self.spmm_m(u.as_ref());
-        if q > 0 {
-            self.cgs_pass(&mut u, &mut mu, q);
-            if deflated {
-                mu = self.spmm_m(u.as_ref());
-                self.cgs_pass(&mut u, &mut mu, q);
-            }
-        }
-        let t = Instant::now();
-        let (evec, eval) = sym_eig(gram(u.as_ref(), mu.as_ref()))?;
-        if eval[0] <= 1e-14 * eval[b - 1].max(f64::MIN_POSITIVE) {
-            return Err(EigenError::Breakdown(
-                "the Lanczos block lost rank twice".into(),
-            ));
-        }
-        let mut tm = evec;
-        for c in 0..b {
-            let s = eval[c].sqrt().recip();
-            for r in 0..b {
-                tm[(r, c)] *= s;
-            }
-        }
-        let u = mul(u.as_ref(), tm.as_ref(), self.cfg.par);
-        let mu = mul(mu.as_ref(), tm.as_ref(), self.cfg.par);
-        let bmat = gram(u.as_ref(), z.as_ref());
-        self.c.ortho_seconds += t.elapsed().as_secs_f64();
-        Ok((u, mu, bmat))
-    }
-
-    /// One expansion step from the last block `V[:, p..p+b]`.
-    fn expand(&mut self, p: usize) -> Result<(), EigenError> {
-        let b = self.b;
-        let mut w = self.mv.as_ref().subcols(p, b).to_owned();
-        self.solve(w.as_mut());
-        let q = p + b;
-        let (coef, z, raw) = self.orthogonalise(&mut w, q);
-        // Locked vectors are eigenvectors: their coefficients are zero in
-        // exact arithmetic (deflation); what was computed is removed from W
-        // but not entered in H.
-        for j in 0..b {
-            for i in 0..q {
-                let c = if i < self.locked { 0.0 } else { coef[(i, j)] };
-                self.h[(i, p + j)] = c;
-                self.h[(p + j, i)] = c;
-            }
-        }
-        for j in 0..b {
-            for i in 0..j {
-                let s = 0.5 * (coef[(p + i, j)] + coef[(p + j, i)]);
-                self.h[(p + i, p + j)] = s;
-                self.h[(p + j, p + i)] = s;
-            }
-        }
-        let (vn, mvn, bmat) = self.normalise(&w, &z, q, raw)?;
-        self.v.as_mut().subcols_mut(q, b).copy_from(&vn);
-        self.mv.as_mut().subcols_mut(q, b).copy_from(&mvn);
-        for j in 0..b {
-            for i in 0..b {
-                self.h[(q + i, p + j)] = bmat[(i, j)];
-                self.h[(p + j, q + i)] = bmat[(i, j)];
-            }
-        }
-        Ok(())
-    }
-
-    /// Rigid-mode purification, once, early in the first cycle.
-    ///
-    /// With σ tiny compared with the first elastic eigenvalue `λ_e`, the
-    /// rigid components of a block are amplified by `θ_r / θ_e = (λ_e − σ) /
-    /// |σ|` in `T`, and the solve's rounding (relative to the whole block)
-    /// lands in the elastic directions at a level `ε θ_r / θ_e`, which no
-    /// later step removes. So as soon as the rigid Ritz pairs are known
-    /// (after two expansions: the rigid Ritz vectors are then accurate to
-    /// `(θ_e/θ_r)²`), they are locked and the rest of the
-    /// basis is replaced by a fresh block `T X` with `X ⊥_M` the rigid modes.
-    /// Returns the new basis size, or `None` when there is nothing to do.
-    fn purify_rigid(&mut self, p: usize) -> Result<Option<usize>, EigenError> {
-        let b = self.b;
-        let sigma = self.factor.sigma;
-        let (y, theta) = sym_eig(self.h.as_ref().submatrix(0, 0, p, p).to_owned())?;
-        let coupling = self.h.as_ref().submatrix(p, 0, b, p).to_owned();
-        let by = mul(coupling.as_ref(), y.as_ref(), Par::Seq);
-        let lam: Vec<f64> = theta.iter().map(|&t| sigma + 1.0 / t).collect();
-        let (rigid, lambda_e) =
-            classify_rigid(&lam, self.cfg.lambda_diag, self.cfg.rigid_tolerance);
-        let chosen: Vec<usize> = (0..p)
-            .filter(|&i| rigid[i] && by.col(i).norm_l2() <= 1e-10 * theta[i].abs())
-            .collect();
-        let far = lambda_e.is_none_or(|e| sigma.abs() < PURIFY_RATIO * e);
-        if chosen.is_empty() || !far {
-            return Ok(None);
-        }
-        self.c.purifications += 1;
-        let r = chosen.len();
-        let mut yr = Mat::zeros(p, r);
-        for (c, &i) in chosen.iter().enumerate() {
-            yr.col_mut(c).copy_from(y.col(i));
-        }
-        for mat in [&mut self.v, &mut self.mv] {
-            let vr = mul(mat.as_ref().subcols(0, p), yr.as_ref(), self.cfg.par);
-            mat.as_mut().subcols_mut(0, r).copy_from(&vr);
-        }
-        self.h.fill(0.0);
-        for (c, &i) in chosen.iter().enumerate() {
-            self.h[(c, c)] = theta[i];
-        }
-        self.locked = r;
-        // Fresh start block T X, X ⊥_M rigid, orthogonalised again after T.
-        let mut x = Mat::zeros(self.n, b);
-        self.rng.fill(x.as_mut());
-        let (_, z, raw) = self.orthogonalise(&mut x, r);
-        let (x, mx, _) = self.normalise(&x, &z, r, raw)?;
-        let mut w = mx;
-        self.solve(w.as_mut());
-        let _ = x;
-        let (_, z, raw) = self.orthogonalise(&mut w, r);
-        let (vn, mvn, _) = self.normalise(&w, &z, r, raw)?;
-        self.v.as_mut().subcols_mut(r, b).copy_from(&vn);
-        self.mv.as_mut().subcols_mut(r, b).copy_from(&mvn);
-        Ok(Some(r))
-    }
-
-    fn grow(&mut self, cap: usize) {
-        if cap <= self.v.ncols() {
-            return;
-        }
-        for mat in [&mut self.v, &mut self.mv] {
-            let mut v = Mat::zeros(self.n, cap);
-            v.as_mut().subcols_mut(0, mat.ncols()).copy_from(&*mat);
-            *mat = v;
-        }
-        let mut h = Mat::zeros(cap, cap);
-        h.as_mut()
-            .submatrix_mut(0, 0, self.h.nrows(), self.h.ncols())
-            .copy_from(&self.h);
-        self.h = h;
-    }
-}
-
-/// M-norms of the columns of `w` given `z = M w`.
-fn m_norms(w: MatRef<'_, f64>, z: MatRef<'_, f64>) -> Vec<f64> {
-    diag_dots(w, z)
-        .into_iter()
-        .map(|d| d.max(0.0).sqrt())
-        .collect()
 }
 
 /// Symmetric eigen-decomposition (ascending), symmetrising the input:
@@ -434,9 +157,21 @@ pub(crate) fn sym_eig(a: Mat<f64>) -> Result<(Mat<f64>, Vec<f64>), EigenError> {
     params.recursion_threshold = usize::MAX;
     let mut u = Mat::zeros(n, n);
     let mut d = faer::diag::Diag::<f64>::zeros(n);
-    let mut mem = MemBuffer::new(evd::self_adjoint_evd_scratch::<f64>(n, ComputeEigenvectors::Yes, Par::Seq, params));
-    evd::self_adjoint_evd(s.as_ref(), d.as_mut(), Some(u.as_mut()), Par::Seq, MemStack::new(&mut mem), params)
-        .map_err(|e| EigenError::Breakdown(format!("dense symmetric eigensolver failed: {e:?}")))?;
+    let mut mem = MemBuffer::new(evd::self_adjoint_evd_scratch::<f64>(
+        n,
+        ComputeEigenvectors::Yes,
+        Par::Seq,
+        params,
+    ));
+    evd::self_adjoint_evd(
+        s.as_ref(),
+        d.as_mut(),
+        Some(u.as_mut()),
+        Par::Seq,
+        MemStack::new(&mut mem),
+        params,
+    )
+    .map_err(|e| EigenError::Breakdown(format!("dense symmetric eigensolver failed: {e:?}")))?;
     let vals = (0..n).map(|i| d[i]).collect();
     Ok((u, vals))
 }
@@ -458,6 +193,7 @@ pub(crate) fn run(
     initial_rigid: usize,
     counters: &mut Counters,
     progress: &mut dyn FnMut(Progress),
+    predict: &mut dyn FnMut(f64),
 ) -> Result<Output, EigenError> {
     let n = k.nrows();
     let b = cfg.block;
@@ -502,6 +238,7 @@ pub(crate) fn run(
     let mut ratio: Option<f64> = None;
     let mut last_check = 0usize;
     let mut probed = false;
+    let mut predicted = false;
     'cycles: loop {
         while p + b <= p_max {
             st.expand(p)?;
@@ -558,14 +295,23 @@ pub(crate) fn run(
             converged: estimated,
             worst_estimate: worst,
         });
+        // Once the wanted Ritz values are accurate enough (estimates ≤
+        // PREDICT_ESTIMATE: Ritz values converge like the square of the
+        // vectors, λ to ≲ 1e-4 ≪ STURM_GAP), the Sturm shift σ' above the
+        // last one is known and its factorisation can start.
+        if !predicted && cfg.order == Order::Largest && worst <= PREDICT_ESTIMATE {
+            predicted = true;
+            let last = lam[..nev].iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            let next = (nev < p).then(|| lam[nev]);
+            predict(super::sturm::above(last, next, 1e-10 * cfg.lambda_diag));
+        }
 
         // True residuals are computed when the estimates predict success:
-        // first when all are below CHECK_ESTIMATE, then when the worst
-        // estimate times the ratio (worst failing true residual / worst
-        // estimate) seen at the last failed check is below the tolerance, and
-        // at least every CHECK_EVERY cycles.
+        // when the worst estimate times the ratio true / estimate (the
+        // prior, then the one seen at the last failed check) is below the
+        // tolerance, and at least every CHECK_EVERY cycles after a check.
         let due = match ratio {
-            None => worst <= CHECK_ESTIMATE,
+            None => worst * PRIOR_RATIO <= cfg.tolerance,
             Some(r) => worst * r <= cfg.tolerance || st.c.cycles >= last_check + CHECK_EVERY,
         };
         if due {
@@ -578,11 +324,11 @@ pub(crate) fn run(
             let x = mul(st.v.as_ref().subcols(0, p), yw.as_ref(), cfg.par);
             let res = true_residuals(k, m, x.as_ref(), cfg, &mut st.c);
             st.c.ritz_seconds += t.elapsed().as_secs_f64();
-            let accepted = (0..nev).filter(|&i| res.accepted(i, cfg.tolerance)).count();
+            let stalled_est = |i: usize| est[i] <= LOCK_TOLERANCE;
+            let accepted = (0..nev)
+                .filter(|&i| res.accepted(i, cfg.tolerance, stalled_est(i)))
+                .count();
             let worst_true = res.residuals.iter().cloned().fold(0.0, f64::max);
-            if std::env::var("EIGEN_DEBUG").is_ok() {
-                eprintln!("cycle {} locked {}\nlambda {:?}\nres {:?}\nfloor {:?}\nest {:?}", st.c.cycles, st.locked, res.lambda, res.residuals, res.floors, &est[..nev]);
-            }
             progress(Progress::Verified {
                 cycle: st.c.cycles,
                 accepted,
@@ -592,15 +338,23 @@ pub(crate) fn run(
             let next = (nev < p).then(|| (lam[nev], est[nev]));
             if accepted == nev {
                 *counters = st.c;
-                return Ok(Output { res, vectors: x, next });
+                return Ok(Output {
+                    res,
+                    vectors: x,
+                    next,
+                });
             }
             // Failing pairs that the iteration can no longer improve
             // (locked, or estimate at its floor): residual correction.
-            let stalled: Vec<usize> = (0..nev).filter(|&i| !res.accepted(i, cfg.tolerance)).collect();
-            if stalled.iter().all(|&i| est[i] <= LOCK_TOLERANCE) {
+            let stalled: Vec<usize> = (0..nev)
+                .filter(|&i| !res.accepted(i, cfg.tolerance, stalled_est(i)))
+                .collect();
+            if stalled.iter().all(|&i| stalled_est(i)) {
                 st.c.refinements += 1;
                 let (x, res) = refine(k, m, factor, &x, &res, &stalled, cfg, &mut st.c)?;
-                let accepted = (0..nev).filter(|&i| res.accepted(i, cfg.tolerance)).count();
+                let accepted = (0..nev)
+                    .filter(|&i| res.accepted(i, cfg.tolerance, true))
+                    .count();
                 progress(Progress::Verified {
                     cycle: st.c.cycles,
                     accepted,
@@ -610,11 +364,15 @@ pub(crate) fn run(
                 if accepted == nev {
                     let (res, x) = reorder(res, x, cfg.order, sigma);
                     *counters = st.c;
-                    return Ok(Output { res, vectors: x, next });
+                    return Ok(Output {
+                        res,
+                        vectors: x,
+                        next,
+                    });
                 }
             }
             let failing = (0..nev)
-                .filter(|&i| !res.accepted(i, cfg.tolerance))
+                .filter(|&i| !res.accepted(i, cfg.tolerance, stalled_est(i)))
                 .map(|i| res.residuals[i])
                 .fold(0.0, f64::max);
             let observed = (failing / worst.max(1e-300)).clamp(1.0, 1e8);
@@ -676,6 +434,7 @@ pub(crate) fn run(
         st.locked = new_locked;
         p = keep;
         st.c.ortho_seconds += t.elapsed().as_secs_f64();
+        st.c.restart_seconds += t.elapsed().as_secs_f64();
     }
 }
 
@@ -691,10 +450,18 @@ fn restart_size(nev: usize, p_max: usize, b: usize) -> usize {
 fn reorder(res: Residuals, x: Mat<f64>, order: Order, sigma: f64) -> (Residuals, Mat<f64>) {
     let mut idx: Vec<usize> = (0..res.lambda.len()).collect();
     if order == Order::Magnitude {
-        idx.sort_by(|&a, &b| (res.lambda[a] - sigma).abs().total_cmp(&(res.lambda[b] - sigma).abs()));
+        idx.sort_by(|&a, &b| {
+            (res.lambda[a] - sigma)
+                .abs()
+                .total_cmp(&(res.lambda[b] - sigma).abs())
+        });
     }
     let pick = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
-    let res2 = Residuals { lambda: pick(&res.lambda), residuals: pick(&res.residuals), floors: pick(&res.floors) };
+    let res2 = Residuals {
+        lambda: pick(&res.lambda),
+        residuals: pick(&res.residuals),
+        floors: pick(&res.floors),
+    };
     let x2 = Mat::from_fn(x.nrows(), idx.len(), |r, c| x[(r, idx[c])]);
     (res2, x2)
 }

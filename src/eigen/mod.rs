@@ -8,7 +8,7 @@
 //!
 //! 1. **Pencil.** `A(σ) = K − σM` on the union of the two patterns, lower
 //!    triangle; one symbolic analysis (AMD on the compressed node graph,
-//!    supernodal structure) reused for every shift ([`factor`]).
+//!    supernodal structure) reused for every shift (`factor.rs`).
 //! 2. **Shift.** Unless given, `σ = −ε λ_d` with `λ_d = median_i K_ii/M_ii`
 //!    and `ε =` [`AUTO_SHIFT_FRACTION`]. `λ_d` is of the order of the top of
 //!    the spectrum (`c²/h²` for an FE mesh of size `h`); the first elastic
@@ -22,26 +22,32 @@
 //!    the one accuracy hazard of that case, rounding of the θ_r-amplified
 //!    rigid components polluting the elastic directions, is removed by locking
 //!    the rigid modes after two expansions and restarting the elastic search
-//!    from a block orthogonal to them ("purification", [`lanczos`]).
+//!    from a block orthogonal to them ("purification", `lanczos.rs`).
 //! 3. **Lanczos.** `T = A⁻¹M`, block size `b` (default
 //!    [`DEFAULT_BLOCK_SIZE`], enlarged to `6 ×` the number of connected parts
 //!    up to [`MAX_RIGID_BLOCK`]), M-inner product, full reorthogonalisation
 //!    (classical Gram–Schmidt twice), thick restart with a basis of
 //!    `≈ 2 nev` columns, locking of converged pairs, Rayleigh–Ritz with a
-//!    dense self-adjoint QR eigensolver ([`lanczos`]).
+//!    dense self-adjoint QR eigensolver (`lanczos.rs`).
 //! 4. **Acceptance** on the true residual of each pair,
-//!    `ρ = ‖Kφ − λMφ‖₂ / max(‖Kφ‖₂, λ_e‖Mφ‖₂) ≤ max(tol, 10 ρ_floor)`,
+//!    `ρ = ‖Kφ − λMφ‖₂ / max(‖Kφ‖₂, λ_e‖Mφ‖₂) ≤ max(tol, 10 ρ_floor)`
+//!    (100 ρ_floor for pairs the iteration no longer improves),
 //!    `ρ_floor` the rounding level of ρ itself (reported in
 //!    [`EigenSolution::residual_floors`]); locked pairs that stall above it get
-//!    one residual correction `φ ← φ − A⁻¹(Kφ − λMφ)` ([`residual`]).
+//!    one residual correction `φ ← φ − A⁻¹(Kφ − λMφ)` (`residual.rs`).
 //!    Eigenvalues are the Rayleigh quotients `φᵀKφ / φᵀMφ`.
 //! 5. **Rigid modes** are those with `|λ| ≤ max(τ_abs λ_d, τ_rel λ_e)`
 //!    ([`classify_rigid`]).
 //! 6. **Sturm check** ([`sturm`]): `LDLᵀ` of `K − σ'M` with σ' just above the
 //!    last returned eigenvalue; the number of negative pivots is the number
 //!    of eigenvalues below σ' and must equal the number returned below σ'.
-//!    With a cutoff `λ_max` the count at `λ_max` is made first and fixes the
-//!    number of wanted modes (and is reused as the check).
+//!    As soon as the wanted Ritz values are accurate (estimates ≤ 1e-2, λ to
+//!    ≲ 1e-4) σ' is predicted and the `LDLᵀ` runs on a second thread during
+//!    the last Lanczos cycles, whose triangular solves use one core (when two
+//!    factors fit in half the available memory); it is redone at the final σ'
+//!    only if the prediction does not prove the result. With a cutoff
+//!    `λ_max` the count at `λ_max` is made first, fixes the number of wanted
+//!    modes and is reused as the check.
 //!
 //! # Why a block method, and why `b = 8`
 //!
@@ -50,20 +56,21 @@
 //! streamed from memory for each solve); a block of `b` columns streams `L`
 //! once and runs the supernodal kernels as BLAS-3. On the 122k-DOF tet10
 //! beam (nnz(L) = 8·10⁷, one core) a solve costs 0.13 s for b = 1, 0.19 s for
-//! b = 4, 0.26 s for b = 8 and ≈ 0.27–0.31 s for b = 16, i.e. 4× less per
-//! column at b = 8 than at b = 1. Larger blocks cost little more per solve but
-//! need more columns to converge the same modes (120 columns at b = 8, 192 at
-//! b = 16, for 20 modes to 1e-8) and more Gram–Schmidt work per column, so
-//! that b = 8 and b = 16 take about the same time; b = 8 keeps the basis (and
-//! memory) smaller. Eight columns also fill one cache line of `f64` per row
-//! in the sparse products, and hold the 6-fold rigid-body eigenvalue of a
-//! free part and the 2–3-fold multiplicities of symmetric parts in one block
-//! (a block Krylov space holds at most `b` copies of an eigenvalue).
+//! b = 4, 0.26 s for b = 8 and ≈ 0.3 s for b = 16: 4× less per column at
+//! b = 8 than at b = 1. Larger blocks need more columns for the same modes
+//! (20 modes to 1e-8: 108 columns at b = 4, 120 at b = 8, 168 at b = 12, 192
+//! at b = 16) and more Gram–Schmidt work per column; the whole eigen phase
+//! took 9.4, 9.05, 10.0 and 10.3 s. Eight columns also fill one cache line
+//! of `f64` per row in the sparse products and hold the 6-fold rigid-body
+//! eigenvalue of a free part and the 2–3-fold multiplicities of symmetric
+//! parts in one block (a block Krylov space holds at most `b` copies of an
+//! eigenvalue).
 //!
 //! The results are deterministic for a given input and thread count: seeded
 //! start blocks, fixed-order reductions, faer's deterministic
 //! factorisations.
 
+mod block;
 mod constraints;
 mod dense;
 mod driver;
@@ -172,6 +179,10 @@ pub struct EigenStats {
     pub solve_seconds: f64,
     /// Orthogonalisation and M-products.
     pub ortho_seconds: f64,
+    /// Of which: products with `M`, Gram–Schmidt passes, restarts.
+    pub spmm_seconds: f64,
+    pub gs_seconds: f64,
+    pub restart_seconds: f64,
     /// Rayleigh–Ritz and true residuals.
     pub ritz_seconds: f64,
     /// Sturm factorisations.

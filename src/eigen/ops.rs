@@ -289,4 +289,3 @@ mod tests {
         assert!((&g - &g_ref).norm_max() < 1e-9 * g_ref.norm_max());
     }
 }
-

@@ -13,14 +13,17 @@
 //! (`|K||x|` is accumulated in the same pass as `Kx`): for the lowest modes of
 //! a fine mesh of a slender part it is `≈ ε λ_d / λ ~ 1e-8`, and no vector
 //! can have a smaller computed residual. A pair is accepted when
-//! `ρ ≤ max(tol, 10 ρ_floor)`.
+//! `ρ ≤ max(tol, 10 ρ_floor)` (100 ρ_floor once the iteration no longer
+//! improves the pair).
 
 use super::classify_rigid;
 use super::factor::Factor;
 use super::lanczos::{sym_eig, Config, Counters};
 use super::ops::{col_norms, gram, mul, sym_spmm, sym_spmm_abs};
 use super::EigenError;
-use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
+use faer::linalg::triangular_solve::{
+    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+};
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatRef, Par, Side};
 
@@ -37,9 +40,15 @@ pub(crate) struct Residuals {
 }
 
 impl Residuals {
-    /// Whether mode `i` is accepted: `ρ ≤ max(tol, 10 · floor)`.
-    pub(crate) fn accepted(&self, i: usize, tol: f64) -> bool {
-        self.residuals[i] <= tol.max(10.0 * self.floors[i])
+    /// Whether mode `i` is accepted: `ρ ≤ max(tol, 10 ρ_floor)`, or
+    /// `ρ ≤ 100 ρ_floor` for a pair that the iteration no longer improves
+    /// (`stalled`: its estimate is at rounding level). The vector itself
+    /// carries the rounding of the solves that made it, a small multiple of
+    /// `ρ_floor` (the backward error of the sparse Cholesky solve grows with
+    /// the column counts of `L`).
+    pub(crate) fn accepted(&self, i: usize, tol: f64, stalled: bool) -> bool {
+        let factor = if stalled { 100.0 } else { 10.0 };
+        self.residuals[i] <= tol.max(factor * self.floors[i])
     }
 }
 
@@ -113,6 +122,7 @@ pub(crate) fn diag_dots(x: MatRef<'_, f64>, y: MatRef<'_, f64>) -> Vec<f64> {
 /// `(λ − σ)/(λ_k − σ)`: it removes the high-mode part and leaves the
 /// near-by modes (which the Krylov space resolved) as they are. The
 /// Rayleigh–Ritz step `XᵀKX y = λ XᵀMX y` restores M-orthonormality.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn refine(
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,

@@ -14,7 +14,11 @@
 //! a window; both ends are counted and the verdict is
 //! `ν(σ'_hi) − ν(σ'_lo) = #{returned λ in [σ'_lo, σ'_hi)}`.
 //!
-//! The `LDLᵀ` reuses the symbolic factorisation of the solver.
+//! The `LDLᵀ` reuses the symbolic factorisation of the solver. Inside
+//! [`super::solve`] it usually runs concurrently with the end of the Lanczos
+//! iteration, at a σ' predicted from converging Ritz values; a count at any
+//! σ' above the last returned eigenvalue that equals the number returned
+//! below σ' is a proof, so the prediction only has to be good, not exact.
 
 use super::factor::{FactorFailure, FactorKind, Pencil};
 use super::{diag, validate, EigenError, EigenOptions, Progress};
@@ -23,6 +27,9 @@ use faer::Par;
 
 /// Relative distance of the Sturm shift above the last returned eigenvalue.
 pub const STURM_GAP: f64 = 1e-3;
+/// Relative distance below which two computed eigenvalues are one (multiple)
+/// eigenvalue for the placement of the Sturm shift.
+pub const SAME_EIGENVALUE: f64 = 1e-8;
 
 /// Result of a Sturm count.
 #[derive(Clone, Debug, PartialEq)]
@@ -67,10 +74,14 @@ pub(crate) fn negatives_near(
 }
 
 /// The shift above the eigenvalue `last`: `last + STURM_GAP·max(|last|,
-/// floor)`, but at most half way to `next`.
-fn above(last: f64, next: Option<f64>, floor: f64) -> f64 {
-    let mut s = last + STURM_GAP * last.abs().max(floor);
-    if let Some(nx) = next.filter(|&nx| nx > last) {
+/// floor)`, but at most half way to `next` when `next` is a distinct
+/// eigenvalue. A `next` equal to `last` to [`SAME_EIGENVALUE`] means the
+/// returned modes cut a multiple eigenvalue: σ' is then put above the whole
+/// cluster, and the verdict fails (the modes do not span the eigenspace).
+pub(crate) fn above(last: f64, next: Option<f64>, floor: f64) -> f64 {
+    let scale = last.abs().max(floor);
+    let mut s = last + STURM_GAP * scale;
+    if let Some(nx) = next.filter(|&nx| nx - last > SAME_EIGENVALUE * scale) {
         s = s.min(0.5 * (last + nx));
     }
     s

@@ -82,16 +82,27 @@ struct Reference {
 
 impl Reference {
     fn new(kind: ElementKind) -> Self {
-        let degree = quadrature::default_stiffness_degree(kind).max(quadrature::default_mass_degree(kind));
+        let degree =
+            quadrature::default_stiffness_degree(kind).max(quadrature::default_mass_degree(kind));
         let rule = quadrature::rule(kind, degree);
         let nodes = kind.node_count();
         let nq = rule.weights.len();
         let mut n = vec![0.0; nq * nodes];
         let mut dn = vec![[0.0; 3]; nq * nodes];
         for (q, xi) in rule.points.iter().enumerate() {
-            element::shape(kind, *xi, &mut n[q * nodes..(q + 1) * nodes], &mut dn[q * nodes..(q + 1) * nodes]);
+            element::shape(
+                kind,
+                *xi,
+                &mut n[q * nodes..(q + 1) * nodes],
+                &mut dn[q * nodes..(q + 1) * nodes],
+            );
         }
-        Reference { nodes, weights: rule.weights.to_vec(), n, dn }
+        Reference {
+            nodes,
+            weights: rule.weights.to_vec(),
+            n,
+            dn,
+        }
     }
 }
 
@@ -254,14 +265,27 @@ pub fn assemble(mesh: &Mesh, materials: &MaterialAssignment) -> Result<Assembly,
     }
     if !inverted.is_empty() {
         inverted.sort_unstable();
-        let tags = inverted.iter().take(10).map(|&(b, e)| mesh.blocks[b as usize].tags[e as usize]).collect();
-        return Err(FemError::InvertedElements { path: mesh.path.clone(), count: inverted.len(), tags });
+        let tags = inverted
+            .iter()
+            .take(10)
+            .map(|&(b, e)| mesh.blocks[b as usize].tags[e as usize])
+            .collect();
+        return Err(FemError::InvertedElements {
+            path: mesh.path.clone(),
+            count: inverted.len(),
+            tags,
+        });
     }
     let (k_val, ms_val) = split_pairs(&pattern, &pairs);
     drop(pairs);
     let stiffness = SparseColMat::new(pattern.vector_symbolic(), k_val);
     let scalar_mass = SparseColMat::new(pattern.scalar_symbolic(), ms_val);
-    Ok(Assembly { pattern, stiffness, scalar_mass, element_volumes: volumes })
+    Ok(Assembly {
+        pattern,
+        stiffness,
+        scalar_mass,
+        element_volumes: volumes,
+    })
 }
 
 /// Adds one element's matrices into the pair values.
@@ -269,7 +293,9 @@ fn scatter(pattern: &NodePattern, nodes: &[usize], s: &Scratch, shared: SharedPa
     let nn = nodes.len();
     for (b, &j) in nodes.iter().enumerate() {
         for (a, &i) in nodes.iter().enumerate() {
-            let p = pattern.position(i, j).expect("element node pairs are in the pattern");
+            let p = pattern
+                .position(i, j)
+                .expect("element node pairs are in the pattern");
             // SAFETY: see `SharedPairs`; `p < nnz` because `(i, j)` is in the pattern.
             let v = unsafe { &mut *shared.0.add(p) };
             let kb = &s.ke[a * nn + b];

@@ -76,6 +76,12 @@ impl MassProperties {
                 inertia[k][l] = if k == l { trace } else { 0.0 } - about_c[k][l];
             }
         }
-        MassProperties { mass, first_moment: first, center_of_mass: c, second_moments: second, inertia }
+        MassProperties {
+            mass,
+            first_moment: first,
+            center_of_mass: c,
+            second_moments: second,
+            inertia,
+        }
     }
 }

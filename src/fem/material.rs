@@ -16,28 +16,54 @@ pub struct Material {
 
 impl Material {
     /// Structural steel: E = 210 GPa, ν = 0.3, ρ = 7850 kg/m³ (the default).
-    pub const STEEL: Material = Material { youngs_modulus: 210e9, poisson_ratio: 0.3, density: 7850.0 };
+    pub const STEEL: Material = Material {
+        youngs_modulus: 210e9,
+        poisson_ratio: 0.3,
+        density: 7850.0,
+    };
 
     /// A material after checking `E > 0`, `−1 < ν < 0.5`, `ρ > 0` (all finite).
-    pub fn try_new(youngs_modulus: f64, poisson_ratio: f64, density: f64) -> Result<Self, FemError> {
-        let bad = |m: String| Err(FemError::InvalidMaterial { group: None, message: m });
+    pub fn try_new(
+        youngs_modulus: f64,
+        poisson_ratio: f64,
+        density: f64,
+    ) -> Result<Self, FemError> {
+        let bad = |m: String| {
+            Err(FemError::InvalidMaterial {
+                group: None,
+                message: m,
+            })
+        };
         if !(youngs_modulus.is_finite() && youngs_modulus > 0.0) {
-            return bad(format!("Young's modulus must be a positive number of Pa, got {youngs_modulus}"));
+            return bad(format!(
+                "Young's modulus must be a positive number of Pa, got {youngs_modulus}"
+            ));
         }
         if !(poisson_ratio.is_finite() && poisson_ratio > -1.0 && poisson_ratio < 0.5) {
-            return bad(format!("Poisson's ratio must lie in (-1, 0.5), got {poisson_ratio}"));
+            return bad(format!(
+                "Poisson's ratio must lie in (-1, 0.5), got {poisson_ratio}"
+            ));
         }
         if !(density.is_finite() && density > 0.0) {
-            return bad(format!("density must be a positive number of kg/m^3, got {density}"));
+            return bad(format!(
+                "density must be a positive number of kg/m^3, got {density}"
+            ));
         }
-        Ok(Material { youngs_modulus, poisson_ratio, density })
+        Ok(Material {
+            youngs_modulus,
+            poisson_ratio,
+            density,
+        })
     }
 
     /// Lamé parameters `(λ, μ)`:
     /// `λ = E ν / ((1 + ν)(1 − 2ν))`, `μ = E / (2(1 + ν))`.
     pub fn lame(&self) -> (f64, f64) {
         let (e, nu) = (self.youngs_modulus, self.poisson_ratio);
-        (e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)), e / (2.0 * (1.0 + nu)))
+        (
+            e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
+            e / (2.0 * (1.0 + nu)),
+        )
     }
 }
 
@@ -59,7 +85,10 @@ pub struct MaterialAssignment {
 impl MaterialAssignment {
     /// One material for the whole mesh.
     pub fn uniform(material: Material) -> Self {
-        MaterialAssignment { default: material, groups: Vec::new() }
+        MaterialAssignment {
+            default: material,
+            groups: Vec::new(),
+        }
     }
 
     /// The material table and, per block and element, an index into it.
@@ -73,14 +102,22 @@ impl MaterialAssignment {
         // (entity tag → material index, owning group name)
         let mut by_entity: Vec<(i32, u16, &str)> = Vec::new();
         for (gi, (name, mat)) in self.groups.iter().enumerate() {
-            let group = volume_groups.iter().find(|g| &g.name == name).ok_or_else(|| FemError::UnknownGroup {
-                path: mesh.path.clone(),
-                name: name.clone(),
-                valid: volume_groups.iter().map(|g| g.name.clone()).collect(),
-            })?;
-            Material::try_new(mat.youngs_modulus, mat.poisson_ratio, mat.density).map_err(|e| match e {
-                FemError::InvalidMaterial { message, .. } => FemError::InvalidMaterial { group: Some(name.clone()), message },
-                other => other,
+            let group = volume_groups
+                .iter()
+                .find(|g| &g.name == name)
+                .ok_or_else(|| FemError::UnknownGroup {
+                    path: mesh.path.clone(),
+                    name: name.clone(),
+                    valid: volume_groups.iter().map(|g| g.name.clone()).collect(),
+                })?;
+            Material::try_new(mat.youngs_modulus, mat.poisson_ratio, mat.density).map_err(|e| {
+                match e {
+                    FemError::InvalidMaterial { message, .. } => FemError::InvalidMaterial {
+                        group: Some(name.clone()),
+                        message,
+                    },
+                    other => other,
+                }
             })?;
             table.push(*mat);
             let index = u16::try_from(gi + 1).expect("fewer than 65535 materials");

@@ -65,7 +65,11 @@ impl NodePattern {
             row_idx.extend_from_slice(&c);
             col_ptr.push(row_idx.len());
         }
-        NodePattern { n, col_ptr, row_idx }
+        NodePattern {
+            n,
+            col_ptr,
+            row_idx,
+        }
     }
 
     /// Number of stored entries.
@@ -91,7 +95,13 @@ impl NodePattern {
 
     /// The scalar pattern as a faer symbolic matrix (n × n).
     pub fn scalar_symbolic(&self) -> SymbolicSparseColMat<usize> {
-        SymbolicSparseColMat::new_checked(self.n, self.n, self.col_ptr.clone(), None, self.row_idx.clone())
+        SymbolicSparseColMat::new_checked(
+            self.n,
+            self.n,
+            self.col_ptr.clone(),
+            None,
+            self.row_idx.clone(),
+        )
     }
 
     /// The vector pattern `pattern ⊗ 1₃ₓ₃` as a faer symbolic matrix (3n × 3n).

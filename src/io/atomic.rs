@@ -31,8 +31,16 @@ impl StagedFile {
         let name = path
             .file_name()
             .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "not a file path"))?;
-        let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
-        let staged = StagedFile { tmp, target: path.to_path_buf(), committed: false };
+        let tmp = dir.join(format!(
+            ".{}.tmp-{}",
+            name.to_string_lossy(),
+            std::process::id()
+        ));
+        let staged = StagedFile {
+            tmp,
+            target: path.to_path_buf(),
+            committed: false,
+        };
         let file = fs::File::create(&staged.tmp)?;
         let mut w = BufWriter::with_capacity(1 << 20, file);
         fill(&mut w)?;
@@ -49,7 +57,10 @@ impl StagedFile {
     /// Renames the temporary file over the target.
     pub fn commit(mut self) -> io::Result<()> {
         fs::rename(&self.tmp, &self.target).map_err(|e| {
-            io::Error::new(e.kind(), format!("cannot replace {}: {e}", self.target.display()))
+            io::Error::new(
+                e.kind(),
+                format!("cannot replace {}: {e}", self.target.display()),
+            )
         })?;
         self.committed = true;
         Ok(())
@@ -105,7 +116,11 @@ mod tests {
         });
         assert!(err.is_err());
         assert_eq!(fs::read(&path).unwrap(), b"good");
-        assert_eq!(fs::read_dir(&dir).unwrap().count(), 1, "temporary file left behind");
+        assert_eq!(
+            fs::read_dir(&dir).unwrap().count(),
+            1,
+            "temporary file left behind"
+        );
         let staged = StagedFile::write(&path, |w| w.write_all(b"new")).unwrap();
         drop(staged);
         assert_eq!(fs::read(&path).unwrap(), b"good");

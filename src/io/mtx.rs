@@ -9,11 +9,21 @@ use std::io::{self, Write};
 
 /// Writes the lower triangle of the symmetric matrix `a` as Matrix Market.
 /// `comment` lines (without the leading `%`) are written after the banner.
-pub fn write_symmetric(w: &mut dyn Write, a: &SparseColMat<usize, f64>, comment: &[&str]) -> io::Result<()> {
+pub fn write_symmetric(
+    w: &mut dyn Write,
+    a: &SparseColMat<usize, f64>,
+    comment: &[&str],
+) -> io::Result<()> {
     let a = a.as_ref();
     let (col_ptr, row_idx, val) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
     let ncols = a.ncols();
-    let lower = (0..ncols).map(|j| (col_ptr[j]..col_ptr[j + 1]).filter(|&p| row_idx[p] >= j).count()).sum::<usize>();
+    let lower = (0..ncols)
+        .map(|j| {
+            (col_ptr[j]..col_ptr[j + 1])
+                .filter(|&p| row_idx[p] >= j)
+                .count()
+        })
+        .sum::<usize>();
     writeln!(w, "%%MatrixMarket matrix coordinate real symmetric")?;
     for c in comment {
         writeln!(w, "% {c}")?;

@@ -39,7 +39,11 @@ pub struct MeshError {
 impl MeshError {
     /// A new error at `location` in `path`.
     pub fn new(path: &Path, location: Location, message: impl Into<String>) -> Self {
-        MeshError { path: path.to_path_buf(), location, message: message.into() }
+        MeshError {
+            path: path.to_path_buf(),
+            location,
+            message: message.into(),
+        }
     }
 
     /// The file could not be opened or read.

@@ -31,13 +31,13 @@
 //!   count is checked against the bytes left before anything is allocated.
 //! - Element Jacobians are not checked here (the `fem` stage does it).
 
-mod error;
-mod kind;
-mod raw;
 /// `RawMesh::into_mesh`: volume filtering, renumbering, physical groups.
 mod build;
+mod error;
+mod kind;
 mod msh22;
 mod msh41;
+mod raw;
 mod scan;
 mod units;
 
@@ -156,7 +156,11 @@ impl Mesh {
                 Location::None,
                 format!(
                     "no physical group named '{name}'; the mesh has: {}",
-                    if valid.is_empty() { "none".to_string() } else { valid.join(", ") }
+                    if valid.is_empty() {
+                        "none".to_string()
+                    } else {
+                        valid.join(", ")
+                    }
                 ),
             )
         })

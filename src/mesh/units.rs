@@ -46,7 +46,9 @@ impl FromStr for LengthUnit {
             "cm" => Ok(LengthUnit::Centimetre),
             "mm" => Ok(LengthUnit::Millimetre),
             "in" => Ok(LengthUnit::Inch),
-            _ => Err(format!("unknown length unit '{s}'; expected one of m, cm, mm, in")),
+            _ => Err(format!(
+                "unknown length unit '{s}'; expected one of m, cm, mm, in"
+            )),
         }
     }
 }

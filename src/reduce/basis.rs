@@ -19,12 +19,19 @@ pub struct BodyFrame {
 impl BodyFrame {
     /// The mesh frame itself.
     pub fn identity() -> Self {
-        BodyFrame { origin: [0.0; 3], axes: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] }
+        BodyFrame {
+            origin: [0.0; 3],
+            axes: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        }
     }
 
     /// Body-frame coordinates of the mesh point `x`.
     pub fn to_body(&self, x: [f64; 3]) -> [f64; 3] {
-        let d = [x[0] - self.origin[0], x[1] - self.origin[1], x[2] - self.origin[2]];
+        let d = [
+            x[0] - self.origin[0],
+            x[1] - self.origin[1],
+            x[2] - self.origin[2],
+        ];
         let a = &self.axes;
         [
             a[0][0] * d[0] + a[0][1] * d[1] + a[0][2] * d[2],

@@ -20,7 +20,9 @@
 //!   iterative refinement of `Ψ` was measured to change nothing and is not
 //!   done.)
 //! * `Φ_n`: the lowest `n` (or all below `f_max`) modes of
-//!   `(K_ii, M_ii)` by the Lanczos solver. Guyan: `n = 0`.
+//!   `(K_ii, M_ii)` by the Lanczos solver. Guyan: `n = 0`. The solver's
+//!   Sturm check is off unless asked for (`sturm_check`): it costs one more
+//!   factorisation, and these modes only enrich the Rayleigh–Ritz basis.
 //! * **orthonormalize** (default): the reduced eigenproblem
 //!   `(VᵀK_zV) x = λ (VᵀM_zV) x` is solved densely and the basis replaced by
 //!   `V X`: M-orthonormal, K-diagonal; its `λ` are the reduced frequencies.
@@ -146,6 +148,7 @@ pub(crate) fn basis(
             let options = EigenOptions {
                 count,
                 max_eigenvalue: config.fmax.map(eigenvalue_of_hz),
+                sturm_check: config.sturm_check(),
                 ..Default::default()
             };
             let sol = eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &options, &mut |p| {

@@ -23,7 +23,9 @@
 //!
 //! Limitation: a boundary face whose nodes all lie in the group but which is
 //! not part of it (possible only where a group wraps around an edge with a
-//! single element spanning both sides) is counted; see the report.
+//! single element spanning both sides) is counted too. Exact group facets
+//! would need the mesh to keep the lower-dimensional elements of physical
+//! groups (their connectivity), which it currently drops.
 
 use crate::fem::element;
 use crate::mesh::{ElementKind, Mesh, PhysicalGroup};

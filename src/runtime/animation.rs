@@ -26,20 +26,35 @@ pub struct MshAnimation {
 
 fn placed(b: &SimBody, q: &[f64]) -> (V3, M3) {
     let o = b.offset;
-    (V3::new(q[o], q[o + 1], q[o + 2]), rotation(&Quat::new(q[o + 3], q[o + 4], q[o + 5], q[o + 6])))
+    (
+        V3::new(q[o], q[o + 1], q[o + 2]),
+        rotation(&Quat::new(q[o + 3], q[o + 4], q[o + 5], q[o + 6])),
+    )
 }
 
 impl MshAnimation {
     /// Writes the mesh of body `body` (index into `bodies`) at the placement
     /// of `q` (undeformed); `None` if the body has no full modes.
-    pub fn create(path: &Path, bodies: &[SimBody], body: usize, q: &[f64], scale: f64) -> io::Result<Option<Self>> {
+    pub fn create(
+        path: &Path,
+        bodies: &[SimBody],
+        body: usize,
+        q: &[f64],
+        scale: f64,
+    ) -> io::Result<Option<Self>> {
         let b = &bodies[body];
-        let Some(f) = b.full_modes.as_ref() else { return Ok(None) };
+        let Some(f) = b.full_modes.as_ref() else {
+            return Ok(None);
+        };
         let (r0, a0) = placed(b, q);
         let base: Vec<V3> = f.positions.iter().map(|p| r0 + a0 * V3::from(*p)).collect();
         let mut w = BufWriter::new(File::create(path)?);
         writeln!(w, "$MeshFormat\n2.2 0 8\n$EndMeshFormat")?;
-        writeln!(w, "$PhysicalNames\n1\n3 1 \"{}\"\n$EndPhysicalNames", b.name)?;
+        writeln!(
+            w,
+            "$PhysicalNames\n1\n3 1 \"{}\"\n$EndPhysicalNames",
+            b.name
+        )?;
         writeln!(w, "$Nodes\n{}", base.len())?;
         for (tag, x) in f.node_tags.iter().zip(&base) {
             writeln!(w, "{tag} {:e} {:e} {:e}", x.x, x.y, x.z)?;
@@ -58,7 +73,14 @@ impl MshAnimation {
             }
         }
         writeln!(w, "$EndElements")?;
-        Ok(Some(MshAnimation { w, body, base, frames: 0, scale, path: path.to_path_buf() }))
+        Ok(Some(MshAnimation {
+            w,
+            body,
+            base,
+            frames: 0,
+            scale,
+            path: path.to_path_buf(),
+        }))
     }
 
     /// Appends the displacement view of time `t`.
@@ -68,7 +90,12 @@ impl MshAnimation {
         let (r, a) = placed(b, q);
         let nm = b.nm();
         let qf = &q[b.offset + 7..b.offset + 7 + nm];
-        writeln!(self.w, "$NodeData\n1\n\"displacement\"\n1\n{t:e}\n3\n{}\n3\n{}", self.frames, f.node_count())?;
+        writeln!(
+            self.w,
+            "$NodeData\n1\n\"displacement\"\n1\n{t:e}\n3\n{}\n3\n{}",
+            self.frames,
+            f.node_count()
+        )?;
         for (i, tag) in f.node_tags.iter().enumerate() {
             let mut u = V3::from(f.positions[i]);
             for (j, qj) in qf.iter().enumerate() {

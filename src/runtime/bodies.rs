@@ -22,29 +22,48 @@ pub struct SimBody {
     pub full_modes: Option<FullModes>,
     /// Offset of this body's coordinates in the system vector.
     pub offset: usize,
-    /// Characteristic length `√(tr I_kl / m)` (at least 1 mm) [m].
+    /// Characteristic length `√(tr I_kl / m)` (at least 1 mm) \[m\].
     pub length: f64,
-    /// Displacement per unit modal coordinate, `√(m_ff,ii / m)` [m].
+    /// Displacement per unit modal coordinate, `√(m_ff,ii / m)` \[m\].
     pub mode_scale: Vec<f64>,
 }
 
 fn cols(m: &faer::Mat<f64>) -> Vec<f64> {
-    (0..m.ncols()).flat_map(|j| (0..m.nrows()).map(move |i| m[(i, j)])).collect()
+    (0..m.ncols())
+        .flat_map(|j| (0..m.nrows()).map(move |i| m[(i, j)]))
+        .collect()
 }
 
 impl SimBody {
     /// A body from invariants and interfaces.
-    pub fn from_invariants(name: &str, inv: &Invariants, interfaces: Vec<Interface>) -> Result<Self, String> {
+    pub fn from_invariants(
+        name: &str,
+        inv: &Invariants,
+        interfaces: Vec<Interface>,
+    ) -> Result<Self, String> {
         let inertia = BodyInertia::from_invariants(inv)?;
         let nm = inertia.nm;
         for i in &interfaces {
             let ok = |m: &faer::Mat<f64>| m.nrows() == 3 && m.ncols() == nm;
             if !ok(&i.translation) || !ok(&i.rotation) {
-                return Err(format!("interface '{}' has shapes {}×{} / {}×{}, expected 3×{nm}", i.name, i.translation.nrows(), i.translation.ncols(), i.rotation.nrows(), i.rotation.ncols()));
+                return Err(format!(
+                    "interface '{}' has shapes {}×{} / {}×{}, expected 3×{nm}",
+                    i.name,
+                    i.translation.nrows(),
+                    i.translation.ncols(),
+                    i.rotation.nrows(),
+                    i.rotation.ncols()
+                ));
             }
         }
-        let length = ((inertia.i0.trace() - inertia.s0.norm_squared() / inertia.mass) / inertia.mass).max(0.0).sqrt().max(1e-3);
-        let mode_scale = (0..nm).map(|i| (inertia.m_ff[i * nm + i] / inertia.mass).max(0.0).sqrt()).collect::<Vec<_>>();
+        let length = ((inertia.i0.trace() - inertia.s0.norm_squared() / inertia.mass)
+            / inertia.mass)
+            .max(0.0)
+            .sqrt()
+            .max(1e-3);
+        let mode_scale = (0..nm)
+            .map(|i| (inertia.m_ff[i * nm + i] / inertia.mass).max(0.0).sqrt())
+            .collect::<Vec<_>>();
         if mode_scale.iter().any(|s| !(*s > 0.0)) {
             return Err("m_ff has a non-positive diagonal entry".into());
         }
@@ -68,9 +87,14 @@ impl SimBody {
         Ok(b)
     }
 
-    /// A rigid body: mass [kg], centre of mass and inertia tensor about the
+    /// A rigid body: mass \[kg\], centre of mass and inertia tensor about the
     /// centre of mass, both in body axes.
-    pub fn rigid(name: &str, mass: f64, com: [f64; 3], inertia: [[f64; 3]; 3]) -> Result<Self, String> {
+    pub fn rigid(
+        name: &str,
+        mass: f64,
+        com: [f64; 3],
+        inertia: [[f64; 3]; 3],
+    ) -> Result<Self, String> {
         Self::from_invariants(name, &rigid_invariants(mass, com, inertia), Vec::new())
     }
 
@@ -96,7 +120,11 @@ impl SimBody {
         let nm = self.nm();
         self.d_ff.fill(0.0);
         for i in 0..nm {
-            self.d_ff[i * nm + i] = 2.0 * zeta * (self.k_ff[i * nm + i] * self.inertia.m_ff[i * nm + i]).max(0.0).sqrt();
+            self.d_ff[i * nm + i] = 2.0
+                * zeta
+                * (self.k_ff[i * nm + i] * self.inertia.m_ff[i * nm + i])
+                    .max(0.0)
+                    .sqrt();
         }
     }
 
@@ -109,13 +137,13 @@ impl SimBody {
 /// Initial conditions of one body.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BodyInit {
-    /// Frame origin R [m].
+    /// Frame origin R \[m\].
     pub position: V3,
     /// Orientation (normalised on use).
     pub orientation: Quat,
-    /// Frame origin velocity Ṙ [m/s].
+    /// Frame origin velocity Ṙ \[m/s\].
     pub velocity: V3,
-    /// Angular velocity in global axes ω [rad/s].
+    /// Angular velocity in global axes ω \[rad/s\].
     pub angular_velocity: V3,
     /// Modal coordinates q_f (empty = zero).
     pub modal: Vec<f64>,

@@ -27,9 +27,9 @@ pub enum Force {
         name: String,
         /// Where it acts.
         marker: Marker,
-        /// Force [N].
+        /// Force \[N\].
         force: Option<VecFn>,
-        /// Torque [N m].
+        /// Torque \[N m\].
         torque: Option<VecFn>,
         /// Components in the marker's body frame (rotating with the body)
         /// instead of global axes.
@@ -43,11 +43,11 @@ pub enum Force {
         a: Marker,
         /// Second end.
         b: Marker,
-        /// Stiffness k [N/m].
+        /// Stiffness k \[N/m\].
         stiffness: f64,
-        /// Damping c [N s/m].
+        /// Damping c \[N s/m\].
         damping: f64,
-        /// Free length l₀ [m].
+        /// Free length l₀ \[m\].
         length: f64,
     },
 }
@@ -77,7 +77,13 @@ pub(crate) fn add_marker_load(e: &MarkerEval, f: &V3, tq: &V3, out: &mut [f64]) 
 }
 
 /// Point load: global force and torque at time `t`.
-pub(crate) fn point_load(force: &Option<VecFn>, torque: &Option<VecFn>, follower: bool, body_rot: &super::kinematics::M3, t: f64) -> (V3, V3) {
+pub(crate) fn point_load(
+    force: &Option<VecFn>,
+    torque: &Option<VecFn>,
+    follower: bool,
+    body_rot: &super::kinematics::M3,
+    t: f64,
+) -> (V3, V3) {
     let mut f = force.as_ref().map_or(V3::zeros(), |v| v.value(t));
     let mut tq = torque.as_ref().map_or(V3::zeros(), |v| v.value(t));
     if follower {

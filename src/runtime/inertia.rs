@@ -47,11 +47,11 @@ use faer::Mat;
 pub struct BodyInertia {
     /// Number of modal coordinates m.
     pub nm: usize,
-    /// Mass m [kg].
+    /// Mass m \[kg\].
     pub mass: f64,
-    /// `s̄ = ∫ρ ū₀ dV` [kg m].
+    /// `s̄ = ∫ρ ū₀ dV` \[kg m\].
     pub s0: V3,
-    /// `I_kl = ∫ρ x_k x_l dV` [kg m²].
+    /// `I_kl = ∫ρ x_k x_l dV` \[kg m²\].
     pub i0: M3,
     /// Rows of `S̄` (3 × m).
     pub s_bar: [Vec<f64>; 3],
@@ -146,7 +146,11 @@ pub fn rigid_invariants(mass: f64, com: [f64; 3], inertia: [[f64; 3]; 3]) -> Inv
     Invariants {
         mass,
         first_moment: [mass * c.x, mass * c.y, mass * c.z],
-        second_moment: [[i0[(0, 0)], i0[(0, 1)], i0[(0, 2)]], [i0[(1, 0)], i0[(1, 1)], i0[(1, 2)]], [i0[(2, 0)], i0[(2, 1)], i0[(2, 2)]]],
+        second_moment: [
+            [i0[(0, 0)], i0[(0, 1)], i0[(0, 2)]],
+            [i0[(1, 0)], i0[(1, 1)], i0[(1, 2)]],
+            [i0[(2, 0)], i0[(2, 1)], i0[(2, 2)]],
+        ],
         s_bar: Mat::zeros(3, 0),
         s_kl: std::array::from_fn(|_| empty()),
         i_kl: std::array::from_fn(|_| Vec::new()),
@@ -163,7 +167,11 @@ impl BodyInertia {
         let nm = inv.k_ff.nrows();
         let sq = |name: &str, m: &Mat<f64>| -> Result<(), String> {
             if m.nrows() != nm || m.ncols() != nm {
-                return Err(format!("{name} is {}×{}, expected {nm}×{nm}", m.nrows(), m.ncols()));
+                return Err(format!(
+                    "{name} is {}×{}, expected {nm}×{nm}",
+                    m.nrows(),
+                    m.ncols()
+                ));
             }
             Ok(())
         };
@@ -174,7 +182,11 @@ impl BodyInertia {
             sq(&format!("S_kl[{k}]"), s)?;
         }
         if inv.s_bar.nrows() != 3 || inv.s_bar.ncols() != nm {
-            return Err(format!("S̄ is {}×{}, expected 3×{nm}", inv.s_bar.nrows(), inv.s_bar.ncols()));
+            return Err(format!(
+                "S̄ is {}×{}, expected 3×{nm}",
+                inv.s_bar.nrows(),
+                inv.s_bar.ncols()
+            ));
         }
         for (k, v) in inv.i_kl.iter().enumerate() {
             if v.len() != nm {
@@ -185,7 +197,9 @@ impl BodyInertia {
             return Err(format!("mass {} is not positive", inv.mass));
         }
         let s_kl: [Vec<f64>; 9] = std::array::from_fn(|k| mat_rows(&inv.s_kl[k]));
-        let sub = |a: usize, b: usize| -> Vec<f64> { s_kl[a].iter().zip(&s_kl[b]).map(|(x, y)| x - y).collect() };
+        let sub = |a: usize, b: usize| -> Vec<f64> {
+            s_kl[a].iter().zip(&s_kl[b]).map(|(x, y)| x - y).collect()
+        };
         let skew_s = [sub(7, 5), sub(2, 6), sub(3, 1)];
         let order: Vec<&Vec<f64>> = (0..9).map(|b| &s_kl[3 * (b % 3) + b / 3]).collect();
         let stack_s = stack_cm(&order, nm);
@@ -207,7 +221,13 @@ impl BodyInertia {
             s_kl,
         };
         let finite = out.s0.iter().chain(out.i0.iter()).all(|x| x.is_finite())
-            && out.s_kl.iter().chain(&out.i_bar).chain(&out.s_bar).chain([&out.m_ff]).all(|v| v.iter().all(|x| x.is_finite()));
+            && out
+                .s_kl
+                .iter()
+                .chain(&out.i_bar)
+                .chain(&out.s_bar)
+                .chain([&out.m_ff])
+                .all(|v| v.iter().all(|x| x.is_finite()));
         if !finite {
             return Err("the invariants contain non-finite values".into());
         }
@@ -251,7 +271,9 @@ impl BodyInertia {
         let mut pi = self.i0;
         for k in 0..3 {
             for l in 0..3 {
-                pi[(k, l)] += dot(&self.i_bar[3 * k + l], qf) + dot(&self.i_bar[3 * l + k], qf) + v[3 * k + l];
+                pi[(k, l)] += dot(&self.i_bar[3 * k + l], qf)
+                    + dot(&self.i_bar[3 * l + k], qf)
+                    + v[3 * k + l];
             }
         }
         at.pi = pi;
@@ -319,8 +341,16 @@ impl BodyInertia {
         let alpha = gb * Quat::new(acc[3], acc[4], acc[5], acc[6]);
         let qfdd = &acc[7..7 + nm];
         let b = a.transpose() * rdd;
-        let sq = V3::new(dot(&self.s_bar[0], qfdd), dot(&self.s_bar[1], qfdd), dot(&self.s_bar[2], qfdd));
-        let shq = V3::new(dot(&at.s_hat[0], qfdd), dot(&at.s_hat[1], qfdd), dot(&at.s_hat[2], qfdd));
+        let sq = V3::new(
+            dot(&self.s_bar[0], qfdd),
+            dot(&self.s_bar[1], qfdd),
+            dot(&self.s_bar[2], qfdd),
+        );
+        let shq = V3::new(
+            dot(&at.s_hat[0], qfdd),
+            dot(&at.s_hat[1], qfdd),
+            dot(&at.s_hat[2], qfdd),
+        );
         let r = self.mass * rdd + a * (sq - at.u.cross(&alpha));
         let t = gb.transpose() * (at.u.cross(&b) + at.j * alpha + shq);
         out[..3].copy_from_slice(r.as_slice());
@@ -338,16 +368,27 @@ impl BodyInertia {
     }
 
     /// Quadratic velocity vector `Q_v` of eqs. (14)–(16) (module docs) into `out`.
-    pub fn quadratic_velocity(&self, theta: &Quat, at: &mut InertiaAt, qd: &[f64], out: &mut [f64]) {
+    pub fn quadratic_velocity(
+        &self,
+        theta: &Quat,
+        at: &mut InertiaAt,
+        qd: &[f64],
+        out: &mut [f64],
+    ) {
         let nm = self.nm;
         let a = rotation(theta);
         let gb = g_bar(theta);
         let w = gb * Quat::new(qd[3], qd[4], qd[5], qd[6]);
         let qfd = &qd[7..7 + nm];
-        let wb = V3::new(dot(&self.s_bar[0], qfd), dot(&self.s_bar[1], qfd), dot(&self.s_bar[2], qfd));
+        let wb = V3::new(
+            dot(&self.s_bar[0], qfd),
+            dot(&self.s_bar[1], qfd),
+            dot(&self.s_bar[2], qfd),
+        );
         let q = M3::from_fn(|k, l| dot(&at.p[3 * k + l], qfd));
         let r = -(a * (w.cross(&w.cross(&at.u)) + 2.0 * w.cross(&wb)));
-        let t = gb.transpose() * (-w.cross(&(at.j * w)) - 2.0 * (w * q.trace() - q.transpose() * w));
+        let t =
+            gb.transpose() * (-w.cross(&(at.j * w)) - 2.0 * (w * q.trace() - q.transpose() * w));
         out[..3].copy_from_slice(r.as_slice());
         out[3..7].copy_from_slice(t.as_slice());
         let w2 = w.norm_squared();
@@ -378,7 +419,8 @@ impl BodyInertia {
         out[..3].copy_from_slice(r.as_slice());
         out[3..7].copy_from_slice(t.as_slice());
         for c in 0..self.nm {
-            out[7 + c] = self.s_bar[0][c] * gl.x + self.s_bar[1][c] * gl.y + self.s_bar[2][c] * gl.z;
+            out[7 + c] =
+                self.s_bar[0][c] * gl.x + self.s_bar[1][c] * gl.y + self.s_bar[2][c] * gl.z;
         }
         let rr = V3::new(q[0], q[1], q[2]);
         -g.dot(&(self.mass * rr + a * at.u))
@@ -393,8 +435,16 @@ impl BodyInertia {
         let w = g_bar(&theta) * Quat::new(qd[3], qd[4], qd[5], qd[6]);
         let qfd = &qd[7..7 + self.nm];
         let rd = V3::new(qd[0], qd[1], qd[2]);
-        let wb = V3::new(dot(&self.s_bar[0], qfd), dot(&self.s_bar[1], qfd), dot(&self.s_bar[2], qfd));
-        let shq = V3::new(dot(&at.s_hat[0], qfd), dot(&at.s_hat[1], qfd), dot(&at.s_hat[2], qfd));
+        let wb = V3::new(
+            dot(&self.s_bar[0], qfd),
+            dot(&self.s_bar[1], qfd),
+            dot(&self.s_bar[2], qfd),
+        );
+        let shq = V3::new(
+            dot(&at.s_hat[0], qfd),
+            dot(&at.s_hat[1], qfd),
+            dot(&at.s_hat[2], qfd),
+        );
         let p = self.mass * rd + a * (w.cross(&at.u) + wb);
         let hb = at.u.cross(&(a.transpose() * rd)) + at.j * w + shq;
         let r = V3::new(q[0], q[1], q[2]);

@@ -36,7 +36,7 @@ use super::timefn::TimeFn;
 pub struct Marker {
     /// Body index, `None` for the ground.
     pub body: Option<usize>,
-    /// Undeformed position: body frame (body) or global (ground) [m].
+    /// Undeformed position: body frame (body) or global (ground) \[m\].
     pub point: V3,
     /// Translation shapes (3 × m, row-major; empty = rigidly attached).
     pub translation: Vec<f64>,
@@ -51,19 +51,37 @@ pub struct Marker {
 impl Marker {
     /// A marker on the ground.
     pub fn ground(point: V3, axes: M3) -> Self {
-        Marker { body: None, point, translation: Vec::new(), rotation: Vec::new(), axes, label: "ground".into() }
+        Marker {
+            body: None,
+            point,
+            translation: Vec::new(),
+            rotation: Vec::new(),
+            axes,
+            label: "ground".into(),
+        }
     }
 
     /// A point fixed in the frame of body `body`.
     pub fn body_point(body: usize, b: &SimBody, point: V3, axes: M3) -> Self {
-        Marker { body: Some(body), point, translation: Vec::new(), rotation: Vec::new(), axes, label: format!("{}.pt_{}_{}_{}", b.name, point.x, point.y, point.z) }
+        Marker {
+            body: Some(body),
+            point,
+            translation: Vec::new(),
+            rotation: Vec::new(),
+            axes,
+            label: format!("{}.pt_{}_{}_{}", b.name, point.x, point.y, point.z),
+        }
     }
 
     /// The interface master node `iface` of body `body`.
     pub fn interface(body: usize, b: &SimBody, iface: usize, axes: M3) -> Self {
         let i = &b.interfaces[iface];
         let nm = b.nm();
-        let rows = |m: &faer::Mat<f64>| (0..3).flat_map(|r| (0..nm).map(move |c| m[(r, c)])).collect::<Vec<_>>();
+        let rows = |m: &faer::Mat<f64>| {
+            (0..3)
+                .flat_map(|r| (0..nm).map(move |c| m[(r, c)]))
+                .collect::<Vec<_>>()
+        };
         Marker {
             body: Some(body),
             point: V3::from(i.position),
@@ -120,7 +138,11 @@ impl MarkerEval {
         let flex = !m.translation.is_empty();
         if flex {
             for c in 0..nm {
-                ub += V3::new(m.translation[c], m.translation[nm + c], m.translation[2 * nm + c]) * qf[c];
+                ub += V3::new(
+                    m.translation[c],
+                    m.translation[nm + c],
+                    m.translation[2 * nm + c],
+                ) * qf[c];
                 psi += V3::new(m.rotation[c], m.rotation[nm + c], m.rotation[2 * nm + c]) * qf[c];
             }
         }
@@ -149,7 +171,11 @@ impl MarkerEval {
         }
         for c in 0..nm {
             if flex {
-                let t = V3::new(m.translation[c], m.translation[nm + c], m.translation[2 * nm + c]);
+                let t = V3::new(
+                    m.translation[c],
+                    m.translation[nm + c],
+                    m.translation[2 * nm + c],
+                );
                 let r = V3::new(m.rotation[c], m.rotation[nm + c], m.rotation[2 * nm + c]);
                 self.dp[7 + c] = a * t;
                 self.drot[7 + c] = a * r;
@@ -186,7 +212,7 @@ pub enum JointKind {
     Revolute,
     /// Translation along the joint axis z free.
     Prismatic,
-    /// Revolute whose rotation angle follows `φ(t)` [rad].
+    /// Revolute whose rotation angle follows `φ(t)` \[rad\].
     RotationDriver(TimeFn),
 }
 
@@ -235,12 +261,24 @@ pub(crate) struct EqOut<'a> {
 
 impl Joint {
     /// Evaluates the equations: `values[e]`, `ja[e * na + j]`, `jb[e * nb + j]`.
-    pub(crate) fn evaluate(&self, ea: &MarkerEval, eb: &MarkerEval, t: f64, values: &mut [f64], ja: &mut [f64], jb: &mut [f64]) {
+    pub(crate) fn evaluate(
+        &self,
+        ea: &MarkerEval,
+        eb: &MarkerEval,
+        t: f64,
+        values: &mut [f64],
+        ja: &mut [f64],
+        jb: &mut [f64],
+    ) {
         let na = ea.dp.len();
         let nb = eb.dp.len();
         let mut e = 0usize;
         let mut next = |f: &mut dyn FnMut(EqOut)| {
-            f(EqOut { value: &mut values[e], ja: &mut ja[e * na..(e + 1) * na], jb: &mut jb[e * nb..(e + 1) * nb] });
+            f(EqOut {
+                value: &mut values[e],
+                ja: &mut ja[e * na..(e + 1) * na],
+                jb: &mut jb[e * nb..(e + 1) * nb],
+            });
             e += 1;
         };
         let pos = |k: usize, o: EqOut| {

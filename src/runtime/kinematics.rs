@@ -63,7 +63,7 @@ pub fn g_global(p: &Quat) -> M34 {
     2.0 * M34::new(-e1, e0, -e3, e2, -e2, e3, e0, -e1, -e3, -e2, e1, e0)
 }
 
-/// Euler parameters of a rotation by `angle` [rad] about `axis` (any
+/// Euler parameters of a rotation by `angle` \[rad\] about `axis` (any
 /// length > 0).
 pub fn from_axis_angle(axis: &V3, angle: f64) -> Quat {
     let n = axis.norm();
@@ -88,22 +88,42 @@ pub fn from_matrix(a: &M3) -> Quat {
         0 => {
             let e0 = 0.5 * (1.0 + tr).sqrt();
             let f = 0.25 / e0;
-            Quat::new(e0, (a[(2, 1)] - a[(1, 2)]) * f, (a[(0, 2)] - a[(2, 0)]) * f, (a[(1, 0)] - a[(0, 1)]) * f)
+            Quat::new(
+                e0,
+                (a[(2, 1)] - a[(1, 2)]) * f,
+                (a[(0, 2)] - a[(2, 0)]) * f,
+                (a[(1, 0)] - a[(0, 1)]) * f,
+            )
         }
         1 => {
             let e1 = 0.5 * (1.0 + 2.0 * a[(0, 0)] - tr).sqrt();
             let f = 0.25 / e1;
-            Quat::new((a[(2, 1)] - a[(1, 2)]) * f, e1, (a[(0, 1)] + a[(1, 0)]) * f, (a[(0, 2)] + a[(2, 0)]) * f)
+            Quat::new(
+                (a[(2, 1)] - a[(1, 2)]) * f,
+                e1,
+                (a[(0, 1)] + a[(1, 0)]) * f,
+                (a[(0, 2)] + a[(2, 0)]) * f,
+            )
         }
         2 => {
             let e2 = 0.5 * (1.0 + 2.0 * a[(1, 1)] - tr).sqrt();
             let f = 0.25 / e2;
-            Quat::new((a[(0, 2)] - a[(2, 0)]) * f, (a[(0, 1)] + a[(1, 0)]) * f, e2, (a[(1, 2)] + a[(2, 1)]) * f)
+            Quat::new(
+                (a[(0, 2)] - a[(2, 0)]) * f,
+                (a[(0, 1)] + a[(1, 0)]) * f,
+                e2,
+                (a[(1, 2)] + a[(2, 1)]) * f,
+            )
         }
         _ => {
             let e3 = 0.5 * (1.0 + 2.0 * a[(2, 2)] - tr).sqrt();
             let f = 0.25 / e3;
-            Quat::new((a[(1, 0)] - a[(0, 1)]) * f, (a[(0, 2)] + a[(2, 0)]) * f, (a[(1, 2)] + a[(2, 1)]) * f, e3)
+            Quat::new(
+                (a[(1, 0)] - a[(0, 1)]) * f,
+                (a[(0, 2)] + a[(2, 0)]) * f,
+                (a[(1, 2)] + a[(2, 1)]) * f,
+                e3,
+            )
         }
     };
     if q[0] < 0.0 {
@@ -163,16 +183,29 @@ mod tests {
 
     #[test]
     fn matrix_round_trip() {
-        for p in [Quat::new(0.1, 0.9, -0.3, 0.2), Quat::new(0.0, 0.0, 1.0, 0.0), Quat::new(0.2, 0.1, 0.1, -0.95)] {
+        for p in [
+            Quat::new(0.1, 0.9, -0.3, 0.2),
+            Quat::new(0.0, 0.0, 1.0, 0.0),
+            Quat::new(0.2, 0.1, 0.1, -0.95),
+        ] {
             let p = unit(p);
             let q = from_matrix(&rotation(&p));
-            let s = if p[0] < 0.0 || (p[0] == 0.0 && q.dot(&p) < 0.0) { -1.0 } else { 1.0 };
+            let s = if p[0] < 0.0 || (p[0] == 0.0 && q.dot(&p) < 0.0) {
+                -1.0
+            } else {
+                1.0
+            };
             assert!((q - s * p).norm() < 1e-14, "{p} {q}");
         }
         let p = from_axis_angle(&V3::new(0.0, 0.0, 2.0), 0.5);
         let a = rotation(&p);
-        assert!((a[(0, 0)] - 0.5f64.cos()).abs() < 1e-15 && (a[(1, 0)] - 0.5f64.sin()).abs() < 1e-15);
+        assert!(
+            (a[(0, 0)] - 0.5f64.cos()).abs() < 1e-15 && (a[(1, 0)] - 0.5f64.sin()).abs() < 1e-15
+        );
         let f = frame_from_axis(&V3::new(0.2, 1.0, 0.1));
-        assert!((f.transpose() * f - M3::identity()).norm() < 1e-14 && (f.determinant() - 1.0).abs() < 1e-14);
+        assert!(
+            (f.transpose() * f - M3::identity()).norm() < 1e-14
+                && (f.determinant() - 1.0).abs() < 1e-14
+        );
     }
 }

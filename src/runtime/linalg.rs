@@ -22,7 +22,14 @@ impl DenseLu {
     pub fn new(n: usize) -> Self {
         let req = factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default())
             .or(solve::solve_in_place_scratch::<usize, f64>(n, 1, Par::Seq));
-        DenseLu { lu: Mat::zeros(n, n), perm: vec![0; n], perm_inv: vec![0; n], buf: MemBuffer::new(req), n, pivot_ratio: 0.0 }
+        DenseLu {
+            lu: Mat::zeros(n, n),
+            perm: vec![0; n],
+            perm_inv: vec![0; n],
+            buf: MemBuffer::new(req),
+            n,
+            pivot_ratio: 0.0,
+        }
     }
 
     /// Matrix to fill before [`DenseLu::factor`].
@@ -40,7 +47,14 @@ impl DenseLu {
             return false;
         }
         let stack = MemStack::new(&mut self.buf);
-        factor::lu_in_place(self.lu.as_mut(), &mut self.perm, &mut self.perm_inv, Par::Seq, stack, Default::default());
+        factor::lu_in_place(
+            self.lu.as_mut(),
+            &mut self.perm,
+            &mut self.perm_inv,
+            Par::Seq,
+            stack,
+            Default::default(),
+        );
         let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
         for i in 0..n {
             let d = self.lu[(i, i)].abs();
@@ -57,7 +71,14 @@ impl DenseLu {
         let stack = MemStack::new(&mut self.buf);
         let perm = faer::perm::PermRef::new_checked(&self.perm, &self.perm_inv, n);
         let rhs = faer::MatMut::from_column_major_slice_mut(b, n, 1);
-        solve::solve_in_place(self.lu.as_ref(), self.lu.as_ref(), perm, rhs, Par::Seq, stack);
+        solve::solve_in_place(
+            self.lu.as_ref(),
+            self.lu.as_ref(),
+            perm,
+            rhs,
+            Par::Seq,
+            stack,
+        );
     }
 }
 
@@ -69,11 +90,19 @@ mod tests {
     fn solves() {
         let n = 7;
         let mut lu = DenseLu::new(n);
-        let a = Mat::<f64>::from_fn(n, n, |i, j| if i == j { 0.1 } else { ((i * 3 + j * 5) % 7) as f64 - 3.0 });
+        let a = Mat::<f64>::from_fn(n, n, |i, j| {
+            if i == j {
+                0.1
+            } else {
+                ((i * 3 + j * 5) % 7) as f64 - 3.0
+            }
+        });
         lu.matrix_mut().copy_from(&a);
         assert!(lu.factor());
         let x: Vec<f64> = (0..n).map(|i| i as f64 - 2.5).collect();
-        let mut b: Vec<f64> = (0..n).map(|i| (0..n).map(|j| a[(i, j)] * x[j]).sum()).collect();
+        let mut b: Vec<f64> = (0..n)
+            .map(|i| (0..n).map(|j| a[(i, j)] * x[j]).sum())
+            .collect();
         lu.solve_in_place(&mut b);
         for i in 0..n {
             assert!((b[i] - x[i]).abs() < 1e-12, "{b:?}");

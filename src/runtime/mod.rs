@@ -10,6 +10,10 @@
 //! [`joints`]); generalised-α on the index-3 system ([`integrator`]).
 //! Scenario files ([`scenario`]) drive the `ffr-sim` binary.
 
+// `!(x > 0.0)` is deliberate throughout: it also rejects NaN. Index loops
+// mirror the formulas (several arrays per index).
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
 pub mod animation;
 pub mod bodies;
 pub mod forces;
@@ -27,7 +31,7 @@ pub use bodies::{BodyInit, SimBody};
 pub use forces::Force;
 pub use inertia::{rigid_invariants, BodyInertia};
 pub use integrator::{GenAlpha, Integrator, Options, SimError, State, Stats};
-pub use scenario::{Scenario, ScenarioError, Sensor};
 pub use joints::{Joint, JointKind, Marker, MarkerEval};
+pub use scenario::{Scenario, ScenarioError, Sensor};
 pub use system::{Energies, System};
 pub use timefn::{TimeFn, VecFn};

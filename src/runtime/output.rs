@@ -15,16 +15,26 @@ pub fn header(sensors: &[Sensor], sys: &System) -> Vec<String> {
     for s in sensors {
         match s {
             Sensor::Position(i) => h.extend(["x", "y", "z"].map(|c| format!("{}.{c}", name(*i)))),
-            Sensor::Orientation(i) => h.extend(["e0", "e1", "e2", "e3"].map(|c| format!("{}.{c}", name(*i)))),
-            Sensor::Velocity(i) => h.extend(["vx", "vy", "vz"].map(|c| format!("{}.{c}", name(*i)))),
-            Sensor::AngularVelocity(i) => h.extend(["wx", "wy", "wz"].map(|c| format!("{}.{c}", name(*i)))),
+            Sensor::Orientation(i) => {
+                h.extend(["e0", "e1", "e2", "e3"].map(|c| format!("{}.{c}", name(*i))))
+            }
+            Sensor::Velocity(i) => {
+                h.extend(["vx", "vy", "vz"].map(|c| format!("{}.{c}", name(*i))))
+            }
+            Sensor::AngularVelocity(i) => {
+                h.extend(["wx", "wy", "wz"].map(|c| format!("{}.{c}", name(*i))))
+            }
             Sensor::Marker(m) => h.extend(["x", "y", "z"].map(|c| format!("{}.{c}", m.label))),
-            Sensor::Modal(i, modes) => h.extend(modes.iter().map(|k| format!("{}.q{}", name(*i), k + 1))),
+            Sensor::Modal(i, modes) => {
+                h.extend(modes.iter().map(|k| format!("{}.q{}", name(*i), k + 1)))
+            }
             Sensor::ConstraintViolation => {
                 h.extend(sys.joints.iter().map(|j| format!("{}.violation", j.name)));
                 h.push("euler.violation".into());
             }
-            Sensor::Energy => h.extend(["kinetic", "strain", "potential", "total"].map(String::from)),
+            Sensor::Energy => {
+                h.extend(["kinetic", "strain", "potential", "total"].map(String::from))
+            }
             Sensor::Momentum => h.extend(["px", "py", "pz", "hx", "hy", "hz"].map(String::from)),
             Sensor::JointAngle(j) => h.push(format!("{}.angle", sys.joints[*j].name)),
         }
@@ -39,7 +49,11 @@ pub fn values(sensors: &[Sensor], sys: &mut System, st: &State) -> Vec<f64> {
         match s {
             Sensor::Position(i) | Sensor::Velocity(i) => {
                 let o = sys.bodies[*i].offset;
-                let src = if matches!(s, Sensor::Position(_)) { &st.q } else { &st.v };
+                let src = if matches!(s, Sensor::Position(_)) {
+                    &st.q
+                } else {
+                    &st.v
+                };
                 v.extend_from_slice(&src[o..o + 3]);
             }
             Sensor::Orientation(i) => {
@@ -49,7 +63,8 @@ pub fn values(sensors: &[Sensor], sys: &mut System, st: &State) -> Vec<f64> {
             Sensor::AngularVelocity(i) => {
                 let o = sys.bodies[*i].offset;
                 let th = Quat::new(st.q[o + 3], st.q[o + 4], st.q[o + 5], st.q[o + 6]);
-                let w: V3 = g_global(&th) * Quat::new(st.v[o + 3], st.v[o + 4], st.v[o + 5], st.v[o + 6]);
+                let w: V3 =
+                    g_global(&th) * Quat::new(st.v[o + 3], st.v[o + 4], st.v[o + 5], st.v[o + 6]);
                 v.extend_from_slice(w.as_slice());
             }
             Sensor::Marker(m) => v.extend_from_slice(sys.marker(m, &st.q, &st.v).p.as_slice()),
@@ -93,7 +108,10 @@ impl CsvOutput {
     pub fn create(path: &Path, sensors: &[Sensor], sys: &System) -> io::Result<Self> {
         let mut w = BufWriter::new(File::create(path)?);
         writeln!(w, "{}", header(sensors, sys).join(","))?;
-        Ok(CsvOutput { w, sensors: sensors.to_vec() })
+        Ok(CsvOutput {
+            w,
+            sensors: sensors.to_vec(),
+        })
     }
 
     /// Writes the row of `state` (numbers in shortest round-trip form).

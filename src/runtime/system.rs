@@ -25,7 +25,7 @@ pub struct System {
     pub joints: Vec<Joint>,
     /// Applied forces.
     pub forces: Vec<Force>,
-    /// Gravity [m/s²].
+    /// Gravity \[m/s²\].
     pub gravity: V3,
     nq: usize,
     ws: Vec<InertiaAt>,
@@ -41,7 +41,7 @@ pub struct System {
     pub(crate) absr: Vec<f64>,
 }
 
-/// Energies of the system [J].
+/// Energies of the system \[J\].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Energies {
     /// `Σ ½ q̇ᵀ M q̇`.
@@ -104,10 +104,20 @@ impl System {
 
     fn check_marker(&self, m: &Marker) -> Result<(), String> {
         if let Some(b) = m.body {
-            let body = self.bodies.get(b).ok_or_else(|| format!("marker {} refers to body {b}, which does not exist", m.label))?;
+            let body = self.bodies.get(b).ok_or_else(|| {
+                format!(
+                    "marker {} refers to body {b}, which does not exist",
+                    m.label
+                )
+            })?;
             let nm = body.nm();
-            if !m.translation.is_empty() && (m.translation.len() != 3 * nm || m.rotation.len() != 3 * nm) {
-                return Err(format!("marker {}: shapes do not match the body's {nm} modes", m.label));
+            if !m.translation.is_empty()
+                && (m.translation.len() != 3 * nm || m.rotation.len() != 3 * nm)
+            {
+                return Err(format!(
+                    "marker {}: shapes do not match the body's {nm} modes",
+                    m.label
+                ));
             }
         }
         Ok(())
@@ -116,10 +126,16 @@ impl System {
     /// Adds a joint; marker `a` must be on a body.
     pub fn add_joint(&mut self, j: Joint) -> Result<usize, String> {
         if j.a.body.is_none() {
-            return Err(format!("joint '{}': its first marker must be on a body", j.name));
+            return Err(format!(
+                "joint '{}': its first marker must be on a body",
+                j.name
+            ));
         }
         if j.a.body == j.b.body {
-            return Err(format!("joint '{}' connects body {} with itself", j.name, j.a.label));
+            return Err(format!(
+                "joint '{}' connects body {} with itself",
+                j.name, j.a.label
+            ));
         }
         self.check_marker(&j.a)?;
         self.check_marker(&j.b)?;
@@ -145,7 +161,12 @@ impl System {
 
     /// Number of constraint equations (Euler normalisations + joints).
     pub fn nc(&self) -> usize {
-        self.bodies.len() + self.joints.iter().map(|j| j.kind.equations()).sum::<usize>()
+        self.bodies.len()
+            + self
+                .joints
+                .iter()
+                .map(|j| j.kind.equations())
+                .sum::<usize>()
     }
 
     /// First constraint row of each joint.
@@ -184,7 +205,13 @@ impl System {
 
     /// Writes body `i`'s initial conditions into `q`, `v` (θ normalised,
     /// `θ̇ = ¼ Gᵀ ω`).
-    pub fn set_initial(&self, i: usize, init: &BodyInit, q: &mut [f64], v: &mut [f64]) -> Result<(), String> {
+    pub fn set_initial(
+        &self,
+        i: usize,
+        init: &BodyInit,
+        q: &mut [f64],
+        v: &mut [f64],
+    ) -> Result<(), String> {
         let b = &self.bodies[i];
         let nm = b.nm();
         let o = b.offset;
@@ -193,15 +220,23 @@ impl System {
             return Err(format!("body '{}': orientation has zero norm", b.name));
         }
         let theta = init.orientation / n;
-        for (name, v) in [("modal coordinates", &init.modal), ("modal velocities", &init.modal_velocity)] {
+        for (name, v) in [
+            ("modal coordinates", &init.modal),
+            ("modal velocities", &init.modal_velocity),
+        ] {
             if !v.is_empty() && v.len() != nm {
-                return Err(format!("body '{}': {} {name} given, the body has {nm} modes", b.name, v.len()));
+                return Err(format!(
+                    "body '{}': {} {name} given, the body has {nm} modes",
+                    b.name,
+                    v.len()
+                ));
             }
         }
         q[o..o + 3].copy_from_slice(init.position.as_slice());
         q[o + 3..o + 7].copy_from_slice(theta.as_slice());
         v[o..o + 3].copy_from_slice(init.velocity.as_slice());
-        v[o + 3..o + 7].copy_from_slice(theta_dot_from_omega(&theta, &init.angular_velocity).as_slice());
+        v[o + 3..o + 7]
+            .copy_from_slice(theta_dot_from_omega(&theta, &init.angular_velocity).as_slice());
         for c in 0..nm {
             q[o + 7 + c] = init.modal.get(c).copied().unwrap_or(0.0);
             v[o + 7 + c] = init.modal_velocity.get(c).copied().unwrap_or(0.0);
@@ -232,7 +267,18 @@ impl System {
     /// With `c`, the constraint values; with `cq`, the Jacobian `C_q`
     /// (nc × nq, overwritten).
     #[allow(clippy::too_many_arguments)]
-    pub fn residual(&mut self, t: f64, q: &[f64], v: &[f64], a: &[f64], lambda: &[f64], linear: bool, r: &mut [f64], mut c: Option<&mut [f64]>, mut cq: Option<MatMut<'_, f64>>) {
+    pub fn residual(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        lambda: &[f64],
+        linear: bool,
+        r: &mut [f64],
+        mut c: Option<&mut [f64]>,
+        mut cq: Option<MatMut<'_, f64>>,
+    ) {
         r[..self.nq].fill(0.0);
         let absr = &mut self.absr;
         absr.fill(0.0);
@@ -294,7 +340,14 @@ impl System {
             Self::eval_marker(&self.bodies, &j.a, q, v, &mut self.ea);
             Self::eval_marker(&self.bodies, &j.b, q, v, &mut self.eb);
             let (na, nb) = (self.ea.dp.len(), self.eb.dp.len());
-            j.evaluate(&self.ea, &self.eb, t, &mut self.vals, &mut self.ja, &mut self.jb);
+            j.evaluate(
+                &self.ea,
+                &self.eb,
+                t,
+                &mut self.vals,
+                &mut self.ja,
+                &mut self.jb,
+            );
             for (side, n, jac) in [(j.a.body, na, &self.ja), (j.b.body, nb, &self.jb)] {
                 let Some(bi) = side else { continue };
                 let o = self.bodies[bi].offset;
@@ -318,7 +371,13 @@ impl System {
         }
         for f in &self.forces {
             match f {
-                Force::Point { marker, force, torque, follower, .. } => {
+                Force::Point {
+                    marker,
+                    force,
+                    torque,
+                    follower,
+                    ..
+                } => {
                     Self::eval_marker(&self.bodies, marker, q, v, &mut self.ea);
                     let Some(bi) = marker.body else { continue };
                     let o = self.bodies[bi].offset;
@@ -332,7 +391,14 @@ impl System {
                         absr[o + k] += self.tmp[k].abs();
                     }
                 }
-                Force::SpringDamper { a, b, stiffness, damping, length, .. } => {
+                Force::SpringDamper {
+                    a,
+                    b,
+                    stiffness,
+                    damping,
+                    length,
+                    ..
+                } => {
                     Self::eval_marker(&self.bodies, a, q, v, &mut self.ea);
                     Self::eval_marker(&self.bodies, b, q, v, &mut self.eb);
                     let (f, nvec, _) = spring(&self.ea, &self.eb, *stiffness, *damping, *length);
@@ -359,7 +425,11 @@ impl System {
             let qb = &q[o..o + n];
             b.inertia.eval(&qb[7..], &mut self.ws[i]);
             buf.resize(n * n, 0.0);
-            b.inertia.mass_matrix_into(&Quat::new(qb[3], qb[4], qb[5], qb[6]), &self.ws[i], &mut buf);
+            b.inertia.mass_matrix_into(
+                &Quat::new(qb[3], qb[4], qb[5], qb[6]),
+                &self.ws[i],
+                &mut buf,
+            );
             for r in 0..n {
                 for c in 0..n {
                     out[(o + r, o + c)] += scale * buf[r * n + c];
@@ -375,7 +445,8 @@ impl System {
             let o = b.offset + 7;
             for r in 0..nm {
                 for c in 0..nm {
-                    out[(o + r, o + c)] += k_scale * b.k_ff[c * nm + r] + d_scale * b.d_ff[c * nm + r];
+                    out[(o + r, o + c)] +=
+                        k_scale * b.k_ff[c * nm + r] + d_scale * b.d_ff[c * nm + r];
                 }
             }
         }
@@ -411,7 +482,15 @@ impl System {
             e.potential += b.inertia.gravity(qb, &self.ws[i], &g, &mut self.tmp);
         }
         for f in &self.forces {
-            if let Force::SpringDamper { a, b, stiffness, damping, length, .. } = f {
+            if let Force::SpringDamper {
+                a,
+                b,
+                stiffness,
+                damping,
+                length,
+                ..
+            } = f
+            {
                 Self::eval_marker(&self.bodies, a, q, v, &mut self.ea);
                 Self::eval_marker(&self.bodies, b, q, v, &mut self.eb);
                 e.potential += spring(&self.ea, &self.eb, *stiffness, *damping, *length).2;
@@ -440,7 +519,16 @@ impl System {
         let c = self.constraints(t, q);
         let nb = self.bodies.len();
         let rows = self.joint_rows();
-        let joints = self.joints.iter().zip(rows).map(|(j, r0)| c[r0..r0 + j.kind.equations()].iter().fold(0.0f64, |m, x| m.max(x.abs()))).collect();
+        let joints = self
+            .joints
+            .iter()
+            .zip(rows)
+            .map(|(j, r0)| {
+                c[r0..r0 + j.kind.equations()]
+                    .iter()
+                    .fold(0.0f64, |m, x| m.max(x.abs()))
+            })
+            .collect();
         (joints, c[..nb].iter().map(|x| x.abs()).collect())
     }
 }

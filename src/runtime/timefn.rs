@@ -14,9 +14,9 @@ pub enum TimeFn {
     Sine {
         /// Amplitude.
         amplitude: f64,
-        /// Frequency [Hz].
+        /// Frequency \[Hz\].
         frequency: f64,
-        /// Phase [rad].
+        /// Phase \[rad\].
         phase: f64,
         /// Offset.
         offset: f64,
@@ -41,10 +41,20 @@ impl TimeFn {
     pub fn value(&self, t: f64) -> f64 {
         match self {
             TimeFn::Constant(c) => *c,
-            TimeFn::Table(pts) => interpolate(pts, t, |p| p.0, |a, b, s| a.1 + s * (b.1 - a.1), |p| p.1),
-            TimeFn::Sine { amplitude, frequency, phase, offset } => {
-                offset + amplitude * (2.0 * std::f64::consts::PI * frequency * t + phase).sin()
-            }
+            TimeFn::Table(pts) => interpolate(
+                pts,
+                t,
+                |p| p.0,
+                |a, b, s| a.1 + s * (b.1 - a.1),
+                |p| p.1,
+                Default::default(),
+            ),
+            TimeFn::Sine {
+                amplitude,
+                frequency,
+                phase,
+                offset,
+            } => offset + amplitude * (2.0 * std::f64::consts::PI * frequency * t + phase).sin(),
             TimeFn::Polynomial(c) => c.iter().rev().fold(0.0, |acc, ck| acc * t + ck),
             TimeFn::SmoothStep { t0, t1, v0, v1 } => {
                 if t <= *t0 {
@@ -63,8 +73,12 @@ impl TimeFn {
     pub fn validate(&self) -> Result<(), String> {
         match self {
             TimeFn::Table(pts) => check_table(pts.iter().map(|p| p.0)),
-            TimeFn::SmoothStep { t0, t1, .. } if !(t1 > t0) => Err(format!("t1 = {t1} must be greater than t0 = {t0}")),
-            TimeFn::Polynomial(c) if c.is_empty() => Err("polynomial needs at least one coefficient".into()),
+            TimeFn::SmoothStep { t0, t1, .. } if !(t1 > t0) => {
+                Err(format!("t1 = {t1} must be greater than t0 = {t0}"))
+            }
+            TimeFn::Polynomial(c) if c.is_empty() => {
+                Err("polynomial needs at least one coefficient".into())
+            }
             _ => Ok(()),
         }
     }
@@ -76,15 +90,27 @@ fn check_table(mut ts: impl Iterator<Item = f64>) -> Result<(), String> {
     };
     for t in ts {
         if !(t > prev) {
-            return Err(format!("table times must increase strictly ({t} follows {prev})"));
+            return Err(format!(
+                "table times must increase strictly ({t} follows {prev})"
+            ));
         }
         prev = t;
     }
     Ok(())
 }
 
-fn interpolate<P, R>(pts: &[P], t: f64, time: impl Fn(&P) -> f64, lerp: impl Fn(&P, &P, f64) -> R, val: impl Fn(&P) -> R) -> R {
+fn interpolate<P, R>(
+    pts: &[P],
+    t: f64,
+    time: impl Fn(&P) -> f64,
+    lerp: impl Fn(&P, &P, f64) -> R,
+    val: impl Fn(&P) -> R,
+    empty: R,
+) -> R {
     let n = pts.len();
+    if n == 0 {
+        return empty;
+    }
     if t <= time(&pts[0]) {
         return val(&pts[0]);
     }
@@ -110,7 +136,14 @@ impl VecFn {
     pub fn value(&self, t: f64) -> V3 {
         match self {
             VecFn::Scaled(v, f) => v * f.value(t),
-            VecFn::Table(pts) => interpolate(pts, t, |p| p.0, |a, b, s| a.1 + s * (b.1 - a.1), |p| p.1),
+            VecFn::Table(pts) => interpolate(
+                pts,
+                t,
+                |p| p.0,
+                |a, b, s| a.1 + s * (b.1 - a.1),
+                |p| p.1,
+                Default::default(),
+            ),
         }
     }
 
@@ -135,10 +168,20 @@ mod tests {
         assert_eq!(t.value(2.0), 2.0);
         assert_eq!(t.value(5.0), 2.0);
         assert_eq!(TimeFn::Polynomial(vec![1.0, 2.0, 3.0]).value(2.0), 17.0);
-        let s = TimeFn::SmoothStep { t0: 1.0, t1: 2.0, v0: 0.0, v1: 1.0 };
+        let s = TimeFn::SmoothStep {
+            t0: 1.0,
+            t1: 2.0,
+            v0: 0.0,
+            v1: 1.0,
+        };
         assert_eq!(s.value(1.5), 0.5);
-        assert!(TimeFn::Table(vec![(0.0, 0.0), (0.0, 1.0)]).validate().is_err());
-        let v = VecFn::Table(vec![(0.0, V3::new(0.0, 0.0, 0.0)), (2.0, V3::new(2.0, 4.0, 0.0))]);
+        assert!(TimeFn::Table(vec![(0.0, 0.0), (0.0, 1.0)])
+            .validate()
+            .is_err());
+        let v = VecFn::Table(vec![
+            (0.0, V3::new(0.0, 0.0, 0.0)),
+            (2.0, V3::new(2.0, 4.0, 0.0)),
+        ]);
         assert_eq!(v.value(1.0), V3::new(1.0, 2.0, 0.0));
     }
 }

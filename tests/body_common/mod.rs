@@ -51,9 +51,17 @@ pub fn free_basis(
     let sol = if asm.dof_count() <= DENSE_DOFS {
         dense_modes(&asm, modes)
     } else {
-        let opts = EigenOptions { count: modes, exclude_rigid: true, ..Default::default() };
+        let opts = EigenOptions {
+            count: modes,
+            exclude_rigid: true,
+            ..Default::default()
+        };
         match eigen::solve(asm.stiffness.as_ref(), m.as_ref(), &opts, &mut |_| {}) {
-            Ok(s) => Modes { eigenvalues: s.eigenvalues, modes: s.modes, rigid: s.rigid },
+            Ok(s) => Modes {
+                eigenvalues: s.eigenvalues,
+                modes: s.modes,
+                rigid: s.rigid,
+            },
             Err(e) if asm.dof_count() <= DENSE_FALLBACK_DOFS => {
                 eprintln!("body_common: eigen::solve failed ({e}); dense fallback");
                 dense_modes(&asm, modes)
@@ -61,18 +69,30 @@ pub fn free_basis(
             Err(e) => panic!("eigen: {e}"),
         }
     };
-    let elastic: Vec<usize> = (0..sol.eigenvalues.len()).filter(|&j| !sol.rigid[j]).take(modes).collect();
+    let elastic: Vec<usize> = (0..sol.eigenvalues.len())
+        .filter(|&j| !sol.rigid[j])
+        .take(modes)
+        .collect();
     assert_eq!(elastic.len(), modes, "not enough elastic modes");
     let mp = MassProperties::from_scalar_mass(&asm.scalar_mass, &mesh.nodes);
     let body_frame = match frame {
         Frame::Mesh => BodyFrame::identity(),
-        Frame::CenterOfMass => BodyFrame { origin: mp.center_of_mass, ..BodyFrame::identity() },
-        Frame::Rotated(axes) => BodyFrame { origin: mp.center_of_mass, axes },
+        Frame::CenterOfMass => BodyFrame {
+            origin: mp.center_of_mass,
+            ..BodyFrame::identity()
+        },
+        Frame::Rotated(axes) => BodyFrame {
+            origin: mp.center_of_mass,
+            axes,
+        },
     };
     let a = body_frame.axes;
     let n = mesh.nodes.len();
     let nodes: Vec<[f64; 3]> = mesh.nodes.iter().map(|&x| body_frame.to_body(x)).collect();
-    let phi_ritz = rayleigh_ritz(&asm, Mat::from_fn(3 * n, modes, |r, j| sol.modes[(r, elastic[j])]));
+    let phi_ritz = rayleigh_ritz(
+        &asm,
+        Mat::from_fn(3 * n, modes, |r, j| sol.modes[(r, elastic[j])]),
+    );
     let phi = Mat::from_fn(3 * n, modes, |r, j| {
         let (i, c) = (r / 3, r % 3);
         (0..3).map(|t| a[c][t] * phi_ritz[(3 * i + t, j)]).sum()
@@ -84,14 +104,19 @@ pub fn free_basis(
     let mass = project(m.as_ref(), &phi_mesh);
     let mode_info = (0..modes)
         .map(|j| ModeInfo {
-            frequency_hz: (stiffness[(j, j)] / mass[(j, j)]).max(0.0).sqrt() / (2.0 * std::f64::consts::PI),
+            frequency_hz: (stiffness[(j, j)] / mass[(j, j)]).max(0.0).sqrt()
+                / (2.0 * std::f64::consts::PI),
             kind: ModeKind::Elastic,
         })
         .collect();
     let interfaces = interfaces
         .iter()
         .map(|name| {
-            let g = mesh.groups.iter().find(|g| g.name == *name).unwrap_or_else(|| panic!("no group {name}"));
+            let g = mesh
+                .groups
+                .iter()
+                .find(|g| g.name == *name)
+                .unwrap_or_else(|| panic!("no group {name}"));
             rigid_fit(name, &g.nodes, &nodes, &phi)
         })
         .collect();
@@ -127,23 +152,31 @@ fn project(s: faer::sparse::SparseColMatRef<'_, usize, f64>, a: &Mat<f64>) -> Ma
 /// densely, `Φ ← Φ L⁻ᵀ Q`, so that the returned basis is M-orthonormal and
 /// K-diagonal to rounding; ascending, each column's largest entry positive.
 pub fn rayleigh_ritz(asm: &Assembly, phi: Mat<f64>) -> Mat<f64> {
-    use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
+    use faer::linalg::triangular_solve::{
+        solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+    };
     let m = phi.ncols();
     let kr = project(asm.stiffness.as_ref(), &phi);
     let mr = project(asm.mass().as_ref(), &phi);
-    let llt = mr.llt(faer::Side::Lower).expect("reduced mass positive definite");
+    let llt = mr
+        .llt(faer::Side::Lower)
+        .expect("reduced mass positive definite");
     let l = llt.L();
     let mut c = kr.clone();
     solve_lower_triangular_in_place(l, c.as_mut(), faer::Par::Seq);
     let mut ct = c.transpose().to_owned();
     solve_lower_triangular_in_place(l, ct.as_mut(), faer::Par::Seq);
     let cs = Mat::from_fn(m, m, |i, j| 0.5 * (ct[(i, j)] + ct[(j, i)]));
-    let e = cs.self_adjoint_eigen(faer::Side::Lower).expect("reduced eigenproblem");
+    let e = cs
+        .self_adjoint_eigen(faer::Side::Lower)
+        .expect("reduced eigenproblem");
     let mut q = e.U().to_owned();
     solve_upper_triangular_in_place(l.transpose(), q.as_mut(), faer::Par::Seq);
     let mut out = &phi * &q;
     for j in 0..m {
-        let big = (0..out.nrows()).max_by(|&a, &b| out[(a, j)].abs().total_cmp(&out[(b, j)].abs())).unwrap();
+        let big = (0..out.nrows())
+            .max_by(|&a, &b| out[(a, j)].abs().total_cmp(&out[(b, j)].abs()))
+            .unwrap();
         if out[(big, j)] < 0.0 {
             for i in 0..out.nrows() {
                 out[(i, j)] = -out[(i, j)];
@@ -168,7 +201,9 @@ pub struct Modes {
 /// Dense `K φ = λ M φ`: `M = LLᵀ`, `L⁻¹KL⁻ᵀ = QΛQᵀ`, `Φ = L⁻ᵀQ`; the six
 /// lowest (rigid) modes flagged; each mode's largest entry made positive.
 pub fn dense_modes(asm: &Assembly, modes: usize) -> Modes {
-    use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
+    use faer::linalg::triangular_solve::{
+        solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+    };
     let k = asm.stiffness.as_ref().to_dense();
     let m = asm.mass().as_ref().to_dense();
     let n = k.nrows();
@@ -179,25 +214,37 @@ pub fn dense_modes(asm: &Assembly, modes: usize) -> Modes {
     solve_lower_triangular_in_place(l, c.as_mut(), faer::Par::Seq);
     let mut ct = c.transpose().to_owned();
     solve_lower_triangular_in_place(l, ct.as_mut(), faer::Par::Seq);
-    let e = sym(&ct).self_adjoint_eigen(faer::Side::Lower).expect("eigen");
+    let e = sym(&ct)
+        .self_adjoint_eigen(faer::Side::Lower)
+        .expect("eigen");
     let count = (6 + modes).min(n);
     let mut y = e.U().subcols(0, count).to_owned();
     solve_upper_triangular_in_place(l.transpose(), y.as_mut(), faer::Par::Seq);
     for j in 0..count {
-        let big = (0..n).max_by(|&a, &b| y[(a, j)].abs().total_cmp(&y[(b, j)].abs())).unwrap();
+        let big = (0..n)
+            .max_by(|&a, &b| y[(a, j)].abs().total_cmp(&y[(b, j)].abs()))
+            .unwrap();
         if y[(big, j)] < 0.0 {
             for i in 0..n {
                 y[(i, j)] = -y[(i, j)];
             }
         }
     }
-    Modes { eigenvalues: (0..count).map(|j| e.S()[j]).collect(), modes: y, rigid: (0..count).map(|j| j < 6).collect() }
+    Modes {
+        eigenvalues: (0..count).map(|j| e.S()[j]).collect(),
+        modes: y,
+        rigid: (0..count).map(|j| j < 6).collect(),
+    }
 }
 
 /// A basis of `modes` smooth synthetic fields (no eigen solve): vector `j`
 /// is `sin((j+1)·x̂ + c)` along axis `j mod 3`, with `x̂` the position scaled
 /// to the bounding box. `K_ff = diag(j + 1)`, `m_ff` not normalised.
-pub fn synthetic_basis(mesh: &Mesh, materials: &MaterialAssignment, modes: usize) -> (Assembly, ReducedBasis) {
+pub fn synthetic_basis(
+    mesh: &Mesh,
+    materials: &MaterialAssignment,
+    modes: usize,
+) -> (Assembly, ReducedBasis) {
     let asm = fem::assemble(mesh, materials).expect("assembly");
     let (lo, hi) = mesh.bounding_box();
     let n = mesh.nodes.len();
@@ -207,7 +254,9 @@ pub fn synthetic_basis(mesh: &Mesh, materials: &MaterialAssignment, modes: usize
             return 0.0;
         }
         let x = mesh.nodes[i];
-        let t: f64 = (0..3).map(|k| (x[k] - lo[k]) / (hi[k] - lo[k]).max(1e-300) * (k + 1) as f64).sum();
+        let t: f64 = (0..3)
+            .map(|k| (x[k] - lo[k]) / (hi[k] - lo[k]).max(1e-300) * (k + 1) as f64)
+            .sum();
         ((j + 1) as f64 * t + 0.3 * c as f64).sin()
     });
     let basis = ReducedBasis {
@@ -215,16 +264,30 @@ pub fn synthetic_basis(mesh: &Mesh, materials: &MaterialAssignment, modes: usize
         nodes: mesh.nodes.clone(),
         node_tags: mesh.node_tags.clone(),
         modes: phi,
-        stiffness: Mat::from_fn(modes, modes, |i, j| if i == j { (i + 1) as f64 } else { 0.0 }),
+        stiffness: Mat::from_fn(
+            modes,
+            modes,
+            |i, j| if i == j { (i + 1) as f64 } else { 0.0 },
+        ),
         mass: Mat::identity(modes, modes),
-        mode_info: (0..modes).map(|j| ModeInfo { frequency_hz: (j + 1) as f64, kind: ModeKind::Elastic }).collect(),
+        mode_info: (0..modes)
+            .map(|j| ModeInfo {
+                frequency_hz: (j + 1) as f64,
+                kind: ModeKind::Elastic,
+            })
+            .collect(),
         interfaces: vec![],
     };
     (asm, basis)
 }
 
 /// Least-squares rigid motion of the group's nodes: `u_i ≈ t + θ × r_i`.
-pub fn rigid_fit(name: &str, group: &[usize], nodes: &[[f64; 3]], phi: &Mat<f64>) -> InterfaceShapes {
+pub fn rigid_fit(
+    name: &str,
+    group: &[usize],
+    nodes: &[[f64; 3]],
+    phi: &Mat<f64>,
+) -> InterfaceShapes {
     let k = group.len() as f64;
     let mut p = [0.0; 3];
     for &i in group {
@@ -256,7 +319,11 @@ pub fn rigid_fit(name: &str, group: &[usize], nodes: &[[f64; 3]], phi: &Mat<f64>
         let mut h = [0.0; 3];
         for &i in group {
             let r = [nodes[i][0] - p[0], nodes[i][1] - p[1], nodes[i][2] - p[2]];
-            let u = [phi[(3 * i, col)] - t[0], phi[(3 * i + 1, col)] - t[1], phi[(3 * i + 2, col)] - t[2]];
+            let u = [
+                phi[(3 * i, col)] - t[0],
+                phi[(3 * i + 1, col)] - t[1],
+                phi[(3 * i + 2, col)] - t[2],
+            ];
             h[0] += r[1] * u[2] - r[2] * u[1];
             h[1] += r[2] * u[0] - r[0] * u[2];
             h[2] += r[0] * u[1] - r[1] * u[0];
@@ -266,11 +333,18 @@ pub fn rigid_fit(name: &str, group: &[usize], nodes: &[[f64; 3]], phi: &Mat<f64>
             rotation[(a, col)] = (0..3).map(|b| jinv[a][b] * h[b]).sum();
         }
     }
-    InterfaceShapes { name: name.to_string(), coupling: Coupling::Rbe3, position: p, translation, rotation }
+    InterfaceShapes {
+        name: name.to_string(),
+        coupling: Coupling::Rbe3,
+        position: p,
+        translation,
+        rotation,
+    }
 }
 
 fn invert(a: [[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    let det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+    let det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+        - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
         + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
     let mut inv = [[0.0; 3]; 3];
     for i in 0..3 {

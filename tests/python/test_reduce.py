@@ -77,7 +77,8 @@ def test_config_example_is_commented_valid_toml(ffr_bin, beam, tmp_path):
     path = tmp_path / "example.toml"
     path.write_text(text)
     eff = json.loads(ffr.run(ffr_bin, "config", path, "--mesh", beam).stdout)
-    assert eff["reduction"] == {"method": "craig-bampton", "modes": 12, "fmax": None, "orthonormalize": True}
+    assert eff["reduction"] == {"method": "craig-bampton", "modes": 12, "fmax": None, "orthonormalize": True,
+                                "sturm_check": False}
     assert [i["name"] for i in eff["interfaces"]] == ["fixed", "tip"]
     assert eff["material"]["default"] == {"E": E, "nu": NU, "rho": RHO}
 

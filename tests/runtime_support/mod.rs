@@ -2,7 +2,7 @@
 //! consistent scalar mass matrix, made-up mode shapes) whose inertia
 //! invariants are plain sums, so the full kinetic energy
 //! `T = ½ Σ_ij Ms_ij ṙ_i·ṙ_j` is available as an exact reference.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::needless_range_loop)]
 
 use faer::Mat;
 use ffr_reduce::body::{Interface, Invariants};
@@ -13,7 +13,10 @@ pub struct Rng(u64);
 
 impl Rng {
     pub fn new(seed: u64) -> Self {
-        Rng(seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407) | 1)
+        Rng(seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407)
+            | 1)
     }
     pub fn next(&mut self) -> f64 {
         self.0 ^= self.0 << 13;
@@ -80,8 +83,16 @@ impl FeModel {
             let mut v = vec![0.0; 3 * n];
             for i in 0..n {
                 let x = self.x[i];
-                let e = [(k == 0) as i32 as f64, (k == 1) as i32 as f64, (k == 2) as i32 as f64];
-                let c = [e[1] * x[2] - e[2] * x[1], e[2] * x[0] - e[0] * x[2], e[0] * x[1] - e[1] * x[0]];
+                let e = [
+                    (k == 0) as i32 as f64,
+                    (k == 1) as i32 as f64,
+                    (k == 2) as i32 as f64,
+                ];
+                let c = [
+                    e[1] * x[2] - e[2] * x[1],
+                    e[2] * x[0] - e[0] * x[2],
+                    e[0] * x[1] - e[1] * x[0],
+                ];
                 v[3 * i..3 * i + 3].copy_from_slice(&c);
             }
             out.push(v);
@@ -166,10 +177,25 @@ impl FeModel {
             }
         }
         let s_bar = Mat::from_fn(3, m, |k, c| q(&ones, &phik(k, c)));
-        let s_kl: [Mat<f64>; 9] = std::array::from_fn(|kl| Mat::from_fn(m, m, |a, b| q(&phik(kl / 3, a), &phik(kl % 3, b))));
-        let i_kl: [Vec<f64>; 9] = std::array::from_fn(|kl| (0..m).map(|c| q(&xk(kl / 3), &phik(kl % 3, c))).collect());
-        let m_ff = Mat::from_fn(m, m, |a, b| s_kl[0][(a, b)] + s_kl[4][(a, b)] + s_kl[8][(a, b)]);
-        Invariants { mass, first_moment, second_moment, s_bar, s_kl, i_kl, m_ff, k_ff, d_ff }
+        let s_kl: [Mat<f64>; 9] = std::array::from_fn(|kl| {
+            Mat::from_fn(m, m, |a, b| q(&phik(kl / 3, a), &phik(kl % 3, b)))
+        });
+        let i_kl: [Vec<f64>; 9] =
+            std::array::from_fn(|kl| (0..m).map(|c| q(&xk(kl / 3), &phik(kl % 3, c))).collect());
+        let m_ff = Mat::from_fn(m, m, |a, b| {
+            s_kl[0][(a, b)] + s_kl[4][(a, b)] + s_kl[8][(a, b)]
+        });
+        Invariants {
+            mass,
+            first_moment,
+            second_moment,
+            s_bar,
+            s_kl,
+            i_kl,
+            m_ff,
+            k_ff,
+            d_ff,
+        }
     }
 
     /// The interface of node `i` (RBE2-like: its translation shapes; the
@@ -189,8 +215,23 @@ impl FeModel {
 /// A random model: `n` nodes in a box of size `dims`, a random consistent
 /// (diagonally dominant, SPD) scalar mass of total about `mass`, `m` random
 /// shapes of magnitude `amp`.
-pub fn random_model(rng: &mut Rng, n: usize, m: usize, dims: [f64; 3], mass: f64, amp: f64) -> FeModel {
-    let x: Vec<[f64; 3]> = (0..n).map(|_| [dims[0] * rng.next(), dims[1] * rng.next(), dims[2] * rng.next()]).collect();
+pub fn random_model(
+    rng: &mut Rng,
+    n: usize,
+    m: usize,
+    dims: [f64; 3],
+    mass: f64,
+    amp: f64,
+) -> FeModel {
+    let x: Vec<[f64; 3]> = (0..n)
+        .map(|_| {
+            [
+                dims[0] * rng.next(),
+                dims[1] * rng.next(),
+                dims[2] * rng.next(),
+            ]
+        })
+        .collect();
     let mut ms = vec![vec![0.0; n]; n];
     let mi = mass / n as f64;
     for i in 0..n {
@@ -206,7 +247,9 @@ pub fn random_model(rng: &mut Rng, n: usize, m: usize, dims: [f64; 3], mass: f64
         let off: f64 = (0..n).filter(|&j| j != i).map(|j| ms[i][j].abs()).sum();
         ms[i][i] = mi * (1.0 + 0.3 * rng.next()) + off;
     }
-    let phi = (0..3 * n).map(|_| (0..m).map(|_| amp * rng.next()).collect()).collect();
+    let phi = (0..3 * n)
+        .map(|_| (0..m).map(|_| amp * rng.next()).collect())
+        .collect();
     FeModel { x, ms, phi }
 }
 
@@ -257,12 +300,23 @@ pub fn beam_model(n: usize, len: f64, w: f64, mass: f64, m: usize) -> FeModel {
 /// definition, the given interfaces, and, if `elements`, full modes with
 /// hexahedra between consecutive groups of four nodes (the cross-sections of
 /// [`beam_model`]).
-pub fn synthetic_body(fe: &FeModel, k_ff: Mat<f64>, d_ff: Mat<f64>, interfaces: Vec<Interface>, elements: bool) -> ffr_reduce::body::Body {
+pub fn synthetic_body(
+    fe: &FeModel,
+    k_ff: Mat<f64>,
+    d_ff: Mat<f64>,
+    interfaces: Vec<Interface>,
+    elements: bool,
+) -> ffr_reduce::body::Body {
     use ffr_reduce::body::{Body, BodyMetadata, ElementSet, FullModes};
     use ffr_reduce::reduce::{ModeInfo, ModeKind};
     let m = fe.m();
     let inv = fe.invariants(k_ff.clone(), d_ff);
-    let modes = (0..m).map(|i| ModeInfo { frequency_hz: k_ff[(i, i)].max(0.0).sqrt() / (2.0 * std::f64::consts::PI), kind: ModeKind::Elastic }).collect();
+    let modes = (0..m)
+        .map(|i| ModeInfo {
+            frequency_hz: k_ff[(i, i)].max(0.0).sqrt() / (2.0 * std::f64::consts::PI),
+            kind: ModeKind::Elastic,
+        })
+        .collect();
     let full_modes = elements.then(|| {
         let n = fe.n();
         let sections = n / 4;
@@ -275,12 +329,22 @@ pub fn synthetic_body(fe: &FeModel, k_ff: Mat<f64>, d_ff: Mat<f64>, interfaces: 
             node_tags: (1..=n as u64).collect(),
             positions: fe.x.clone(),
             modes: Mat::from_fn(3 * n, m, |r, c| fe.phi[r][c]),
-            elements: vec![ElementSet { kind: ffr_reduce::mesh::ElementKind::Hex8, tags: (1..sections as u64).collect(), connectivity }],
+            elements: vec![ElementSet {
+                kind: ffr_reduce::mesh::ElementKind::Hex8,
+                tags: (1..sections as u64).collect(),
+                connectivity,
+            }],
             lumped_mass: (0..n).map(|i| fe.ms[i][i]).collect(),
         }
     });
     Body {
-        metadata: BodyMetadata { tool_version: "test".into(), mesh_name: "synthetic".into(), frame_axes: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], modes, ..Default::default() },
+        metadata: BodyMetadata {
+            tool_version: "test".into(),
+            mesh_name: "synthetic".into(),
+            frame_axes: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            modes,
+            ..Default::default()
+        },
         invariants: inv,
         interfaces,
         full_modes,

@@ -24,6 +24,10 @@ Methods, all on the same mesh:
    and so that CHOLMOD can be pointed at OpenBLAS (LD_LIBRARY_PATH) when
    Debian's libopenblas0-pthread is installed: with Debian's reference BLAS
    the supernodal kernels are several times slower, which the output says.
+   The child runs with OPENBLAS_NUM_THREADS=1 (scipy's bundled OpenBLAS,
+   ARPACK's small dense work) and gives CHOLMOD's OpenBLAS all cores for the
+   factorisation only: two multithreaded OpenBLAS pools spinning against
+   each other made ARPACK ~10x slower on 2 cores.
    scikit-sparse is installed into the running venv on demand (Debian
    bookworm's SuiteSparse 5.12 needs scikit-sparse < 0.5; the build needs
    libsuitesparse-dev, apt-get installed when missing and running as root).
@@ -67,7 +71,7 @@ OPENBLAS_DIRS = ["/usr/lib/x86_64-linux-gnu/openblas-pthread", "/usr/lib/x86_64-
 
 # --- running and measuring a child ------------------------------------------
 
-def run_measured(cmd, *, env=None, cwd=None, out_path=None):
+def run_measured(cmd, *, env=None, cwd=None):
     """Run cmd with os.wait4 (per-child rusage); returns (wall s, peak RSS MiB, stdout text, stderr text)."""
     with tempfile.TemporaryFile("w+") as fo, tempfile.TemporaryFile("w+") as fe:
         t0 = time.perf_counter()

@@ -66,9 +66,13 @@ impl MaterialArgs {
                 .collect::<Result<_, _>>()
                 .with_context(|| format!("--material '{spec}': E, NU and RHO must be numbers"))?;
             let [e, nu, rho] = v[..] else {
-                bail!("--material '{spec}': expected three numbers E,NU,RHO, got {}", v.len());
+                bail!(
+                    "--material '{spec}': expected three numbers E,NU,RHO, got {}",
+                    v.len()
+                );
             };
-            let m = Material::try_new(e, nu, rho).with_context(|| format!("--material '{spec}'"))?;
+            let m =
+                Material::try_new(e, nu, rho).with_context(|| format!("--material '{spec}'"))?;
             groups.push((name.trim().to_string(), m));
         }
         Ok(MaterialAssignment { default, groups })

@@ -48,12 +48,29 @@ pub fn run(a: AssembleArgs) -> Result<()> {
     let Some(dir) = a.export_mtx else {
         return Ok(());
     };
-    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create directory {}", dir.display()))?;
-    let source = format!("assembled by ffr-reduce {} from {}", env!("CARGO_PKG_VERSION"), a.mesh.mesh.display());
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("cannot create directory {}", dir.display()))?;
+    let source = format!(
+        "assembled by ffr-reduce {} from {}",
+        env!("CARGO_PKG_VERSION"),
+        a.mesh.mesh.display()
+    );
     let files: [(&str, &faer::sparse::SparseColMat<usize, f64>, &str); 3] = [
-        ("K.mtx", &asm.stiffness, "stiffness K [N/m], DOF 3i+c = component c of node i (nodes.txt)"),
-        ("M.mtx", &mass, "consistent mass M = Ms (x) I3 [kg], DOF 3i+c = component c of node i (nodes.txt)"),
-        ("Ms.mtx", &asm.scalar_mass, "scalar consistent mass Ms [kg], row i = node i (nodes.txt)"),
+        (
+            "K.mtx",
+            &asm.stiffness,
+            "stiffness K [N/m], DOF 3i+c = component c of node i (nodes.txt)",
+        ),
+        (
+            "M.mtx",
+            &mass,
+            "consistent mass M = Ms (x) I3 [kg], DOF 3i+c = component c of node i (nodes.txt)",
+        ),
+        (
+            "Ms.mtx",
+            &asm.scalar_mass,
+            "scalar consistent mass Ms [kg], row i = node i (nodes.txt)",
+        ),
     ];
     // Stage all four files, then rename them: a failure leaves the previous
     // export of DIR, if any, whole.
@@ -75,7 +92,12 @@ pub fn run(a: AssembleArgs) -> Result<()> {
         })
         .with_context(|| format!("cannot write {}", path.display()))?,
     );
-    StagedFile::commit_all(staged).with_context(|| format!("export to {} failed; its previous content is unchanged", dir.display()))?;
+    StagedFile::commit_all(staged).with_context(|| {
+        format!(
+            "export to {} failed; its previous content is unchanged",
+            dir.display()
+        )
+    })?;
     if !a.quiet {
         eprintln!("wrote K.mtx, M.mtx, Ms.mtx, nodes.txt to {}", dir.display());
     }

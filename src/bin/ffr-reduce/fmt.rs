@@ -21,7 +21,12 @@ pub fn g(x: f64, digits: usize) -> String {
 
 /// A 3-vector as `[a, b, c]`.
 pub fn v3(v: [f64; 3], digits: usize) -> String {
-    format!("[{}, {}, {}]", g(v[0], digits), g(v[1], digits), g(v[2], digits))
+    format!(
+        "[{}, {}, {}]",
+        g(v[0], digits),
+        g(v[1], digits),
+        g(v[2], digits)
+    )
 }
 
 #[cfg(test)]

@@ -37,10 +37,18 @@ fn element_counts(mesh: &Mesh) -> Vec<(ElementKind, usize)> {
     mesh.blocks.iter().map(|b| (b.kind, b.len())).collect()
 }
 
-fn print_json(a: &InfoArgs, mesh: &Mesh, volume: f64, p: &MassProperties, m: &fem::MaterialAssignment) {
+fn print_json(
+    a: &InfoArgs,
+    mesh: &Mesh,
+    volume: f64,
+    p: &MassProperties,
+    m: &fem::MaterialAssignment,
+) {
     let (lo, hi) = mesh.bounding_box();
-    let elements: serde_json::Map<String, serde_json::Value> =
-        element_counts(mesh).into_iter().map(|(k, n)| (k.name().to_string(), json!(n))).collect();
+    let elements: serde_json::Map<String, serde_json::Value> = element_counts(mesh)
+        .into_iter()
+        .map(|(k, n)| (k.name().to_string(), json!(n)))
+        .collect();
     let groups: Vec<_> = mesh
         .groups
         .iter()
@@ -48,7 +56,11 @@ fn print_json(a: &InfoArgs, mesh: &Mesh, volume: f64, p: &MassProperties, m: &fe
         .collect();
     let material = |mat: &fem::Material| json!({"E": mat.youngs_modulus, "nu": mat.poisson_ratio, "rho": mat.density});
     let mut materials = vec![json!({"group": null, "material": material(&m.default)})];
-    materials.extend(m.groups.iter().map(|(g, mat)| json!({"group": g, "material": material(mat)})));
+    materials.extend(
+        m.groups
+            .iter()
+            .map(|(g, mat)| json!({"group": g, "material": material(mat)})),
+    );
     let out = json!({
         "file": a.mesh.mesh.display().to_string(),
         "length_unit": a.mesh.length_unit.symbol(),
@@ -64,7 +76,10 @@ fn print_json(a: &InfoArgs, mesh: &Mesh, volume: f64, p: &MassProperties, m: &fe
         "materials": materials,
         "warnings": mesh.warnings,
     });
-    println!("{}", serde_json::to_string_pretty(&out).expect("JSON of plain values"));
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&out).expect("JSON of plain values")
+    );
 }
 
 fn print_table(a: &InfoArgs, mesh: &Mesh, volume: f64, p: &MassProperties) {
@@ -75,14 +90,31 @@ fn print_table(a: &InfoArgs, mesh: &Mesh, volume: f64, p: &MassProperties) {
         print!(" ({} unused nodes dropped)", mesh.dropped_nodes);
     }
     println!();
-    let counts: Vec<String> = element_counts(mesh).iter().map(|(k, n)| format!("{n} {k}")).collect();
-    println!("elements         {} ({})", mesh.element_count(), counts.join(", "));
+    let counts: Vec<String> = element_counts(mesh)
+        .iter()
+        .map(|(k, n)| format!("{n} {k}"))
+        .collect();
+    println!(
+        "elements         {} ({})",
+        mesh.element_count(),
+        counts.join(", ")
+    );
     println!("DOF              {}", 3 * mesh.nodes.len());
     if !mesh.groups.is_empty() {
         println!("physical groups");
-        println!("  {:>3} {:>6}  {:<24} {:>9} {:>9}", "dim", "tag", "name", "elements", "nodes");
+        println!(
+            "  {:>3} {:>6}  {:<24} {:>9} {:>9}",
+            "dim", "tag", "name", "elements", "nodes"
+        );
         for g in &mesh.groups {
-            println!("  {:>3} {:>6}  {:<24} {:>9} {:>9}", g.dim, g.tag, g.name, g.element_count, g.nodes.len());
+            println!(
+                "  {:>3} {:>6}  {:<24} {:>9} {:>9}",
+                g.dim,
+                g.tag,
+                g.name,
+                g.element_count,
+                g.nodes.len()
+            );
         }
     }
     println!("bounding box     {} .. {} m", v3(lo, 6), v3(hi, 6));
@@ -91,6 +123,11 @@ fn print_table(a: &InfoArgs, mesh: &Mesh, volume: f64, p: &MassProperties) {
     println!("centre of mass   {} m", v3(p.center_of_mass, 9));
     println!("inertia tensor about the centre of mass, global axes [kg m^2]");
     for row in p.inertia {
-        println!("  {:>16} {:>16} {:>16}", g(row[0], 9), g(row[1], 9), g(row[2], 9));
+        println!(
+            "  {:>16} {:>16} {:>16}",
+            g(row[0], 9),
+            g(row[1], 9),
+            g(row[2], 9)
+        );
     }
 }

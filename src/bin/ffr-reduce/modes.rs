@@ -92,7 +92,12 @@ pub fn run(a: ModesArgs) -> Result<()> {
     let mut on_progress = |p: Progress| spinner.message(&describe(&p));
     let t2 = Instant::now();
     let solution = if free {
-        eigen::solve(asm.stiffness.as_ref(), mass.as_ref(), &options, &mut on_progress)?
+        eigen::solve(
+            asm.stiffness.as_ref(),
+            mass.as_ref(),
+            &options,
+            &mut on_progress,
+        )?
     } else {
         let k = eigen::restrict(asm.stiffness.as_ref(), &keep)?;
         let m = eigen::restrict(mass.as_ref(), &keep)?;
@@ -104,13 +109,18 @@ pub fn run(a: ModesArgs) -> Result<()> {
     let rigid = solution.rigid_count();
     let mut warnings = Vec::new();
     if free && rigid != 6 * parts {
-        warnings.push(format!("found {rigid} rigid-body modes; expected {} for {parts} connected part(s)", 6 * parts));
+        warnings.push(format!(
+            "found {rigid} rigid-body modes; expected {} for {parts} connected part(s)",
+            6 * parts
+        ));
     } else if free && parts > 1 {
         warnings.push(format!(
             "found {rigid} rigid-body modes: the mesh has {parts} disconnected parts (6 rigid-body modes each)"
         ));
     } else if !free && rigid > 0 {
-        warnings.push(format!("{rigid} rigid-body mode(s) remain: the clamped groups do not fix the body"));
+        warnings.push(format!(
+            "{rigid} rigid-body mode(s) remain: the clamped groups do not fix the body"
+        ));
     }
     if let Some(s) = &solution.sturm {
         if !s.passed {
@@ -120,7 +130,11 @@ pub fn run(a: ModesArgs) -> Result<()> {
             ));
         }
     }
-    let timings = [("read", t_read), ("assemble", t_assemble), ("eigen", t_eigen)];
+    let timings = [
+        ("read", t_read),
+        ("assemble", t_assemble),
+        ("eigen", t_eigen),
+    ];
     if a.json {
         print_json(&a, n, clamped, parts, &solution, &warnings, &timings);
     } else {
@@ -136,17 +150,39 @@ pub fn run(a: ModesArgs) -> Result<()> {
 
 fn describe(p: &Progress) -> String {
     match p {
-        Progress::Analysed { dofs, factor_nnz, .. } => format!("analysed {dofs} DOF, factor {factor_nnz} entries"),
-        Progress::Factorised { shift, ldlt, seconds } => {
-            format!("factorised K − σM ({}) at σ = {shift:.3e} in {seconds:.2} s", if *ldlt { "LDLᵀ" } else { "LLᵀ" })
+        Progress::Analysed {
+            dofs, factor_nnz, ..
+        } => format!("analysed {dofs} DOF, factor {factor_nnz} entries"),
+        Progress::Factorised {
+            shift,
+            ldlt,
+            seconds,
+        } => {
+            format!(
+                "factorised K − σM ({}) at σ = {shift:.3e} in {seconds:.2} s",
+                if *ldlt { "LDLᵀ" } else { "LLᵀ" }
+            )
         }
-        Progress::Iteration { cycle, basis, wanted, converged, worst_estimate } => {
+        Progress::Iteration {
+            cycle,
+            basis,
+            wanted,
+            converged,
+            worst_estimate,
+        } => {
             format!("Lanczos cycle {cycle}: basis {basis}, {converged}/{wanted} converged, worst {worst_estimate:.1e}")
         }
-        Progress::Verified { cycle, accepted, wanted, worst_residual } => {
+        Progress::Verified {
+            cycle,
+            accepted,
+            wanted,
+            worst_residual,
+        } => {
             format!("cycle {cycle}: {accepted}/{wanted} modes accepted, worst residual {worst_residual:.1e}")
         }
-        Progress::SturmCount { shift, negatives } => format!("Sturm count at σ = {shift:.3e}: {negatives}"),
+        Progress::SturmCount { shift, negatives } => {
+            format!("Sturm count at σ = {shift:.3e}: {negatives}")
+        }
     }
 }
 
@@ -158,16 +194,38 @@ fn kind(rigid: bool) -> &'static str {
     }
 }
 
-fn print_table(a: &ModesArgs, n: usize, clamped: usize, s: &EigenSolution, timings: &[(&str, f64)]) {
+fn print_table(
+    a: &ModesArgs,
+    n: usize,
+    clamped: usize,
+    s: &EigenSolution,
+    timings: &[(&str, f64)],
+) {
     println!("mesh        {}", a.mesh.mesh.display());
     if a.clamp.is_empty() {
         println!("condition   free-free, {n} DOF");
     } else {
-        println!("condition   clamped ({}): {clamped} of {n} DOF fixed", a.clamp.join(", "));
+        println!(
+            "condition   clamped ({}): {clamped} of {n} DOF fixed",
+            a.clamp.join(", ")
+        );
     }
-    println!("{:>5} {:>16} {:>10}  kind", "mode", "frequency [Hz]", "residual");
-    for (i, ((&l, &r), &rigid)) in s.eigenvalues.iter().zip(&s.residuals).zip(&s.rigid).enumerate() {
-        let f = if rigid { "0".to_string() } else { g(eigen::frequency_hz(l), 9) };
+    println!(
+        "{:>5} {:>16} {:>10}  kind",
+        "mode", "frequency [Hz]", "residual"
+    );
+    for (i, ((&l, &r), &rigid)) in s
+        .eigenvalues
+        .iter()
+        .zip(&s.residuals)
+        .zip(&s.rigid)
+        .enumerate()
+    {
+        let f = if rigid {
+            "0".to_string()
+        } else {
+            g(eigen::frequency_hz(l), 9)
+        };
         println!("{:>5} {:>16} {:>10.2e}  {}", i + 1, f, r, kind(rigid));
     }
     if let Some(st) = &s.sturm {
@@ -176,12 +234,19 @@ fn print_table(a: &ModesArgs, n: usize, clamped: usize, s: &EigenSolution, timin
             st.negatives,
             g(eigen::frequency_hz(st.shift), 6),
             st.expected,
-            if st.passed { "passed (no mode missed)" } else { "FAILED" }
+            if st.passed {
+                "passed (no mode missed)"
+            } else {
+                "FAILED"
+            }
         );
     }
     if a.verbose {
         let st = &s.stats;
-        let phases: Vec<String> = timings.iter().map(|(name, t)| format!("{name} {t:.3} s")).collect();
+        let phases: Vec<String> = timings
+            .iter()
+            .map(|(name, t)| format!("{name} {t:.3} s"))
+            .collect();
         println!("time        {}", phases.join(", "));
         println!(
             "eigen       symbolic {:.3} s, factor {:.3} s, solves {:.3} s, orthogonalisation {:.3} s, Rayleigh-Ritz {:.3} s, Sturm {:.3} s; σ = {:.3e}, block {}, {} cycles, {} factorisations",
@@ -214,8 +279,10 @@ fn print_json(
         json!({"shift": st.shift, "negatives": st.negatives, "expected": st.expected, "passed": st.passed})
     });
     let st = &s.stats;
-    let mut time: serde_json::Map<String, serde_json::Value> =
-        timings.iter().map(|(k, v)| (k.to_string(), json!(v))).collect();
+    let mut time: serde_json::Map<String, serde_json::Value> = timings
+        .iter()
+        .map(|(k, v)| (k.to_string(), json!(v)))
+        .collect();
     time.insert(
         "eigen_phases".into(),
         json!({"symbolic": st.symbolic_seconds, "factor": st.factor_seconds, "solve": st.solve_seconds,
@@ -234,5 +301,8 @@ fn print_json(
         "warnings": warnings,
         "timings": time,
     });
-    println!("{}", serde_json::to_string_pretty(&out).expect("JSON of plain values"));
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&out).expect("JSON of plain values")
+    );
 }

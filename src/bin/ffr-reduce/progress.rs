@@ -14,7 +14,10 @@ impl Spinner {
             return Spinner(None);
         }
         let bar = ProgressBar::new_spinner();
-        bar.set_style(ProgressStyle::with_template("{spinner} {prefix}: {msg} [{elapsed}]").expect("valid template"));
+        bar.set_style(
+            ProgressStyle::with_template("{spinner} {prefix}: {msg} [{elapsed}]")
+                .expect("valid template"),
+        );
         bar.set_prefix(phase.to_string());
         bar.enable_steady_tick(Duration::from_millis(120));
         Spinner(Some(bar))

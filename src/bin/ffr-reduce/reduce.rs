@@ -59,6 +59,11 @@ pub struct ReduceArgs {
     /// (M-orthonormal, K-diagonal basis). Default: true.
     #[arg(long, value_name = "BOOL")]
     pub orthonormalize: Option<bool>,
+    /// Run the eigen solver's Sturm check (proves no mode was skipped; one
+    /// more factorisation). Default: true for modal, false for the
+    /// fixed-interface modes of craig-bampton.
+    #[arg(long, value_name = "BOOL")]
+    pub sturm_check: Option<bool>,
     /// Print JSON instead of tables.
     #[arg(long)]
     pub json: bool,
@@ -177,6 +182,7 @@ impl ReduceArgs {
             modes: self.modes,
             fmax: self.fmax,
             orthonormalize: self.orthonormalize,
+            sturm_check: self.sturm_check,
             output_file: None,
         })?;
         Ok(config)

@@ -44,17 +44,29 @@ fn main() {
 
 fn run(cli: &Cli) -> Result<()> {
     let sc = Scenario::load(&cli.scenario)?;
-    let Scenario { system, state, options, end_time, mut output, animation } = sc;
+    let Scenario {
+        system,
+        state,
+        options,
+        end_time,
+        mut output,
+        animation,
+    } = sc;
     if let Some(o) = &cli.output {
         output.file = o.clone();
     }
     let nq = system.nq();
     let nc = system.nc();
     let nb = system.bodies.len();
-    let mut it = Integrator::new(system, state, options).with_context(|| format!("{}: initial conditions", cli.scenario.display()))?;
+    let mut it = Integrator::new(system, state, options)
+        .with_context(|| format!("{}: initial conditions", cli.scenario.display()))?;
     let (dq, dv) = it.initial_correction;
     if !cli.quiet {
-        eprintln!("{}: {nb} bodies, {nq} coordinates, {nc} constraint equations", cli.scenario.display());
+        let bodies = if nb == 1 { "body" } else { "bodies" };
+        eprintln!(
+            "{}: {nb} {bodies}, {nq} coordinates, {nc} constraint equations",
+            cli.scenario.display()
+        );
         if dq > 1e-9 || dv > 1e-9 {
             eprintln!("note: initial positions / velocities were moved onto the joints (largest correction {dq:.2e} / {dv:.2e}, relative to the body size)");
         }
@@ -65,7 +77,8 @@ fn run(cli: &Cli) -> Result<()> {
         }
         return Ok(());
     }
-    let mut csv = CsvOutput::create(&output.file, &output.sensors, &it.sys).with_context(|| format!("cannot create {}", output.file.display()))?;
+    let mut csv = CsvOutput::create(&output.file, &output.sensors, &it.sys)
+        .with_context(|| format!("cannot create {}", output.file.display()))?;
     let (sys, st) = (&mut it.sys, &it.state);
     csv.row(sys, st)?;
     let mut anims = Vec::new();
@@ -74,18 +87,33 @@ fn run(cli: &Cli) -> Result<()> {
             let path = if a.bodies.len() == 1 {
                 a.file.clone()
             } else {
-                let stem = a.file.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
-                a.file.with_file_name(format!("{stem}_{}.msh", it.sys.bodies[b].name))
+                let stem = a
+                    .file
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().to_string())
+                    .unwrap_or_default();
+                a.file
+                    .with_file_name(format!("{stem}_{}.msh", it.sys.bodies[b].name))
             };
-            let mut m = MshAnimation::create(&path, &it.sys.bodies, b, &it.state.q, a.scale)?.context("no full modes")?;
+            let mut m = MshAnimation::create(&path, &it.sys.bodies, b, &it.state.q, a.scale)?
+                .context("no full modes")?;
             m.frame(&it.sys.bodies, it.state.t, &it.state.q)?;
             anims.push(m);
         }
     }
     let anim_every = animation.as_ref().map_or(usize::MAX, |a| a.every);
     let n_steps = ((end_time - it.state.t) / it.opts.step + 0.1).floor() as u64;
-    let bar = if cli.quiet { ProgressBar::hidden() } else { ProgressBar::new(n_steps) };
-    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} steps  t = {msg}  [{elapsed_precise} / ETA {eta}]").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    let bar = if cli.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(n_steps)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} steps  t = {msg}  [{elapsed_precise} / ETA {eta}]",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
     let start = Instant::now();
     let mut worst = 0.0f64;
     let result = it.run(end_time, |it| -> Result<(), anyhow::Error> {
@@ -114,7 +142,11 @@ fn run(cli: &Cli) -> Result<()> {
     }
     if let Err(e) = result {
         if let Some(se) = e.downcast_ref::<SimError>() {
-            anyhow::bail!("{se}; the output up to t = {:.6} s is in {}", it.state.t, output.file.display());
+            anyhow::bail!(
+                "{se}; the output up to t = {:.6} s is in {}",
+                it.state.t,
+                output.file.display()
+            );
         }
         return Err(e);
     }

@@ -11,7 +11,11 @@ use serde_json::{json, Value};
 
 /// A matrix as a list of rows.
 pub fn matrix(a: &Mat<f64>) -> Value {
-    Value::Array((0..a.nrows()).map(|i| json!((0..a.ncols()).map(|j| a[(i, j)]).collect::<Vec<_>>())).collect())
+    Value::Array(
+        (0..a.nrows())
+            .map(|i| json!((0..a.ncols()).map(|j| a[(i, j)]).collect::<Vec<_>>()))
+            .collect(),
+    )
 }
 
 /// The summary printed by `ffr-reduce inspect --json`: header, mass
@@ -25,7 +29,9 @@ pub fn summary(body: &Body) -> Value {
         .enumerate()
         .map(|(j, m)| {
             let mut v = header::mode_json(m);
-            v.as_object_mut().expect("object").insert("index".into(), json!(j + 1));
+            v.as_object_mut()
+                .expect("object")
+                .insert("index".into(), json!(j + 1));
             v
         })
         .collect();
@@ -64,9 +70,12 @@ pub fn document(body: &Body) -> Value {
     let inv = &body.invariants;
     let mp = inv.mass_properties();
     let m = inv.mode_count();
-    let s_kl: Vec<Value> =
-        (0..3).map(|k| Value::Array((0..3).map(|l| matrix(&inv.s_kl[3 * k + l])).collect())).collect();
-    let i_kl: Vec<Value> = (0..3).map(|k| json!((0..3).map(|l| inv.i_kl(k, l).to_vec()).collect::<Vec<_>>())).collect();
+    let s_kl: Vec<Value> = (0..3)
+        .map(|k| Value::Array((0..3).map(|l| matrix(&inv.s_kl[3 * k + l])).collect()))
+        .collect();
+    let i_kl: Vec<Value> = (0..3)
+        .map(|k| json!((0..3).map(|l| inv.i_kl(k, l).to_vec()).collect::<Vec<_>>()))
+        .collect();
     let interfaces: Vec<Value> = body
         .interfaces
         .iter()

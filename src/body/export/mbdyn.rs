@@ -41,24 +41,47 @@ fn num(v: f64) -> String {
 pub fn write(body: &Body, options: &ExportOptions, w: &mut dyn Write) -> io::Result<()> {
     let inv = &body.invariants;
     let m = inv.mode_count();
-    let fe = body.full_modes.as_ref().filter(|_| !options.interface_nodes_only);
+    let fe = body
+        .full_modes
+        .as_ref()
+        .filter(|_| !options.interface_nodes_only);
     let fe_count = fe.map_or(0, |f| f.node_count());
-    let base = fe.and_then(|f| f.node_tags.iter().max().copied()).unwrap_or(0);
+    let base = fe
+        .and_then(|f| f.node_tags.iter().max().copied())
+        .unwrap_or(0);
     let masters = body.interfaces.len();
     let nodes = masters + fe_count;
 
     writeln!(w, "** MBDyn MODAL DATA FILE")?;
-    writeln!(w, "** written by ffr-reduce {} from {}", body.metadata.tool_version, body.metadata.mesh_name)?;
-    writeln!(w, "** units: SI (m, kg, s, rad); coordinates and shapes in the body frame")?;
+    writeln!(
+        w,
+        "** written by ffr-reduce {} from {}",
+        body.metadata.tool_version, body.metadata.mesh_name
+    )?;
+    writeln!(
+        w,
+        "** units: SI (m, kg, s, rad); coordinates and shapes in the body frame"
+    )?;
     for (k, i) in body.interfaces.iter().enumerate() {
-        writeln!(w, "** interface {} = FEM node {}", i.name, base + 1 + k as u64)?;
+        writeln!(
+            w,
+            "** interface {} = FEM node {}",
+            i.name,
+            base + 1 + k as u64
+        )?;
     }
     if fe.is_none() {
-        writeln!(w, "** only interface nodes: MBDyn's coupling invariants (from group 11) are zero")?;
+        writeln!(
+            w,
+            "** only interface nodes: MBDyn's coupling invariants (from group 11) are zero"
+        )?;
     }
     writeln!(w, "**")?;
     writeln!(w, "** RECORD GROUP 1, HEADER")?;
-    writeln!(w, "**   REVISION,  NODE,  NORMAL, ATTACHMENT, CONSTRAINT, REJECTED MODES.")?;
+    writeln!(
+        w,
+        "**   REVISION,  NODE,  NORMAL, ATTACHMENT, CONSTRAINT, REJECTED MODES."
+    )?;
     writeln!(w, "      REV0  {nodes}  {m}  0  0  0")?;
     writeln!(w, "**")?;
     writeln!(w, "** RECORD GROUP 2, FINITE ELEMENT NODE LIST")?;
@@ -92,9 +115,22 @@ pub fn write(body: &Body, options: &ExportOptions, w: &mut dyn Write) -> io::Res
     for j in 0..m {
         writeln!(w, "**    NORMAL MODE SHAPE #  {}", j + 1)?;
         for i in &body.interfaces {
-            let t = [i.translation[(0, j)], i.translation[(1, j)], i.translation[(2, j)]];
+            let t = [
+                i.translation[(0, j)],
+                i.translation[(1, j)],
+                i.translation[(2, j)],
+            ];
             let r = [i.rotation[(0, j)], i.rotation[(1, j)], i.rotation[(2, j)]];
-            writeln!(w, "{} {} {} {} {} {}", num(t[0]), num(t[1]), num(t[2]), num(r[0]), num(r[1]), num(r[2]))?;
+            writeln!(
+                w,
+                "{} {} {} {} {} {}",
+                num(t[0]),
+                num(t[1]),
+                num(t[2]),
+                num(r[0]),
+                num(r[1]),
+                num(r[2])
+            )?;
         }
         if let Some(f) = fe {
             for n in 0..f.node_count() {
@@ -128,7 +164,13 @@ pub fn write(body: &Body, options: &ExportOptions, w: &mut dyn Write) -> io::Res
     let mp = inv.mass_properties();
     writeln!(w, "** RECORD GROUP 12, RIGID BODY INERTIA MATRIX")?;
     writeln!(w, "{}", num(mp.mass))?;
-    writeln!(w, "{} {} {}", num(mp.center_of_mass[0]), num(mp.center_of_mass[1]), num(mp.center_of_mass[2]))?;
+    writeln!(
+        w,
+        "{} {} {}",
+        num(mp.center_of_mass[0]),
+        num(mp.center_of_mass[1]),
+        num(mp.center_of_mass[2])
+    )?;
     for row in mp.inertia {
         writeln!(w, "{} {} {}", num(row[0]), num(row[1]), num(row[2]))?;
     }

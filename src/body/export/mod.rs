@@ -33,8 +33,13 @@ pub enum ExportFormat {
 
 impl ExportFormat {
     /// All formats, in documentation order.
-    pub const ALL: [ExportFormat; 5] =
-        [ExportFormat::Sid, ExportFormat::Mbdyn, ExportFormat::Msh, ExportFormat::Vtu, ExportFormat::Json];
+    pub const ALL: [ExportFormat; 5] = [
+        ExportFormat::Sid,
+        ExportFormat::Mbdyn,
+        ExportFormat::Msh,
+        ExportFormat::Vtu,
+        ExportFormat::Json,
+    ];
 
     /// The name used on the command line.
     pub fn name(self) -> &'static str {
@@ -56,10 +61,16 @@ impl ExportFormat {
 impl std::str::FromStr for ExportFormat {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        Self::ALL.into_iter().find(|f| f.name().eq_ignore_ascii_case(s)).ok_or_else(|| {
-            let names: Vec<&str> = Self::ALL.iter().map(|f| f.name()).collect();
-            format!("unknown export format '{s}' (expected one of: {})", names.join(", "))
-        })
+        Self::ALL
+            .into_iter()
+            .find(|f| f.name().eq_ignore_ascii_case(s))
+            .ok_or_else(|| {
+                let names: Vec<&str> = Self::ALL.iter().map(|f| f.name()).collect();
+                format!(
+                    "unknown export format '{s}' (expected one of: {})",
+                    names.join(", ")
+                )
+            })
     }
 }
 
@@ -91,31 +102,51 @@ pub struct ExportOptions {
 }
 
 /// Writes `body` as `format` to `path` (atomically).
-pub fn export(body: &Body, format: ExportFormat, path: &Path, options: &ExportOptions) -> Result<(), BodyError> {
+pub fn export(
+    body: &Body,
+    format: ExportFormat,
+    path: &Path,
+    options: &ExportOptions,
+) -> Result<(), BodyError> {
     if format.needs_full_modes() && body.full_modes.is_none() {
         return Err(BodyError::Export(format!(
             "the {format} export needs the full mode shapes, which this body file does not hold \
              (write it with --store-full-modes)"
         )));
     }
-    if format.needs_full_modes() && body.full_modes.as_ref().is_some_and(|f| f.elements.is_empty()) {
+    if format.needs_full_modes()
+        && body
+            .full_modes
+            .as_ref()
+            .is_some_and(|f| f.elements.is_empty())
+    {
         return Err(BodyError::Export(format!(
             "the {format} export needs element connectivity, which this body file does not hold"
         )));
     }
-    crate::io::write_atomic(path, |w| write(body, format, options, w))
-        .map_err(|source| BodyError::Io { path: path.to_path_buf(), source })
+    crate::io::write_atomic(path, |w| write(body, format, options, w)).map_err(|source| {
+        BodyError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    })
 }
 
 /// Writes `body` as `format` to `w` (full modes must be present for `msh`/`vtu`).
-pub fn write(body: &Body, format: ExportFormat, options: &ExportOptions, w: &mut dyn Write) -> io::Result<()> {
+pub fn write(
+    body: &Body,
+    format: ExportFormat,
+    options: &ExportOptions,
+    w: &mut dyn Write,
+) -> io::Result<()> {
     match format {
         ExportFormat::Sid => sid::write(body, w),
         ExportFormat::Mbdyn => mbdyn::write(body, options, w),
         ExportFormat::Msh => msh::write(body, options.frame, w),
         ExportFormat::Vtu => vtu::write(body, options.frame, w),
         ExportFormat::Json => {
-            serde_json::to_writer_pretty(&mut *w, &json::document(body)).map_err(io::Error::other)?;
+            serde_json::to_writer_pretty(&mut *w, &json::document(body))
+                .map_err(io::Error::other)?;
             writeln!(w)
         }
     }
@@ -131,7 +162,10 @@ pub(crate) struct FrameMap {
 impl FrameMap {
     pub(crate) fn new(body: &Body, frame: OutputFrame) -> FrameMap {
         match frame {
-            OutputFrame::Body => FrameMap { origin: [0.0; 3], at: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] },
+            OutputFrame::Body => FrameMap {
+                origin: [0.0; 3],
+                at: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            },
             OutputFrame::Mesh => {
                 let a = body.metadata.frame_axes;
                 FrameMap {
@@ -148,12 +182,21 @@ impl FrameMap {
 
     pub(crate) fn point(&self, x: [f64; 3]) -> [f64; 3] {
         let r = self.vector(x);
-        [self.origin[0] + r[0], self.origin[1] + r[1], self.origin[2] + r[2]]
+        [
+            self.origin[0] + r[0],
+            self.origin[1] + r[1],
+            self.origin[2] + r[2],
+        ]
     }
 }
 
 /// Name of mode `j` (0-based) in views: `mode 1 (123.456 Hz)`.
 pub(crate) fn mode_title(body: &Body, j: usize) -> String {
-    let f = body.metadata.modes.get(j).map(|m| m.frequency_hz).unwrap_or(f64::NAN);
+    let f = body
+        .metadata
+        .modes
+        .get(j)
+        .map(|m| m.frequency_hz)
+        .unwrap_or(f64::NAN);
     format!("mode {} ({f:.6} Hz)", j + 1)
 }

@@ -12,7 +12,10 @@ use std::io::{self, Write};
 
 /// Writes the mesh and mode views (full modes required).
 pub fn write(body: &Body, frame: OutputFrame, w: &mut dyn Write) -> io::Result<()> {
-    let f = body.full_modes.as_ref().ok_or_else(|| io::Error::other("no full modes"))?;
+    let f = body
+        .full_modes
+        .as_ref()
+        .ok_or_else(|| io::Error::other("no full modes"))?;
     let map = FrameMap::new(body, frame);
     writeln!(w, "$MeshFormat\n2.2 0 8\n$EndMeshFormat")?;
     writeln!(w, "$PhysicalNames\n1\n3 1 \"body\"\n$EndPhysicalNames")?;
@@ -36,7 +39,12 @@ pub fn write(body: &Body, frame: OutputFrame, w: &mut dyn Write) -> io::Result<(
     }
     writeln!(w, "$EndElements")?;
     for j in 0..body.mode_count() {
-        writeln!(w, "$NodeData\n1\n\"{}\"\n1\n0\n3\n0\n3\n{}", mode_title(body, j), f.node_count())?;
+        writeln!(
+            w,
+            "$NodeData\n1\n\"{}\"\n1\n0\n3\n0\n3\n{}",
+            mode_title(body, j),
+            f.node_count()
+        )?;
         for (i, tag) in f.node_tags.iter().enumerate() {
             let d = map.vector(f.displacement(i, j));
             writeln!(w, "{tag} {:e} {:e} {:e}", d[0], d[1], d[2])?;

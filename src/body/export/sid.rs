@@ -83,8 +83,22 @@ impl Taylor {
         nq: usize,
         structure: u8,
     ) -> Self {
-        let m1 = if order == 1 { vec![0.0; nq * nrow * ncol] } else { Vec::new() };
-        Taylor { name, indent, order, nrow, ncol, nq, structure, m0: vec![0.0; nrow * ncol], m1 }
+        let m1 = if order == 1 {
+            vec![0.0; nq * nrow * ncol]
+        } else {
+            Vec::new()
+        };
+        Taylor {
+            name,
+            indent,
+            order,
+            nrow,
+            ncol,
+            nq,
+            structure,
+            m0: vec![0.0; nrow * ncol],
+            m1,
+        }
     }
 
     fn set0(&mut self, r: usize, c: usize, v: f64) {
@@ -99,9 +113,13 @@ impl Taylor {
         let zero = self.m0.iter().chain(&self.m1).all(|&v| v == 0.0);
         let structure = if zero { 0 } else { self.structure };
         writeln!(w, "{}{}", self.indent, self.name)?;
-        for (key, v) in
-            [("order", self.order as usize), ("nrow", self.nrow), ("ncol", self.ncol), ("nq", self.nq), ("nqn", 0)]
-        {
+        for (key, v) in [
+            ("order", self.order as usize),
+            ("nrow", self.nrow),
+            ("ncol", self.ncol),
+            ("nq", self.nq),
+            ("nqn", 0),
+        ] {
             writeln!(w, "{FIELD}{key:<22}={v:>5}")?;
         }
         writeln!(w, "{FIELD}{:<22}={structure:>5}", "structure")?;
@@ -109,7 +127,12 @@ impl Taylor {
             for c in 0..self.ncol {
                 let v = self.m0[r * self.ncol + c];
                 if v != 0.0 {
-                    writeln!(w, "{FIELD}{:<22}={}", format!("m0( {}, {})", r + 1, c + 1), fortran(v))?;
+                    writeln!(
+                        w,
+                        "{FIELD}{:<22}={}",
+                        format!("m0( {}, {})", r + 1, c + 1),
+                        fortran(v)
+                    )?;
                 }
             }
         }
@@ -141,7 +164,11 @@ pub fn fortran(v: f64) -> String {
     let (mant, exp) = s.split_once('e').expect("exponent");
     let e: i32 = exp.parse().expect("integer exponent");
     let sign = if v < 0.0 { '-' } else { ' ' };
-    format!("{sign}{mant}D{}{:02}", if e < 0 { '-' } else { '+' }, e.abs())
+    format!(
+        "{sign}{mant}D{}{:02}",
+        if e < 0 { '-' } else { '+' },
+        e.abs()
+    )
 }
 
 /// Writes the SID_FEM file of `body`.
@@ -158,8 +185,12 @@ pub fn write(body: &Body, w: &mut dyn Write) -> io::Result<()> {
         -s(a, b, i, j) + s(a, b, j, i)
     };
 
-    let names: Vec<String> =
-        body.interfaces.iter().enumerate().map(|(k, i)| format!("{} = {}", k + 1, i.name)).collect();
+    let names: Vec<String> = body
+        .interfaces
+        .iter()
+        .enumerate()
+        .map(|(k, i)| format!("{} = {}", k + 1, i.name))
+        .collect();
     writeln!(
         w,
         "{:>5}{:>4}    :No. nodes, No. modes:ffr-reduce {} SID_FEM of {}; frame nodes: {}",
@@ -167,7 +198,11 @@ pub fn write(body: &Body, w: &mut dyn Write) -> io::Result<()> {
         m,
         md.tool_version,
         md.mesh_name,
-        if names.is_empty() { "none".into() } else { names.join(", ") }
+        if names.is_empty() {
+            "none".into()
+        } else {
+            names.join(", ")
+        }
     )?;
     writeln!(w, " part")?;
     writeln!(w, "      new modal                                 =")?;
@@ -262,7 +297,11 @@ pub fn write(body: &Body, w: &mut dyn Write) -> io::Result<()> {
         cr.set0(j, 2, rj[0][1] - rj[1][0]);
         for a in 0..3 {
             for b in 0..3 {
-                gr.set0(a, 3 * j + b, 2.0 * (if a == b { tr } else { 0.0 } - rj[b][a]));
+                gr.set0(
+                    a,
+                    3 * j + b,
+                    2.0 * (if a == b { tr } else { 0.0 } - rj[b][a]),
+                );
             }
         }
         let oe0 = [
@@ -323,7 +362,12 @@ mod tests {
         assert_eq!(fortran(1.25604), " 1.2560400000000000D+00");
         assert_eq!(fortran(-0.25), "-2.5000000000000000D-01");
         assert_eq!(fortran(1e10), " 1.0000000000000000D+10");
-        for v in [-0.1234567890123456, 1.6773450405316601, std::f64::consts::PI * 1e-300, f64::MAX] {
+        for v in [
+            -0.1234567890123456,
+            1.6773450405316601,
+            std::f64::consts::PI * 1e-300,
+            f64::MAX,
+        ] {
             let back: f64 = fortran(v).trim().replace('D', "e").parse().unwrap();
             assert_eq!(back, v);
         }

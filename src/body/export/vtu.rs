@@ -12,7 +12,10 @@ use std::io::{self, Write};
 
 /// Writes the grid and mode arrays (full modes required).
 pub fn write(body: &Body, frame: OutputFrame, w: &mut dyn Write) -> io::Result<()> {
-    let f = body.full_modes.as_ref().ok_or_else(|| io::Error::other("no full modes"))?;
+    let f = body
+        .full_modes
+        .as_ref()
+        .ok_or_else(|| io::Error::other("no full modes"))?;
     let map = FrameMap::new(body, frame);
     let n = f.node_count();
     let cells: usize = f.elements.iter().map(|s| s.len()).sum();
@@ -33,8 +36,15 @@ pub fn write(body: &Body, frame: OutputFrame, w: &mut dyn Write) -> io::Result<(
     }
     writeln!(w, "      </DataArray>")?;
     writeln!(w, "    </FieldData>")?;
-    writeln!(w, "    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{cells}\">")?;
-    writeln!(w, "      <PointData{}>", if m > 0 { " Vectors=\"mode_1\"" } else { "" })?;
+    writeln!(
+        w,
+        "    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{cells}\">"
+    )?;
+    writeln!(
+        w,
+        "      <PointData{}>",
+        if m > 0 { " Vectors=\"mode_1\"" } else { "" }
+    )?;
     for j in 0..m {
         writeln!(
             w,
@@ -47,14 +57,20 @@ pub fn write(body: &Body, frame: OutputFrame, w: &mut dyn Write) -> io::Result<(
         }
         writeln!(w, "        </DataArray>")?;
     }
-    writeln!(w, "        <DataArray type=\"Int64\" Name=\"gmsh_node_tag\" format=\"ascii\">")?;
+    writeln!(
+        w,
+        "        <DataArray type=\"Int64\" Name=\"gmsh_node_tag\" format=\"ascii\">"
+    )?;
     for tag in &f.node_tags {
         writeln!(w, "          {tag}")?;
     }
     writeln!(w, "        </DataArray>")?;
     writeln!(w, "      </PointData>")?;
     writeln!(w, "      <CellData>")?;
-    writeln!(w, "        <DataArray type=\"Int64\" Name=\"gmsh_element_tag\" format=\"ascii\">")?;
+    writeln!(
+        w,
+        "        <DataArray type=\"Int64\" Name=\"gmsh_element_tag\" format=\"ascii\">"
+    )?;
     for s in &f.elements {
         for tag in &s.tags {
             writeln!(w, "          {tag}")?;
@@ -63,7 +79,10 @@ pub fn write(body: &Body, frame: OutputFrame, w: &mut dyn Write) -> io::Result<(
     writeln!(w, "        </DataArray>")?;
     writeln!(w, "      </CellData>")?;
     writeln!(w, "      <Points>")?;
-    writeln!(w, "        <DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">")?;
+    writeln!(
+        w,
+        "        <DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">"
+    )?;
     for p in &f.positions {
         let x = map.point(*p);
         writeln!(w, "          {:e} {:e} {:e}", x[0], x[1], x[2])?;
@@ -71,7 +90,10 @@ pub fn write(body: &Body, frame: OutputFrame, w: &mut dyn Write) -> io::Result<(
     writeln!(w, "        </DataArray>")?;
     writeln!(w, "      </Points>")?;
     writeln!(w, "      <Cells>")?;
-    writeln!(w, "        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">")?;
+    writeln!(
+        w,
+        "        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">"
+    )?;
     for s in &f.elements {
         let perm = gmsh_to_vtk(s.kind);
         for e in 0..s.len() {
@@ -81,7 +103,10 @@ pub fn write(body: &Body, frame: OutputFrame, w: &mut dyn Write) -> io::Result<(
         }
     }
     writeln!(w, "        </DataArray>")?;
-    writeln!(w, "        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">")?;
+    writeln!(
+        w,
+        "        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">"
+    )?;
     let mut offset = 0usize;
     for s in &f.elements {
         for _ in 0..s.len() {
@@ -90,7 +115,10 @@ pub fn write(body: &Body, frame: OutputFrame, w: &mut dyn Write) -> io::Result<(
         }
     }
     writeln!(w, "        </DataArray>")?;
-    writeln!(w, "        <DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">")?;
+    writeln!(
+        w,
+        "        <DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">"
+    )?;
     for s in &f.elements {
         let t = vtk_cell_type(s.kind);
         for _ in 0..s.len() {

@@ -108,7 +108,12 @@ pub fn key_path_at(text: &str, offset: usize) -> String {
             }
             c if c.is_ascii_alphanumeric() || c == b'_' || c == b'-' => {
                 let start = i;
-                while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_' || b[i] == b'-' || b[i] == b'.') {
+                while i < b.len()
+                    && (b[i].is_ascii_alphanumeric()
+                        || b[i] == b'_'
+                        || b[i] == b'-'
+                        || b[i] == b'.')
+                {
                     i += 1;
                 }
                 let mut j = i;
@@ -136,11 +141,15 @@ pub fn key_path_at(text: &str, offset: usize) -> String {
         let start = offset + if double { 2 } else { 1 };
         let end = text[start..].find(']').map_or(text.len(), |e| start + e);
         let name = text[start..end].trim().to_string();
-        return if double { format!("{name}[{}]", counts.get(&name).copied().unwrap_or(0)) } else { name };
+        return if double {
+            format!("{name}[{}]", counts.get(&name).copied().unwrap_or(0))
+        } else {
+            name
+        };
     }
     let mut path = header;
     if stack.is_empty() {
-        path.extend(line_keys.iter().cloned().filter(|_| key.is_some() || !line_keys.is_empty()));
+        path.extend(line_keys.iter().cloned());
     }
     for (k, is_array, idx) in &stack {
         if let Some(k) = k {
@@ -166,7 +175,6 @@ pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
     (line, col)
 }
-
 
 #[cfg(test)]
 mod tests {

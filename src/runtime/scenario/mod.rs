@@ -53,7 +53,9 @@
 
 mod build;
 mod keypath;
+mod outputs;
 mod raw;
+mod values;
 
 pub use keypath::key_path_at;
 
@@ -155,7 +157,7 @@ pub struct Scenario {
     pub state: State,
     /// Integrator options.
     pub options: Options,
-    /// End time [s].
+    /// End time \[s\].
     pub end_time: f64,
     /// CSV output.
     pub output: OutputSpec,
@@ -169,7 +171,12 @@ pub(crate) struct Ctx<'a> {
 
 impl Ctx<'_> {
     pub(crate) fn err(&self, key: impl Into<String>, message: impl Into<String>) -> ScenarioError {
-        ScenarioError { file: self.file.to_path_buf(), key: key.into(), location: None, message: message.into() }
+        ScenarioError {
+            file: self.file.to_path_buf(),
+            key: key.into(),
+            location: None,
+            message: message.into(),
+        }
     }
 }
 
@@ -177,21 +184,39 @@ impl Scenario {
     /// Reads and builds a scenario file; body files are read with
     /// [`Body::load`], relative to the scenario's directory.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError { file: path.into(), key: String::new(), location: None, message: format!("cannot read the scenario: {e}") })?;
-        Self::from_str(&text, path, &mut |p: &Path| Body::load(p).map_err(|e| e.to_string()))
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            file: path.into(),
+            key: String::new(),
+            location: None,
+            message: format!("cannot read the scenario: {e}"),
+        })?;
+        Self::from_str(&text, path, &mut |p: &Path| {
+            Body::load(p).map_err(|e| e.to_string())
+        })
     }
 
     /// Builds a scenario from its text; `path` names it in errors and is the
     /// base of relative paths; `loader` reads body files.
-    pub fn from_str(text: &str, path: &Path, loader: &mut dyn FnMut(&Path) -> Result<Body, String>) -> Result<Scenario, ScenarioError> {
+    pub fn from_str(
+        text: &str,
+        path: &Path,
+        loader: &mut dyn FnMut(&Path) -> Result<Body, String>,
+    ) -> Result<Scenario, ScenarioError> {
         let raw: raw::RawScenario = toml::from_str(text).map_err(|e| {
             let span = e.span();
-            let key = span.clone().map(|s| key_path_at(text, s.start)).unwrap_or_default();
-            ScenarioError { file: path.into(), key, location: span.map(|s| line_col(text, s.start)), message: e.message().to_string() }
+            let key = span
+                .clone()
+                .map(|s| key_path_at(text, s.start))
+                .unwrap_or_default();
+            ScenarioError {
+                file: path.into(),
+                key,
+                location: span.map(|s| line_col(text, s.start)),
+                message: e.message().to_string(),
+            }
         })?;
         let ctx = Ctx { file: path };
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         build::build(&ctx, raw, &base, loader)
     }
 }
-

@@ -232,11 +232,14 @@ impl<'de> Deserialize<'de> for RawTimeFn {
             fn visit_u64<E>(self, v: u64) -> Result<RawTimeFn, E> {
                 Ok(RawTimeFn::Number(v as f64))
             }
-            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<RawTimeFn, A::Error> {
-                RawTimeFnTable::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(RawTimeFn::Table)
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<RawTimeFn, A::Error> {
+                RawTimeFnTable::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(RawTimeFn::Table)
             }
         }
         d.deserialize_any(V)
     }
 }
-

@@ -27,9 +27,11 @@
 //! 4, then rebuilt at the current iterate. The non-linear part `∂g/∂q`
 //! (inertia, gravity, loads, constraint reactions) is by finite differences.
 
+mod init;
+mod newton;
+
 use super::linalg::DenseLu;
 use super::system::System;
-use faer::reborrow::ReborrowMut;
 use faer::Mat;
 use std::fmt;
 
@@ -52,14 +54,19 @@ impl GenAlpha {
         let alpha_m = (2.0 * rho - 1.0) / (rho + 1.0);
         let alpha_f = rho / (rho + 1.0);
         let gamma = 0.5 + alpha_f - alpha_m;
-        GenAlpha { alpha_m, alpha_f, beta: 0.25 * (gamma + 0.5) * (gamma + 0.5), gamma }
+        GenAlpha {
+            alpha_m,
+            alpha_f,
+            beta: 0.25 * (gamma + 0.5) * (gamma + 0.5),
+            gamma,
+        }
     }
 }
 
 /// Integrator options.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Options {
-    /// Time step h [s].
+    /// Time step h \[s\].
     pub step: f64,
     /// Spectral radius at infinite frequency ρ∞ ∈ [0, 1].
     pub rho_inf: f64,
@@ -82,14 +89,22 @@ pub struct Options {
 
 impl Default for Options {
     fn default() -> Self {
-        Options { step: 1e-3, rho_inf: 0.8, newton_tol: 1e-8, constraint_tol: 1e-12, max_iterations: 25, full_newton: false, estimate_convergence: true }
+        Options {
+            step: 1e-3,
+            rho_inf: 0.8,
+            newton_tol: 1e-8,
+            constraint_tol: 1e-12,
+            max_iterations: 25,
+            full_newton: false,
+            estimate_convergence: true,
+        }
     }
 }
 
 /// Simulation state.
 #[derive(Clone, Debug, PartialEq)]
 pub struct State {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
     /// Coordinates q.
     pub q: Vec<f64>,
@@ -119,7 +134,7 @@ pub struct Stats {
 pub enum SimError {
     /// Newton did not converge.
     NoConvergence {
-        /// Time of the step that failed [s].
+        /// Time of the step that failed \[s\].
         t: f64,
         /// Iterations done.
         iterations: usize,
@@ -132,7 +147,7 @@ pub enum SimError {
     /// The Newton matrix is singular (redundant or missing constraints, a
     /// massless direction) or not finite.
     Singular {
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
         /// Smallest relative pivot.
         pivot_ratio: f64,
@@ -177,6 +192,7 @@ pub struct Integrator {
     /// Largest weighted correction of the initial positions and velocities.
     pub initial_correction: (f64, f64),
     acc: Vec<f64>,
+    prev_qdd: Vec<f64>,
     t0: f64,
     theta: f64,
     lu: DenseLu,
@@ -190,8 +206,14 @@ pub struct Integrator {
     cq: Mat<f64>,
 }
 
-fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0f64, |m, x| if x.is_nan() { f64::INFINITY } else { m.max(x.abs()) })
+pub(crate) fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| {
+        if x.is_nan() {
+            f64::INFINITY
+        } else {
+            m.max(x.abs())
+        }
+    })
 }
 
 impl Integrator {
@@ -202,15 +224,24 @@ impl Integrator {
     /// multipliers.
     pub fn new(sys: System, mut state: State, opts: Options) -> Result<Self, SimError> {
         if !(opts.step > 0.0 && opts.step.is_finite()) {
-            return Err(SimError::Initial(format!("step {} must be positive", opts.step)));
+            return Err(SimError::Initial(format!(
+                "step {} must be positive",
+                opts.step
+            )));
         }
         if !(0.0..=1.0).contains(&opts.rho_inf) {
-            return Err(SimError::Initial(format!("rho_inf {} must be in [0, 1]", opts.rho_inf)));
+            return Err(SimError::Initial(format!(
+                "rho_inf {} must be in [0, 1]",
+                opts.rho_inf
+            )));
         }
         let nq = sys.nq();
         let nc = sys.nc();
         if state.q.len() != nq || state.v.len() != nq {
-            return Err(SimError::Initial(format!("state has {} coordinates, the system {nq}", state.q.len())));
+            return Err(SimError::Initial(format!(
+                "state has {} coordinates, the system {nq}",
+                state.q.len()
+            )));
         }
         for b in &sys.bodies {
             let o = b.offset + 3;
@@ -230,6 +261,7 @@ impl Integrator {
             initial_correction: (0.0, 0.0),
             acc: vec![0.0; nq],
             t0: 0.0,
+            prev_qdd: Vec::new(),
             theta: 1.0,
             lu: DenseLu::new(n),
             have_matrix: false,
@@ -245,185 +277,17 @@ impl Integrator {
         Ok(it)
     }
 
-    fn weighted(&self, dq: &[f64]) -> f64 {
-        dq.iter().zip(&self.scales).fold(0.0f64, |m, (d, s)| if d.is_nan() { f64::INFINITY } else { m.max((d / s).abs()) })
-    }
-
-    /// Fills the saddle-point matrix `[W C_qᵀ; C_q 0]` with `W = M(q)` or
-    /// the diagonal `1/scale²`, at the current constraint Jacobian.
-    fn saddle(&mut self, mass: bool) -> bool {
-        let nq = self.sys.nq();
-        let nc = self.sys.nc();
-        let q = self.state.q.clone();
-        let mut m = self.lu.matrix_mut();
-        m.fill(0.0);
-        if mass {
-            self.sys.add_mass_matrix(&q, 1.0, m.rb_mut().submatrix_mut(0, 0, nq, nq));
-        } else {
-            // Least weighted change; modal coordinates cost 10⁶ times more,
-            // so that the rigid-body coordinates take up the correction.
-            for b in &self.sys.bodies {
-                for j in b.offset..b.offset + b.nq() {
-                    let w = if j >= b.offset + 7 { 1e6 } else { 1.0 };
-                    m[(j, j)] = w / (self.scales[j] * self.scales[j]);
-                }
-            }
-        }
-        for i in 0..nc {
-            for j in 0..nq {
-                m[(nq + i, j)] = self.cq[(i, j)];
-                m[(j, nq + i)] = self.cq[(i, j)];
-            }
-        }
-        self.lu.factor()
-    }
-
-    fn eval_constraints(&mut self, t: f64) {
-        let nq = self.sys.nq();
-        let z = vec![0.0; nq];
-        let lam = vec![0.0; self.sys.nc()];
-        let q = std::mem::take(&mut self.state.q);
-        self.sys.residual(t, &q, &z, &z, &lam, false, &mut self.r, Some(&mut self.c), Some(self.cq.as_mut()));
-        self.state.q = q;
-    }
-
-    fn initialise(&mut self) -> Result<(), SimError> {
-        let nq = self.sys.nq();
-        let nc = self.sys.nc();
-        let t = self.state.t;
-        // Positions: Gauss-Newton with the least weighted correction.
-        let mut total = vec![0.0; nq];
-        for iter in 0..=30 {
-            self.eval_constraints(t);
-            if max_abs(&self.c) <= 1e-13 {
-                break;
-            }
-            if iter == 30 {
-                return Err(SimError::Initial(format!("the joints cannot all be satisfied (largest residual {:.3e} after 30 iterations)", max_abs(&self.c))));
-            }
-            if !self.saddle(false) {
-                return Err(SimError::Initial(format!("singular constraint Jacobian (relative pivot {:.2e}): redundant or conflicting joints", self.lu.pivot_ratio)));
-            }
-            self.rhs[..nq].fill(0.0);
-            for i in 0..nc {
-                self.rhs[nq + i] = -self.c[i];
-            }
-            self.lu.solve_in_place(&mut self.rhs);
-            for j in 0..nq {
-                self.state.q[j] += self.rhs[j];
-                total[j] += self.rhs[j];
-            }
-        }
-        self.initial_correction.0 = self.weighted(&total);
-        // Velocities: C_q Δv = −(C_q v + C_t) in the kinetic-energy metric.
-        self.eval_constraints(t);
-        let dt = 1e-6 * self.opts.step.max(1e-3);
-        let ct = {
-            let q = self.state.q.clone();
-            let cp = self.sys.constraints(t + dt, &q);
-            let cm = self.sys.constraints(t - dt, &q);
-            cp.iter().zip(&cm).map(|(a, b)| (a - b) / (2.0 * dt)).collect::<Vec<_>>()
-        };
-        let mut err = vec![0.0; nc];
-        for i in 0..nc {
-            err[i] = ct[i] + (0..nq).map(|j| self.cq[(i, j)] * self.state.v[j]).sum::<f64>();
-        }
-        if max_abs(&err) > 0.0 {
-            if !self.saddle(true) && !self.saddle(false) {
-                return Err(SimError::Initial("singular velocity projection".into()));
-            }
-            self.rhs[..nq].fill(0.0);
-            for i in 0..nc {
-                self.rhs[nq + i] = -err[i];
-            }
-            self.lu.solve_in_place(&mut self.rhs);
-            let dv = self.rhs[..nq].to_vec();
-            for j in 0..nq {
-                self.state.v[j] += dv[j];
-            }
-            let hscale = self.opts.step.max(1e-300);
-            self.initial_correction.1 = self.weighted(&dv) * hscale;
-        }
-        // Accelerations: [M C_qᵀ; C_q 0] [q̈; λ] = [Q; −d²C/dε²(q + εq̇, t + ε)].
-        let vmax = self.weighted(&self.state.v.clone()).max(1e-12);
-        let eps = (1e-4 / vmax).min(1e-4);
-        let gam = {
-            let (q, v) = (self.state.q.clone(), self.state.v.clone());
-            let shift = |s: f64| q.iter().zip(&v).map(|(a, b)| a + s * b).collect::<Vec<_>>();
-            let cp = self.sys.constraints(t + eps, &shift(eps));
-            let cm = self.sys.constraints(t - eps, &shift(-eps));
-            let c0 = self.sys.constraints(t, &q);
-            (0..nc).map(|i| -(cp[i] - 2.0 * c0[i] + cm[i]) / (eps * eps)).collect::<Vec<_>>()
-        };
-        let z = vec![0.0; nq];
-        let lam = vec![0.0; nc];
-        let (q, v) = (self.state.q.clone(), self.state.v.clone());
-        self.sys.residual(t, &q, &v, &z, &lam, true, &mut self.r, Some(&mut self.c), Some(self.cq.as_mut()));
-        if !self.saddle(true) {
-            return Err(SimError::Initial(format!("singular mass-constraint matrix (relative pivot {:.2e}): redundant joints or a massless body", self.lu.pivot_ratio)));
-        }
-        for j in 0..nq {
-            self.rhs[j] = -self.r[j];
-        }
-        self.rhs[nq..].copy_from_slice(&gam);
-        self.lu.solve_in_place(&mut self.rhs);
-        self.state.qdd.copy_from_slice(&self.rhs[..nq]);
-        self.state.lambda.copy_from_slice(&self.rhs[nq..]);
-        self.acc.copy_from_slice(&self.state.qdd);
-        self.have_matrix = false;
-        Ok(())
-    }
-
     fn coefficients(&self) -> (f64, f64, f64) {
         let h = self.opts.step;
-        let GenAlpha { alpha_m, alpha_f, beta, gamma } = self.coef;
+        let GenAlpha {
+            alpha_m,
+            alpha_f,
+            beta,
+            gamma,
+        } = self.coef;
         let bp = (1.0 - alpha_m) / (beta * h * h * (1.0 - alpha_f));
         let gp = gamma / (beta * h);
         (beta * h * h, bp, gp)
-    }
-
-    /// Builds and factors the Newton matrix at the current iterate
-    /// (`q`, `v`, `qdd`, `lambda` of `trial`).
-    fn build_matrix(&mut self, t: f64, trial: &mut State) -> Result<(), SimError> {
-        let nq = self.sys.nq();
-        let nc = self.sys.nc();
-        let (bh2, bp, gp) = self.coefficients();
-        self.stats.jacobians += 1;
-        self.sys.residual(t, &trial.q, &trial.v, &trial.qdd, &trial.lambda, false, &mut self.r0, Some(&mut self.c), Some(self.cq.as_mut()));
-        {
-            let mut m = self.lu.matrix_mut();
-            m.fill(0.0);
-            self.sys.add_mass_matrix(&trial.q, bh2 * bp, m.rb_mut().submatrix_mut(0, 0, nq, nq));
-            self.sys.add_linear_tangent(bh2, bh2 * gp, m.rb_mut().submatrix_mut(0, 0, nq, nq));
-            for j in 0..nq {
-                let e = 1e-7 * self.scales[j].max(trial.q[j].abs());
-                let (q0, v0) = (trial.q[j], trial.v[j]);
-                trial.q[j] = q0 + e;
-                trial.v[j] = v0 + gp * e;
-                self.sys.residual(t, &trial.q, &trial.v, &trial.qdd, &trial.lambda, false, &mut self.rfd, None, None);
-                trial.q[j] = q0;
-                trial.v[j] = v0;
-                for i in 0..nq {
-                    let d = self.rfd[i] - self.r0[i];
-                    if d != 0.0 {
-                        m[(i, j)] += bh2 * d / e;
-                    }
-                }
-            }
-            for i in 0..nc {
-                for j in 0..nq {
-                    m[(nq + i, j)] = self.cq[(i, j)];
-                    m[(j, nq + i)] = self.cq[(i, j)];
-                }
-            }
-        }
-        let ok = self.lu.factor();
-        self.have_matrix = ok;
-        if ok {
-            Ok(())
-        } else {
-            Err(SimError::Singular { t, pivot_ratio: self.lu.pivot_ratio })
-        }
     }
 
     /// Advances one step of size h.
@@ -431,17 +295,29 @@ impl Integrator {
         let nq = self.sys.nq();
         let nc = self.sys.nc();
         let h = self.opts.step;
-        let GenAlpha { alpha_m, alpha_f, beta, gamma } = self.coef;
+        let GenAlpha {
+            alpha_m,
+            alpha_f,
+            beta,
+            gamma,
+        } = self.coef;
         let (bh2, bp, gp) = self.coefficients();
         let t1 = self.t0 + (self.stats.steps + 1) as f64 * h;
         let n_step = self.stats.steps + 1;
-        // Predictor: q̈_{n+1} = q̈_n.
+        // Predictor: q̈_{n+1} = 2 q̈_n − q̈_{n−1} (q̈_n on the first step).
         let mut pred = self.state.clone();
         pred.t = t1;
         let mut a1 = vec![0.0; nq];
         for j in 0..nq {
-            a1[j] = (alpha_f * self.state.qdd[j] - alpha_m * self.acc[j] + (1.0 - alpha_f) * pred.qdd[j]) / (1.0 - alpha_m);
-            pred.q[j] = self.state.q[j] + h * self.state.v[j] + h * h * ((0.5 - beta) * self.acc[j] + beta * a1[j]);
+            if let Some(p) = self.prev_qdd.get(j) {
+                pred.qdd[j] = 2.0 * self.state.qdd[j] - p;
+            }
+            a1[j] = (alpha_f * self.state.qdd[j] - alpha_m * self.acc[j]
+                + (1.0 - alpha_f) * pred.qdd[j])
+                / (1.0 - alpha_m);
+            pred.q[j] = self.state.q[j]
+                + h * self.state.v[j]
+                + h * h * ((0.5 - beta) * self.acc[j] + beta * a1[j]);
             pred.v[j] = self.state.v[j] + h * ((1.0 - gamma) * self.acc[j] + gamma * a1[j]);
         }
         // Multipliers are iterated scaled: λ̃ = βh² λ.
@@ -461,12 +337,33 @@ impl Integrator {
             loop {
                 // Residual at the scaled multipliers: λ = λ̃ / βh².
                 let lam: Vec<f64> = trial.lambda.iter().map(|l| l / bh2).collect();
-                self.sys.residual(t1, &trial.q, &trial.v, &trial.qdd, &lam, true, &mut self.r, Some(&mut self.c), None);
-                let (res, reference) = self.r.iter().zip(&self.sys.absr).zip(&self.scales).fold((0.0f64, 0.0f64), |(m, f), ((r, a), s)| {
-                    (if r.is_nan() { f64::INFINITY } else { m.max((r * s).abs()) }, f.max(a * s))
-                });
+                self.sys.residual(
+                    t1,
+                    &trial.q,
+                    &trial.v,
+                    &trial.qdd,
+                    &lam,
+                    true,
+                    &mut self.r,
+                    Some(&mut self.c),
+                    None,
+                );
+                let (res, reference) = self.r.iter().zip(&self.sys.absr).zip(&self.scales).fold(
+                    (0.0f64, 0.0f64),
+                    |(m, f), ((r, a), s)| {
+                        (
+                            if r.is_nan() {
+                                f64::INFINITY
+                            } else {
+                                m.max((r * s).abs())
+                            },
+                            f.max(a * s),
+                        )
+                    },
+                );
                 let res_c = max_abs(&self.c);
-                let err = (res / (self.opts.newton_tol * reference).max(1e-300)).max(res_c / self.opts.constraint_tol);
+                let err = (res / (self.opts.newton_tol * reference).max(1e-300))
+                    .max(res_c / self.opts.constraint_tol);
                 if res <= self.opts.newton_tol * reference && res_c <= self.opts.constraint_tol {
                     self.stats.max_step_iterations = self.stats.max_step_iterations.max(iters);
                     break;
@@ -477,7 +374,12 @@ impl Integrator {
                         fresh_tries += 1;
                         continue 'attempt;
                     }
-                    return Err(SimError::NoConvergence { t: t1, iterations: iters, residual: res / reference.max(1e-300), constraint: res_c });
+                    return Err(SimError::NoConvergence {
+                        t: t1,
+                        iterations: iters,
+                        residual: res / reference.max(1e-300),
+                        constraint: res_c,
+                    });
                 }
                 let rebuilt = iters > 0 && (err > 0.25 * last || self.opts.full_newton);
                 if rebuilt {
@@ -507,7 +409,8 @@ impl Integrator {
                 for i in 0..nc {
                     trial.lambda[i] += self.rhs[nq + i];
                 }
-                if self.opts.estimate_convergence && predicted <= if iters > 1 { 0.5 } else { 0.1 } {
+                if self.opts.estimate_convergence && predicted <= if iters > 1 { 0.5 } else { 0.1 }
+                {
                     // Accept without evaluating the residual once more.
                     self.theta = theta;
                     self.stats.max_step_iterations = self.stats.max_step_iterations.max(iters);
@@ -519,12 +422,15 @@ impl Integrator {
             }
             // Accept.
             for j in 0..nq {
-                a1[j] = (alpha_f * self.state.qdd[j] - alpha_m * self.acc[j] + (1.0 - alpha_f) * trial.qdd[j]) / (1.0 - alpha_m);
+                a1[j] = (alpha_f * self.state.qdd[j] - alpha_m * self.acc[j]
+                    + (1.0 - alpha_f) * trial.qdd[j])
+                    / (1.0 - alpha_m);
             }
             for l in trial.lambda.iter_mut() {
                 *l /= bh2;
             }
             self.acc = a1;
+            self.prev_qdd = std::mem::take(&mut self.state.qdd);
             self.state = trial;
             self.state.t = t1;
             self.stats.steps = n_step;
@@ -549,7 +455,9 @@ impl Integrator {
             for k in 0..4 {
                 self.state.v[o + k] -= pv * th[k];
             }
-            let vv: f64 = (0..4).map(|k| self.state.v[o + k] * self.state.v[o + k]).sum();
+            let vv: f64 = (0..4)
+                .map(|k| self.state.v[o + k] * self.state.v[o + k])
+                .sum();
             for acc in [&mut self.state.qdd, &mut self.acc] {
                 let pa: f64 = (0..4).map(|k| th[k] * acc[o + k]).sum::<f64>();
                 let d = (-vv - pa) / n2;
@@ -560,21 +468,16 @@ impl Integrator {
         }
     }
 
-    /// Builds the matrix with the multipliers of `trial` unscaled for the
-    /// finite differences of `C_qᵀλ`.
-    fn build_scaled(&mut self, t: f64, trial: &mut State) -> Result<(), SimError> {
-        let (bh2, _, _) = self.coefficients();
-        let saved = trial.lambda.clone();
-        trial.lambda.iter_mut().for_each(|l| *l /= bh2);
-        let r = self.build_matrix(t, trial);
-        trial.lambda = saved;
-        r
-    }
-
     /// Steps until `t_end` (within a tenth of a step), calling `each` after
     /// every step.
-    pub fn run<E: From<SimError>>(&mut self, t_end: f64, mut each: impl FnMut(&mut Integrator) -> Result<(), E>) -> Result<(), E> {
-        let n = ((t_end - self.state.t) / self.opts.step + 0.1).floor().max(0.0) as usize;
+    pub fn run<E: From<SimError>>(
+        &mut self,
+        t_end: f64,
+        mut each: impl FnMut(&mut Integrator) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let n = ((t_end - self.state.t) / self.opts.step + 0.1)
+            .floor()
+            .max(0.0) as usize;
         for _ in 0..n {
             self.step()?;
             each(self)?;
