@@ -22,6 +22,7 @@ pub mod integrator;
 pub mod joints;
 pub mod kinematics;
 pub mod linalg;
+pub mod outfile;
 pub mod output;
 pub mod scenario;
 pub mod system;

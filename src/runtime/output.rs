@@ -2,10 +2,10 @@
 
 use super::integrator::State;
 use super::kinematics::{g_global, Quat, V3};
+use super::outfile::StagedStream;
 use super::scenario::Sensor;
 use super::system::System;
-use std::fs::File;
-use std::io::{self, BufWriter, Write};
+use std::io::{self, Write};
 use std::path::Path;
 
 /// Column names of `sensors`, after the time column `t`.
@@ -97,16 +97,17 @@ pub fn values(sensors: &[Sensor], sys: &mut System, st: &State) -> Vec<f64> {
     v
 }
 
-/// A CSV file being written.
+/// A CSV file being written (under a temporary name until
+/// [`CsvOutput::commit`]).
 pub struct CsvOutput {
-    w: BufWriter<File>,
+    w: StagedStream,
     sensors: Vec<Sensor>,
 }
 
 impl CsvOutput {
-    /// Creates the file and writes the header.
+    /// Creates the (temporary) file and writes the header.
     pub fn create(path: &Path, sensors: &[Sensor], sys: &System) -> io::Result<Self> {
-        let mut w = BufWriter::new(File::create(path)?);
+        let mut w = StagedStream::create(path)?;
         writeln!(w, "{}", header(sensors, sys).join(","))?;
         Ok(CsvOutput {
             w,
@@ -121,8 +122,8 @@ impl CsvOutput {
         writeln!(self.w, "{}", line.join(","))
     }
 
-    /// Flushes buffered rows.
-    pub fn flush(&mut self) -> io::Result<()> {
-        self.w.flush()
+    /// Writes the buffered rows and renames the file to its target name.
+    pub fn commit(&mut self) -> io::Result<()> {
+        self.w.commit()
     }
 }

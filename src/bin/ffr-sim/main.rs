@@ -2,15 +2,28 @@
 //! files written by `ffr-reduce`) and writes the requested sensors as CSV,
 //! optionally an animation of the deformed meshes. A thin shell over
 //! `ffr_reduce::runtime`.
+//!
+//! Messages go to stderr with fallible writes (a closed pipe never makes it
+//! panic); errors exit with status 1. The CSV and animation files are
+//! written under temporary names and renamed when the run ends, also when
+//! Newton fails (then they hold the output up to the failure).
 
 use anyhow::{Context, Result};
 use clap::Parser;
-use ffr_reduce::runtime::animation::MshAnimation;
+use ffr_reduce::runtime::animation::Animation;
 use ffr_reduce::runtime::output::CsvOutput;
 use ffr_reduce::runtime::{Integrator, Scenario, SimError};
 use indicatif::{ProgressBar, ProgressStyle};
+use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
+
+/// `eprintln!` that ignores write errors (closed or full stderr).
+macro_rules! note {
+    ($($arg:tt)*) => {{
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
 
 /// Simulate flexible multibody systems of reduced FFR bodies.
 #[derive(Parser, Debug)]
@@ -37,7 +50,7 @@ struct Cli {
 fn main() {
     let cli = Cli::parse();
     if let Err(e) = run(&cli) {
-        eprintln!("ffr-sim: error: {e:#}");
+        note!("ffr-sim: error: {e:#}");
         std::process::exit(1);
     }
 }
@@ -63,17 +76,17 @@ fn run(cli: &Cli) -> Result<()> {
     let (dq, dv) = it.initial_correction;
     if !cli.quiet {
         let bodies = if nb == 1 { "body" } else { "bodies" };
-        eprintln!(
+        note!(
             "{}: {nb} {bodies}, {nq} coordinates, {nc} constraint equations",
             cli.scenario.display()
         );
         if dq > 1e-9 || dv > 1e-9 {
-            eprintln!("note: initial positions / velocities were moved onto the joints (largest correction {dq:.2e} / {dv:.2e}, relative to the body size)");
+            note!("note: initial positions / velocities were moved onto the joints (largest correction {dq:.2e} / {dv:.2e}, relative to the body size)");
         }
     }
     if cli.check {
         if !cli.quiet {
-            eprintln!("scenario OK");
+            note!("scenario OK");
         }
         return Ok(());
     }
@@ -92,10 +105,16 @@ fn run(cli: &Cli) -> Result<()> {
                     .file_stem()
                     .map(|s| s.to_string_lossy().to_string())
                     .unwrap_or_default();
+                let ext = a
+                    .file
+                    .extension()
+                    .map(|s| s.to_string_lossy().to_string())
+                    .unwrap_or_default();
                 a.file
-                    .with_file_name(format!("{stem}_{}.msh", it.sys.bodies[b].name))
+                    .with_file_name(format!("{stem}_{}.{ext}", it.sys.bodies[b].name))
             };
-            let mut m = MshAnimation::create(&path, &it.sys.bodies, b, &it.state.q, a.scale)?
+            let mut m = Animation::create(&path, &it.sys.bodies, b, &it.state.q, a.scale)
+                .with_context(|| format!("cannot create {}", path.display()))?
                 .context("no full modes")?;
             m.frame(&it.sys.bodies, it.state.t, &it.state.q)?;
             anims.push(m);
@@ -136,12 +155,14 @@ fn run(cli: &Cli) -> Result<()> {
         Ok(())
     });
     bar.finish_and_clear();
-    csv.flush()?;
-    for m in anims.iter_mut() {
-        m.finish()?;
-    }
     if let Err(e) = result {
         if let Some(se) = e.downcast_ref::<SimError>() {
+            csv.commit()
+                .with_context(|| format!("cannot write {}", output.file.display()))?;
+            for m in anims.iter_mut() {
+                m.finish()
+                    .with_context(|| format!("cannot write {}", m.path().display()))?;
+            }
             anyhow::bail!(
                 "{se}; the output up to t = {:.6} s is in {}",
                 it.state.t,
@@ -150,10 +171,16 @@ fn run(cli: &Cli) -> Result<()> {
         }
         return Err(e);
     }
+    csv.commit()
+        .with_context(|| format!("cannot write {}", output.file.display()))?;
+    for m in anims.iter_mut() {
+        m.finish()
+            .with_context(|| format!("cannot write {}", m.path().display()))?;
+    }
     if !cli.quiet {
         let s = it.stats;
         let wall = start.elapsed().as_secs_f64();
-        eprintln!(
+        note!(
             "{} steps to t = {:.6} s in {wall:.2} s ({:.1} µs/step): {} Newton iterations ({:.2}/step, at most {}), {} matrix factorisations; largest constraint violation {worst:.1e}",
             s.steps,
             it.state.t,
@@ -163,9 +190,9 @@ fn run(cli: &Cli) -> Result<()> {
             s.max_step_iterations,
             s.jacobians
         );
-        eprintln!("wrote {}", output.file.display());
+        note!("wrote {}", output.file.display());
         for m in &anims {
-            eprintln!("wrote {}", m.path.display());
+            note!("wrote {}", m.path().display());
         }
     }
     Ok(())

@@ -42,7 +42,7 @@
 //! sensors = [ { type = "position", body = "beam" }, { type = "energy" } ]
 //!
 //! [animation]                 # needs full modes in the body file
-//! file = "pendulum.msh"
+//! file = "pendulum.msh"       # gmsh views; or "pendulum.pvd": VTU series + ParaView index
 //! interval = 0.05
 //! ```
 //!
@@ -138,8 +138,8 @@ pub struct OutputSpec {
 /// The deformed-mesh animation.
 #[derive(Clone, Debug)]
 pub struct AnimationSpec {
-    /// Output path (`.msh`); one file per body, `<stem>_<body>.msh`, when
-    /// several bodies are animated.
+    /// Output path (`.msh`: gmsh, `.pvd`: VTU series); one file per body,
+    /// `<stem>_<body>.<ext>`, when several bodies are animated.
     pub file: PathBuf,
     /// Write every this many steps.
     pub every: usize,

@@ -209,8 +209,14 @@ pub(super) fn outputs(
             } else {
                 base.join(&a.file)
             };
-            if file.extension().and_then(|e| e.to_str()) != Some("msh") {
-                return Err(ctx.err("animation.file", "expected a gmsh file name ending in .msh"));
+            if !matches!(
+                file.extension().and_then(|e| e.to_str()),
+                Some("msh" | "pvd")
+            ) {
+                return Err(ctx.err(
+                    "animation.file",
+                    "expected a gmsh file name ending in .msh or a ParaView index ending in .pvd (VTU series)",
+                ));
             }
             Some(AnimationSpec {
                 file,

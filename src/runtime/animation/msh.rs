@@ -1,35 +1,26 @@
-//! Animation of the deformed meshes: gmsh MSH 2.2 (ASCII), one file per
-//! body, with the mesh at its undeformed initial placement `R₀ + A₀ x_i` and
-//! one `$NodeData` block per output time (view "displacement", time step k,
-//! time t) holding `r_i(t) − (R₀ + A₀ x_i)` with `r_i = R + A (x_i + s Φ_i q_f)`
-//! (eq. 5; `s` the deformation scale). gmsh merges the blocks into one view
-//! with time steps; with Tools → Options → View → "Displacement" (factor 1)
-//! it plays the motion. Uses only the body file's full modes and elements
-//! (gmsh node order, no FE code).
+//! gmsh MSH 2.2 (ASCII) animation, one file per body: the mesh at its
+//! undeformed initial placement `R₀ + A₀ x_i` and one `$NodeData` block per
+//! output time (view "displacement", time step k, time t) holding
+//! `r_i(t) − (R₀ + A₀ x_i)` (see the module above). gmsh merges the blocks
+//! into one view with time steps; with Tools → Options → View →
+//! "Displacement" (factor 1) it plays the motion.
 
-use super::bodies::SimBody;
-use super::kinematics::{rotation, Quat, M3, V3};
-use std::fs::File;
-use std::io::{self, BufWriter, Write};
+use super::super::bodies::SimBody;
+use super::super::kinematics::V3;
+use super::super::outfile::StagedStream;
+use super::{nodal_positions, placed};
+use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 /// One animated body's open file.
 pub struct MshAnimation {
-    w: BufWriter<File>,
+    w: StagedStream,
     body: usize,
     base: Vec<V3>,
     frames: usize,
     scale: f64,
     /// File name.
     pub path: PathBuf,
-}
-
-fn placed(b: &SimBody, q: &[f64]) -> (V3, M3) {
-    let o = b.offset;
-    (
-        V3::new(q[o], q[o + 1], q[o + 2]),
-        rotation(&Quat::new(q[o + 3], q[o + 4], q[o + 5], q[o + 6])),
-    )
 }
 
 impl MshAnimation {
@@ -48,7 +39,7 @@ impl MshAnimation {
         };
         let (r0, a0) = placed(b, q);
         let base: Vec<V3> = f.positions.iter().map(|p| r0 + a0 * V3::from(*p)).collect();
-        let mut w = BufWriter::new(File::create(path)?);
+        let mut w = StagedStream::create(path)?;
         writeln!(w, "$MeshFormat\n2.2 0 8\n$EndMeshFormat")?;
         writeln!(
             w,
@@ -87,22 +78,15 @@ impl MshAnimation {
     pub fn frame(&mut self, bodies: &[SimBody], t: f64, q: &[f64]) -> io::Result<()> {
         let b = &bodies[self.body];
         let f = b.full_modes.as_ref().expect("checked at creation");
-        let (r, a) = placed(b, q);
-        let nm = b.nm();
-        let qf = &q[b.offset + 7..b.offset + 7 + nm];
         writeln!(
             self.w,
             "$NodeData\n1\n\"displacement\"\n1\n{t:e}\n3\n{}\n3\n{}",
             self.frames,
             f.node_count()
         )?;
-        for (i, tag) in f.node_tags.iter().enumerate() {
-            let mut u = V3::from(f.positions[i]);
-            for (j, qj) in qf.iter().enumerate() {
-                let d = f.displacement(i, j);
-                u += self.scale * qj * V3::new(d[0], d[1], d[2]);
-            }
-            let d = r + a * u - self.base[i];
+        let r = nodal_positions(b, q, self.scale);
+        for ((tag, x), x0) in f.node_tags.iter().zip(&r).zip(&self.base) {
+            let d: V3 = x - x0;
             writeln!(self.w, "{tag} {:e} {:e} {:e}", d.x, d.y, d.z)?;
         }
         writeln!(self.w, "$EndNodeData")?;
@@ -110,8 +94,8 @@ impl MshAnimation {
         Ok(())
     }
 
-    /// Flushes the file.
+    /// Writes the file and renames it to its target name.
     pub fn finish(&mut self) -> io::Result<()> {
-        self.w.flush()
+        self.w.commit()
     }
 }
