@@ -13,7 +13,9 @@ pub struct DenseLu {
     perm_inv: Vec<usize>,
     buf: MemBuffer,
     n: usize,
-    /// Smallest `|U_ii| / max |U_ii|` of the last factorisation.
+    /// Smallest relative pivot of the last factorisation: `|U_ii|` over the
+    /// largest magnitude in the pivot's original row and column of `A`
+    /// (see [`DenseLu::factor`]).
     pub pivot_ratio: f64,
 }
 
@@ -38,13 +40,28 @@ impl DenseLu {
     }
 
     /// Factors the matrix filled through [`DenseLu::matrix_mut`] in place.
-    /// Returns `false` if it is singular to working precision or not finite.
+    /// Returns `false` if it is singular to working precision or not finite:
+    /// some pivot `|U_ii|` is below 1e-13 times the largest magnitude in its
+    /// original row or column (elimination cancelled that row or column
+    /// down to round-off, i.e. it depends on the others). Unlike a ratio of
+    /// pivots, this does not flag saddle-point matrices whose constraint
+    /// pivots are legitimately small, `−C A⁻¹ Cᵀ ~ 1/|A|`, when stiff modes
+    /// make `|A|` large (steps far above the shortest modal period).
     pub fn factor(&mut self) -> bool {
         let n = self.n;
         let finite = (0..n).all(|j| (0..n).all(|i| self.lu[(i, j)].is_finite()));
         if !finite {
             self.pivot_ratio = 0.0;
             return false;
+        }
+        let mut row_max = vec![0.0f64; n];
+        let mut col_max = vec![0.0f64; n];
+        for j in 0..n {
+            for i in 0..n {
+                let a = self.lu[(i, j)].abs();
+                row_max[i] = row_max[i].max(a);
+                col_max[j] = col_max[j].max(a);
+            }
         }
         let stack = MemStack::new(&mut self.buf);
         factor::lu_in_place(
@@ -55,14 +72,15 @@ impl DenseLu {
             stack,
             Default::default(),
         );
-        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        // Row i of P A is row perm[i] of A.
+        let mut ratio = f64::INFINITY;
         for i in 0..n {
+            let scale = row_max[self.perm[i]].max(col_max[i]);
             let d = self.lu[(i, i)].abs();
-            lo = lo.min(d);
-            hi = hi.max(d);
+            ratio = ratio.min(if scale > 0.0 { d / scale } else { 0.0 });
         }
-        self.pivot_ratio = if hi > 0.0 { lo / hi } else { 0.0 };
-        self.pivot_ratio > 1e-15
+        self.pivot_ratio = if n == 0 { 1.0 } else { ratio };
+        self.pivot_ratio > 1e-13
     }
 
     /// Solves `A x = b` in place (`b` has length n).
@@ -106,6 +124,43 @@ mod tests {
         lu.solve_in_place(&mut b);
         for i in 0..n {
             assert!((b[i] - x[i]).abs() < 1e-12, "{b:?}");
+        }
+    }
+
+    /// A saddle-point matrix with a stiff block (entries 1e12) is regular;
+    /// the same with a repeated constraint row is singular.
+    #[test]
+    fn singularity_is_relative_to_rows_and_columns() {
+        let build = |stiff: f64, repeat: bool| {
+            // [diag(stiff, stiff, 1) Cᵀ; C 0], C = [[1, 0, 1], [0, 1, 0]] or
+            // with its second row equal to the first.
+            let c = if repeat {
+                [[1.0, 0.0, 1.0], [1.0, 0.0, 1.0]]
+            } else {
+                [[1.0, 0.0, 1.0], [0.0, 1.0, 0.0]]
+            };
+            let mut lu = DenseLu::new(5);
+            let mut m = lu.matrix_mut();
+            m[(0, 0)] = stiff;
+            m[(1, 1)] = stiff;
+            m[(2, 2)] = 1.0;
+            for i in 0..2 {
+                for j in 0..3 {
+                    m[(3 + i, j)] = c[i][j];
+                    m[(j, 3 + i)] = c[i][j];
+                }
+            }
+            let ok = lu.factor();
+            (ok, lu.pivot_ratio)
+        };
+        for stiff in [1.0, 1e6, 1e12] {
+            let (ok, r) = build(stiff, false);
+            assert!(ok, "stiffness {stiff}: relative pivot {r:.2e}");
+            let (ok, r) = build(stiff, true);
+            assert!(
+                !ok,
+                "repeated constraint, stiffness {stiff}: relative pivot {r:.2e}"
+            );
         }
     }
 }
