@@ -9,6 +9,7 @@ panic on closed output pipes.
 The binary: $FFR_SIM_BIN, else target/release/ffr-sim (built if absent).
 """
 
+import math
 import os
 import subprocess
 import xml.etree.ElementTree as ET
@@ -306,3 +307,131 @@ def test_closed_pipes_do_not_panic(sim_bin, beam_body, tmp_path):
     assert closed_pipe_run(sim_bin, "--check", tmp_path / "p.toml") == 0
     assert closed_pipe_run(sim_bin, "--help") in (0, 1)
     assert closed_pipe_run(sim_bin, "--version") in (0, 1)
+
+
+@pytest.fixture(scope="module")
+def free_body(meshes) -> Path:
+    """The hex8 beam with its frame at the centre of mass (S̄ = 0, first moment 0)."""
+    mesh = meshgen.beam(meshes / "sim_free.msh", "hex8", divisions=(8, 2, 2))
+    return write_body(mesh, meshes / "sim_free.ffrb", "--modes", "4", "--frame", "com",
+                      "--interface", "fixed", "--interface", "tip")
+
+
+FREE = """
+[simulation]
+end_time = 0.05
+step = 1e-4
+rho_inf = 1.0
+newton_tolerance = 1e-12
+
+[[body]]
+name = "beam"
+file = "{body}"
+position = [0.3, -0.2, 0.1]
+orientation = {{ axis = [1, 2, 2], angle = 0.6 }}
+velocity = [0.5, -0.25, 2.0]
+angular_velocity = [0.3, -1.2, 0.8]
+{modal}
+
+{force}
+
+[output]
+file = "free.csv"
+interval = 0.01
+sensors = [
+  {{ type = "position", body = "beam" }},
+  {{ type = "orientation", body = "beam" }},
+  {{ type = "velocity", body = "beam" }},
+  {{ type = "angular_velocity", body = "beam" }},
+  {{ type = "modal_coordinates", body = "beam" }},
+  {{ type = "momentum" }},
+  {{ type = "energy" }},
+]
+"""
+
+
+def run_free(sim_bin, tmp_path, body, modal="", force=""):
+    (tmp_path / "free.toml").write_text(FREE.format(body=body, modal=modal, force=force))
+    proc = sim(sim_bin, tmp_path / "free.toml")
+    assert proc.returncode == 0, proc.stderr
+    head, rows = read_csv(tmp_path / "free.csv")
+    return {h: rows[:, i] for i, h in enumerate(head)}
+
+
+def test_initial_conditions_and_kinetic_energy(sim_bin, free_body, tmp_path):
+    """Every initial condition of the scenario is the state at t = 0; the
+    frame (at the centre of mass) moves at the given velocity; T(0) =
+    ½ m v² + ½ ωᵀ J ω from the body file's mass and second moment."""
+    c = run_free(sim_bin, tmp_path, free_body,
+                 modal="modal_coordinates = [2e-5, -1e-5, 5e-6, 0]\nmodal_velocities = [0, 0, 0, 0]")
+    n = np.array([1.0, 2.0, 2.0]) / 3.0
+    e = np.r_[math.cos(0.3), math.sin(0.3) * n]
+    np.testing.assert_allclose([c[f"beam.e{k}"][0] for k in range(4)], e, rtol=0, atol=1e-15)
+    np.testing.assert_allclose([c[f"beam.w{a}"][0] for a in "xyz"], [0.3, -1.2, 0.8], rtol=0, atol=1e-14)
+    np.testing.assert_allclose([c[f"beam.q{k}"][0] for k in range(1, 5)], [2e-5, -1e-5, 5e-6, 0], rtol=0, atol=0)
+    np.testing.assert_allclose([c[f"beam.{a}"][0] for a in "xyz"], [0.3, -0.2, 0.1], rtol=0, atol=0)
+    np.testing.assert_allclose([c[f"beam.v{a}"][0] for a in "xyz"], [0.5, -0.25, 2.0], rtol=0, atol=1e-15)
+    # The centre of mass r_c = R + A (first moment + S̄ q_f) / m moves
+    # uniformly at p / m (the body file's S̄ is small but not zero).
+    b = Body(free_body)
+    m = float(b["invariants/mass"])
+    t = c["t"]
+    rc = []
+    for k in range(len(t)):
+        A = rotation(np.array([c[f"beam.e{j}"][k] for j in range(4)]))
+        qf = np.array([c[f"beam.q{j}"][k] for j in range(1, 5)])
+        R = np.array([c[f"beam.{a}"][k] for a in "xyz"])
+        rc.append(R + A @ (b["invariants/first_moment"] + b["invariants/S_bar"] @ qf) / m)
+    rc = np.array(rc)
+    vc = np.array([c["px"][0], c["py"][0], c["pz"][0]]) / m
+    np.testing.assert_allclose(rc, rc[0] + np.outer(t, vc), rtol=0, atol=1e-13)
+    # Kinetic energy at t = 0 with q_f = 0 (second run).
+    c = run_free(sim_bin, tmp_path, free_body)
+    S = b["invariants/second_moment"]
+    assert np.abs(b["invariants/first_moment"]).max() < 1e-12 * m
+    J = np.trace(S) * np.eye(3) - S
+    A = rotation(e)
+    w_body = A.T @ np.array([0.3, -1.2, 0.8])
+    T = 0.5 * m * np.dot([0.5, -0.25, 2.0], [0.5, -0.25, 2.0]) + 0.5 * w_body @ J @ w_body
+    assert abs(c["kinetic"][0] - T) < 1e-12 * T, (c["kinetic"][0], T)
+    # No loads, no damping: energy and momenta conserved (ρ∞ = 1).
+    p = np.c_[c["px"], c["py"], c["pz"]]
+    h = np.c_[c["hx"], c["hy"], c["hz"]]
+    assert np.abs(p - p[0]).max() < 1e-9 * np.linalg.norm(p[0])
+    assert np.abs(h - h[0]).max() < 1e-9 * np.linalg.norm(h[0])
+    assert np.abs(c["total"] - c["total"][0]).max() < 1e-7 * c["total"][0]
+
+
+def test_constant_and_tabulated_loads_on_master_nodes(sim_bin, free_body, tmp_path):
+    """Free body (frame at the centre of mass), no gravity: a constant force
+    at the tip master node changes the linear momentum by F t, a tabulated
+    ramp force by ∫F dt, and a pure torque changes the angular momentum
+    about the origin by T t (impulse theorems)."""
+    F = np.array([3.0, -1.0, 5.0])
+    const = f"""[[force]]
+type = "point"
+at = {{ body = "beam", interface = "tip" }}
+force = [{F[0]}, {F[1]}, {F[2]}]"""
+    c = run_free(sim_bin, tmp_path, free_body, force=const)
+    t = c["t"]
+    p = np.c_[c["px"], c["py"], c["pz"]]
+    np.testing.assert_allclose(p - p[0], np.outer(t, F), rtol=0, atol=1e-10 * np.abs(F).max())
+    table = f"""[[force]]
+type = "point"
+at = {{ body = "beam", interface = "tip" }}
+force_table = [[0, 0, 0, 0], [0.05, {F[0]}, {F[1]}, {F[2]}]]"""
+    c = run_free(sim_bin, tmp_path, free_body, force=table)
+    p = np.c_[c["px"], c["py"], c["pz"]]
+    np.testing.assert_allclose(p - p[0], np.outer(t * t / (2 * 0.05), F), rtol=0, atol=1e-10 * np.abs(F).max())
+    Tq = np.array([0.5, 2.0, -1.0])
+    torque = f"""[[force]]
+type = "point"
+at = {{ body = "beam", interface = "tip" }}
+torque = [{Tq[0]}, {Tq[1]}, {Tq[2]}]
+scale = {{ type = "constant", value = 1.0 }}"""
+    c = run_free(sim_bin, tmp_path, free_body, force=torque)
+    h = np.c_[c["hx"], c["hy"], c["hz"]]
+    p = np.c_[c["px"], c["py"], c["pz"]]
+    assert np.abs(p - p[0]).max() < 1e-12 * np.abs(p).max()
+    dh = h - h[0] - np.outer(t, Tq)
+    assert np.abs(dh).max() < 1e-6 * np.abs(h).max(), np.abs(dh).max()
