@@ -79,6 +79,7 @@ sensors = [
   {{ type = "modal_coordinates", body = "beam" }},
   {{ type = "node_position", body = "beam", interface = "tip" }},
   {{ type = "constraint_violation" }},
+  {{ type = "energy" }},
 ]
 
 [animation]
@@ -147,6 +148,22 @@ def test_csv_and_gmsh_animation(sim_bin, beam_body, tmp_path):
     # tip face, which moved down by the swing.
     tip_z = rows[:, head.index("beam.tip.z")]
     assert tip_z[-1] < tip_z[0] - 0.1
+    # Master node position p = R + A (ū₀ + Φ_t q_f), strain energy
+    # ½ q_fᵀ K_ff q_f and gravity potential m g z_c from the body file.
+    b = Body(beam_body)
+    col = {h: i for i, h in enumerate(head)}
+    m = float(b["invariants/mass"])
+    for r in rows:
+        R = np.array([r[col[f"beam.{c}"]] for c in "xyz"])
+        A = rotation(np.array([r[col[f"beam.e{k}"]] for k in range(4)]))
+        qf = np.array([r[col[f"beam.q{k + 1}"]] for k in range(4)])
+        p = R + A @ (b["interfaces/tip/position"] + b["interfaces/tip/translation"] @ qf)
+        # (A from normalised θ here; |θ|² − 1 is within the constraint tolerance 1e-12.)
+        np.testing.assert_allclose([r[col[f"beam.tip.{c}"]] for c in "xyz"], p, rtol=0, atol=1e-12)
+        strain = 0.5 * qf @ b["invariants/K_ff"] @ qf
+        assert abs(r[col["strain"]] - strain) <= 1e-12 * strain
+        zc = (R + A @ (b["invariants/first_moment"] + b["invariants/S_bar"] @ qf) / m)[2]
+        assert abs(r[col["potential"]] - m * 9.81 * zc) <= 1e-12 * m * 9.81
     gmsh.initialize(["-noenv"], readConfigFiles=False)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
