@@ -324,3 +324,56 @@ fn redundant_joints_are_reported() {
         Ok(_) => panic!("redundant joints accepted"),
     }
 }
+
+/// Modal damping `D_ff` (from the invariants, and by
+/// `SimBody::set_modal_damping` as the scenario's `damping_ratio` does):
+/// a clamped mode decays as `q0 e^{−ζωt} (cos ω_d t + ζω/ω_d sin ω_d t)`.
+#[test]
+fn damped_mode_follows_the_exact_solution() {
+    let (omega, zeta, q0): (f64, f64, f64) = (2.0 * PI * 10.0, 0.05, 0.01);
+    let wd = omega * (1.0 - zeta * zeta).sqrt();
+    for via_ratio in [false, true] {
+        let fe = beam_model(5, 1.0, 0.1, 4.0, 1);
+        let d = if via_ratio { 0.0 } else { 2.0 * zeta * omega };
+        let inv = fe.invariants(diag(&[omega * omega]), diag(&[d]));
+        let mut body = SimBody::from_invariants("beam", &inv, vec![]).unwrap();
+        if via_ratio {
+            body.set_modal_damping(zeta);
+        }
+        let mut sys = System::new([0.0; 3]);
+        let b = sys.add_body(body);
+        let a = Marker::body_point(b, &sys.bodies[b], V3::zeros(), M3::identity());
+        sys.add_joint(Joint {
+            name: "clamp".into(),
+            kind: JointKind::Fixed,
+            a,
+            b: Marker::ground(V3::zeros(), M3::identity()),
+        })
+        .unwrap();
+        let init = BodyInit {
+            modal: vec![q0],
+            ..Default::default()
+        };
+        let st = state_of(&sys, &[init]);
+        let period = 2.0 * PI / omega;
+        let opts = Options {
+            step: period / 2000.0,
+            rho_inf: 1.0,
+            newton_tol: 1e-12,
+            ..Default::default()
+        };
+        let mut it = Integrator::new(sys, st, opts).unwrap();
+        let mut worst = 0.0f64;
+        it.run(5.0 * period, |it| -> Result<(), SimError> {
+            let t = it.state.t;
+            let exact = q0
+                * (-zeta * omega * t).exp()
+                * ((wd * t).cos() + zeta * omega / wd * (wd * t).sin());
+            worst = worst.max((it.state.q[7] - exact).abs());
+            Ok(())
+        })
+        .unwrap();
+        eprintln!("damped mode (damping_ratio path: {via_ratio}): |q_f − exact| ≤ {worst:.2e}");
+        assert!(worst < 1e-5 * q0, "{worst:.3e}");
+    }
+}
