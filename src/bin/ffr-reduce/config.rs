@@ -5,6 +5,7 @@ use anyhow::{bail, Result};
 use clap::Args;
 use ffr_reduce::config::Config;
 use ffr_reduce::mesh::Mesh;
+use std::io::Write as _;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -22,8 +23,9 @@ pub struct ConfigArgs {
 }
 
 pub fn run(a: ConfigArgs) -> Result<()> {
+    let mut o = crate::out::stdout();
     if a.example {
-        print!("{}", Config::example());
+        write!(o, "{}", Config::example())?;
         return Ok(());
     }
     let Some(file) = a.file else {
@@ -35,6 +37,6 @@ pub fn run(a: ConfigArgs) -> Result<()> {
         mesh.scale(config.length_unit.to_metres());
         config.check_mesh(&mesh)?;
     }
-    println!("{}", serde_json::to_string_pretty(&config.to_json())?);
+    writeln!(o, "{}", serde_json::to_string_pretty(&config.to_json())?)?;
     Ok(())
 }

@@ -7,6 +7,7 @@ use clap::Args;
 use ffr_reduce::fem::{self, MassProperties};
 use ffr_reduce::mesh::{ElementKind, Mesh};
 use serde_json::json;
+use std::io::Write as _;
 
 #[derive(Args, Debug)]
 pub struct InfoArgs {
@@ -26,9 +27,9 @@ pub fn run(a: InfoArgs) -> Result<()> {
     let props = MassProperties::from_scalar_mass(&asm.scalar_mass, &mesh.nodes);
     let volume = asm.volume();
     if a.json {
-        print_json(&a, &mesh, volume, &props, &materials);
+        print_json(&a, &mesh, volume, &props, &materials)?;
     } else {
-        print_table(&a, &mesh, volume, &props);
+        print_table(&a, &mesh, volume, &props)?;
     }
     Ok(())
 }
@@ -43,7 +44,8 @@ fn print_json(
     volume: f64,
     p: &MassProperties,
     m: &fem::MaterialAssignment,
-) {
+) -> std::io::Result<()> {
+    let mut o = crate::out::stdout();
     let (lo, hi) = mesh.bounding_box();
     let elements: serde_json::Map<String, serde_json::Value> = element_counts(mesh)
         .into_iter()
@@ -76,58 +78,69 @@ fn print_json(
         "materials": materials,
         "warnings": mesh.warnings,
     });
-    println!(
+    writeln!(
+        o,
         "{}",
         serde_json::to_string_pretty(&out).expect("JSON of plain values")
-    );
+    )?;
+    Ok(())
 }
 
-fn print_table(a: &InfoArgs, mesh: &Mesh, volume: f64, p: &MassProperties) {
+fn print_table(a: &InfoArgs, mesh: &Mesh, volume: f64, p: &MassProperties) -> std::io::Result<()> {
+    let mut o = crate::out::stdout();
     let (lo, hi) = mesh.bounding_box();
-    println!("mesh             {}", a.mesh.mesh.display());
-    print!("nodes            {}", mesh.nodes.len());
+    writeln!(o, "mesh             {}", a.mesh.mesh.display())?;
+    write!(o, "nodes            {}", mesh.nodes.len())?;
     if mesh.dropped_nodes > 0 {
-        print!(" ({} unused nodes dropped)", mesh.dropped_nodes);
+        write!(o, " ({} unused nodes dropped)", mesh.dropped_nodes)?;
     }
-    println!();
+    writeln!(o)?;
     let counts: Vec<String> = element_counts(mesh)
         .iter()
         .map(|(k, n)| format!("{n} {k}"))
         .collect();
-    println!(
+    writeln!(
+        o,
         "elements         {} ({})",
         mesh.element_count(),
         counts.join(", ")
-    );
-    println!("DOF              {}", 3 * mesh.nodes.len());
+    )?;
+    writeln!(o, "DOF              {}", 3 * mesh.nodes.len())?;
     if !mesh.groups.is_empty() {
-        println!("physical groups");
-        println!(
+        writeln!(o, "physical groups")?;
+        writeln!(
+            o,
             "  {:>3} {:>6}  {:<24} {:>9} {:>9}",
             "dim", "tag", "name", "elements", "nodes"
-        );
+        )?;
         for g in &mesh.groups {
-            println!(
+            writeln!(
+                o,
                 "  {:>3} {:>6}  {:<24} {:>9} {:>9}",
                 g.dim,
                 g.tag,
                 g.name,
                 g.element_count,
                 g.nodes.len()
-            );
+            )?;
         }
     }
-    println!("bounding box     {} .. {} m", v3(lo, 6), v3(hi, 6));
-    println!("volume           {} m^3", g(volume, 9));
-    println!("mass             {} kg", g(p.mass, 9));
-    println!("centre of mass   {} m", v3(p.center_of_mass, 9));
-    println!("inertia tensor about the centre of mass, global axes [kg m^2]");
+    writeln!(o, "bounding box     {} .. {} m", v3(lo, 6), v3(hi, 6))?;
+    writeln!(o, "volume           {} m^3", g(volume, 9))?;
+    writeln!(o, "mass             {} kg", g(p.mass, 9))?;
+    writeln!(o, "centre of mass   {} m", v3(p.center_of_mass, 9))?;
+    writeln!(
+        o,
+        "inertia tensor about the centre of mass, global axes [kg m^2]"
+    )?;
     for row in p.inertia {
-        println!(
+        writeln!(
+            o,
             "  {:>16} {:>16} {:>16}",
             g(row[0], 9),
             g(row[1], 9),
             g(row[2], 9)
-        );
+        )?;
     }
+    Ok(())
 }

@@ -1,10 +1,14 @@
-//! `ffr-reduce inspect`: the summary of a body file.
+//! `ffr-reduce inspect`: the summary of a body file. [`print_summary`] and
+//! [`json_summary`] are shared with the main command, which prints the same
+//! summary of the body it wrote.
 
 use crate::fmt::{g, v3};
 use anyhow::Result;
 use clap::Args;
 use ffr_reduce::body::{export::json, header, Body};
-use std::path::PathBuf;
+use serde_json::Value;
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
 pub struct InspectArgs {
@@ -17,86 +21,107 @@ pub struct InspectArgs {
 
 pub fn run(a: InspectArgs) -> Result<()> {
     let body = Body::load(&a.body)?;
+    let mut o = crate::out::stdout();
     if a.json {
-        let mut v = json::summary(&body);
-        v.as_object_mut()
-            .expect("object")
-            .insert("file".into(), a.body.display().to_string().into());
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        let v = json_summary(&a.body, &body);
+        writeln!(o, "{}", serde_json::to_string_pretty(&v)?)?;
     } else {
-        print_table(&a, &body);
+        print_summary(&mut o, &a.body, &body)?;
     }
+    o.flush()?;
     Ok(())
 }
 
-fn print_table(a: &InspectArgs, body: &Body) {
+/// The JSON summary of `body` (`json::summary`) with its `file` path.
+pub fn json_summary(file: &Path, body: &Body) -> Value {
+    let mut v = json::summary(body);
+    v.as_object_mut()
+        .expect("object")
+        .insert("file".into(), file.display().to_string().into());
+    v
+}
+
+/// The table: header, body frame, mass properties, damping, mode table,
+/// interfaces, full modes.
+pub fn print_summary(o: &mut dyn Write, file: &Path, body: &Body) -> io::Result<()> {
     let md = &body.metadata;
     let mp = body.invariants.mass_properties();
-    println!("body file        {}", a.body.display());
-    println!(
+    writeln!(o, "body file        {}", file.display())?;
+    writeln!(
+        o,
         "format           {} {} (written by ffr-reduce {})",
         header::FORMAT,
         header::FORMAT_VERSION,
         md.tool_version
-    );
-    println!(
+    )?;
+    writeln!(
+        o,
         "mesh             {} (sha256 {})",
         md.mesh_name, md.mesh_sha256
-    );
-    println!(
+    )?;
+    writeln!(
+        o,
         "body frame       origin {} m in mesh coordinates",
         v3(md.frame_origin, 9)
-    );
+    )?;
     for (k, axis) in md.frame_axes.iter().enumerate() {
-        println!("  axis {}         {}", ["x", "y", "z"][k], v3(*axis, 9));
+        writeln!(o, "  axis {}         {}", ["x", "y", "z"][k], v3(*axis, 9))?;
     }
-    println!("mass             {} kg", g(mp.mass, 9));
-    println!(
+    writeln!(o, "mass             {} kg", g(mp.mass, 9))?;
+    writeln!(
+        o,
         "centre of mass   {} m (body frame)",
         v3(mp.center_of_mass, 9)
-    );
-    println!("inertia tensor about the centre of mass, body axes [kg m^2]");
+    )?;
+    writeln!(
+        o,
+        "inertia tensor about the centre of mass, body axes [kg m^2]"
+    )?;
     for row in mp.inertia {
-        println!(
+        writeln!(
+            o,
             "  {:>16} {:>16} {:>16}",
             g(row[0], 9),
             g(row[1], 9),
             g(row[2], 9)
-        );
+        )?;
     }
-    println!("damping          {}", md.damping.describe());
-    println!("modes            {}", body.mode_count());
+    writeln!(o, "damping          {}", md.damping.describe())?;
+    writeln!(o, "modes            {}", body.mode_count())?;
     if body.mode_count() > 0 {
-        println!("  {:>4} {:>16}  kind", "#", "frequency [Hz]");
+        writeln!(o, "  {:>4} {:>16}  kind", "#", "frequency [Hz]")?;
         for (j, m) in md.modes.iter().enumerate() {
-            println!(
+            writeln!(
+                o,
                 "  {:>4} {:>16}  {}",
                 j + 1,
                 g(m.frequency_hz, 9),
                 header::mode_kind_label(&m.kind)
-            );
+            )?;
         }
     }
-    println!("interfaces       {}", body.interfaces.len());
+    writeln!(o, "interfaces       {}", body.interfaces.len())?;
     if !body.interfaces.is_empty() {
-        println!(
+        writeln!(
+            o,
             "  {:<24} {:<8} position [m] (body frame)",
             "name", "coupling"
-        );
+        )?;
         for i in &body.interfaces {
             let c = format!("{:?}", i.coupling).to_uppercase();
-            println!("  {:<24} {:<8} {}", i.name, c, v3(i.position, 9));
+            writeln!(o, "  {:<24} {:<8} {}", i.name, c, v3(i.position, 9))?;
         }
     }
     match &body.full_modes {
-        None => println!("full modes       not stored"),
+        None => writeln!(o, "full modes       not stored"),
         Some(f) => {
             let blocks: Vec<String> = f
                 .elements
                 .iter()
                 .map(|s| format!("{} {}", s.len(), s.kind))
                 .collect();
-            println!(
+            writeln!(
+                o,
                 "full modes       {} nodes, elements: {}",
                 f.node_count(),
                 if blocks.is_empty() {
@@ -104,7 +129,7 @@ fn print_table(a: &InspectArgs, body: &Body) {
                 } else {
                     blocks.join(", ")
                 }
-            );
+            )
         }
     }
 }

@@ -8,6 +8,7 @@ use clap::Args;
 use ffr_reduce::eigen::{self, EigenOptions, EigenSolution, Progress};
 use ffr_reduce::fem;
 use serde_json::json;
+use std::io::Write as _;
 use std::time::Instant;
 
 #[derive(Args, Debug)]
@@ -136,14 +137,14 @@ pub fn run(a: ModesArgs) -> Result<()> {
         ("eigen", t_eigen),
     ];
     if a.json {
-        print_json(&a, n, clamped, parts, &solution, &warnings, &timings);
+        print_json(&a, n, clamped, parts, &solution, &warnings, &timings)?;
     } else {
         if !a.quiet {
             for w in &warnings {
                 eprintln!("warning: {w}");
             }
         }
-        print_table(&a, n, clamped, &solution, &timings);
+        print_table(&a, n, clamped, &solution, &timings)?;
     }
     Ok(())
 }
@@ -200,20 +201,23 @@ fn print_table(
     clamped: usize,
     s: &EigenSolution,
     timings: &[(&str, f64)],
-) {
-    println!("mesh        {}", a.mesh.mesh.display());
+) -> std::io::Result<()> {
+    let mut o = crate::out::stdout();
+    writeln!(o, "mesh        {}", a.mesh.mesh.display())?;
     if a.clamp.is_empty() {
-        println!("condition   free-free, {n} DOF");
+        writeln!(o, "condition   free-free, {n} DOF")?;
     } else {
-        println!(
+        writeln!(
+            o,
             "condition   clamped ({}): {clamped} of {n} DOF fixed",
             a.clamp.join(", ")
-        );
+        )?;
     }
-    println!(
+    writeln!(
+        o,
         "{:>5} {:>16} {:>10}  kind",
         "mode", "frequency [Hz]", "residual"
-    );
+    )?;
     for (i, ((&l, &r), &rigid)) in s
         .eigenvalues
         .iter()
@@ -226,10 +230,11 @@ fn print_table(
         } else {
             g(eigen::frequency_hz(l), 9)
         };
-        println!("{:>5} {:>16} {:>10.2e}  {}", i + 1, f, r, kind(rigid));
+        writeln!(o, "{:>5} {:>16} {:>10.2e}  {}", i + 1, f, r, kind(rigid))?;
     }
     if let Some(st) = &s.sturm {
-        println!(
+        writeln!(
+            o,
             "Sturm check: {} eigenvalues below {} Hz, {} found: {}",
             st.negatives,
             g(eigen::frequency_hz(st.shift), 6),
@@ -239,7 +244,7 @@ fn print_table(
             } else {
                 "FAILED"
             }
-        );
+        )?;
     }
     if a.verbose {
         let st = &s.stats;
@@ -247,13 +252,14 @@ fn print_table(
             .iter()
             .map(|(name, t)| format!("{name} {t:.3} s"))
             .collect();
-        println!("time        {}", phases.join(", "));
-        println!(
+        writeln!(o, "time        {}", phases.join(", "))?;
+        writeln!(o,
             "eigen       symbolic {:.3} s, factor {:.3} s, solves {:.3} s, orthogonalisation {:.3} s, Rayleigh-Ritz {:.3} s, Sturm {:.3} s; σ = {:.3e}, block {}, {} cycles, {} factorisations",
             st.symbolic_seconds, st.factor_seconds, st.solve_seconds, st.ortho_seconds, st.ritz_seconds, st.sturm_seconds,
             st.shift, st.block_size, st.cycles, st.factorisations
-        );
+        )?;
     }
+    Ok(())
 }
 
 fn print_json(
@@ -264,7 +270,8 @@ fn print_json(
     s: &EigenSolution,
     warnings: &[String],
     timings: &[(&str, f64)],
-) {
+) -> std::io::Result<()> {
+    let mut o = crate::out::stdout();
     let modes: Vec<_> = s
         .eigenvalues
         .iter()
@@ -301,8 +308,10 @@ fn print_json(
         "warnings": warnings,
         "timings": time,
     });
-    println!(
+    writeln!(
+        o,
         "{}",
         serde_json::to_string_pretty(&out).expect("JSON of plain values")
-    );
+    )?;
+    Ok(())
 }

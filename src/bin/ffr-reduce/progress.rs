@@ -30,10 +30,35 @@ impl Spinner {
         }
     }
 
+    /// Replaces the phase shown before the message.
+    pub fn prefix(&self, phase: &str) {
+        if let Some(b) = &self.0 {
+            b.set_prefix(phase.to_string());
+        }
+    }
+
+    /// Prints a line on stderr above the spinner (or plainly without one).
+    pub fn println(&self, line: &str) {
+        match &self.0 {
+            Some(b) => b.println(line),
+            None => {
+                use std::io::Write as _;
+                let _ = writeln!(std::io::stderr(), "{line}");
+            }
+        }
+    }
+
     /// Removes the spinner.
     pub fn finish(&self) {
         if let Some(b) = &self.0 {
             b.finish_and_clear();
         }
+    }
+}
+
+impl Drop for Spinner {
+    /// Clears the spinner also when a phase fails.
+    fn drop(&mut self) {
+        self.finish();
     }
 }

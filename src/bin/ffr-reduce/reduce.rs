@@ -6,12 +6,13 @@ use crate::progress::Spinner;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use ffr_reduce::config::{Config, Overrides};
-use ffr_reduce::fem::{self, Material};
+use ffr_reduce::fem::{self, Assembly, Material};
 use ffr_reduce::mesh::{LengthUnit, Mesh};
 use ffr_reduce::reduce::{
     self, Coupling, InterfaceSpec, Method, ModeKind, ReduceProgress, Reduction, Reference,
 };
 use serde_json::json;
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -190,21 +191,34 @@ impl ReduceArgs {
 }
 
 /// Reads the mesh, assembles and reduces as configured (shared with the
-/// commands that write body files).
+/// main command, which writes the body file).
 pub fn prepare(a: &ReduceArgs) -> Result<(Mesh, Config, Reduction)> {
     let config = a.config()?;
+    let (mesh, config, _, reduction) = prepare_with(a, config)?;
+    Ok((mesh, config, reduction))
+}
+
+/// [`prepare`] with an effective configuration already made from `a`.
+/// Also returns the assembly (its `M_s` gives the body's invariants). The
+/// report's timings start with `read` and `assemble`.
+pub fn prepare_with(a: &ReduceArgs, config: Config) -> Result<(Mesh, Config, Assembly, Reduction)> {
+    let spinner = Spinner::new(!a.quiet, "read");
+    let t = Instant::now();
     let mut mesh = Mesh::read(&a.mesh)?;
+    let t_read = t.elapsed().as_secs_f64();
     mesh.scale(config.length_unit.to_metres());
     if !a.quiet {
         for w in &mesh.warnings {
-            eprintln!("warning: {}: {w}", a.mesh.display());
+            spinner.println(&format!("warning: {}: {w}", a.mesh.display()));
         }
     }
     config.check_mesh(&mesh)?;
+    spinner.prefix("assemble");
+    spinner.message(&format!("{} nodes", mesh.nodes.len()));
     let t = Instant::now();
     let asm = fem::assemble(&mesh, &config.materials)?;
     let t_assemble = t.elapsed().as_secs_f64();
-    let spinner = Spinner::new(!a.quiet, "reduce");
+    spinner.prefix("reduce");
     let mut on_progress = |p: ReduceProgress| match p {
         ReduceProgress::Stage { stage } => spinner.message(stage),
         ReduceProgress::Eigen { stage, progress } => {
@@ -215,7 +229,8 @@ pub fn prepare(a: &ReduceArgs) -> Result<(Mesh, Config, Reduction)> {
     spinner.finish();
     let mut reduction = result?;
     reduction.report.timings.insert(0, ("assemble", t_assemble));
-    Ok((mesh, config, reduction))
+    reduction.report.timings.insert(0, ("read", t_read));
+    Ok((mesh, config, asm, reduction))
 }
 
 fn kind_name(k: &ModeKind) -> String {
@@ -237,6 +252,7 @@ fn coupling_name(c: Coupling) -> &'static str {
 }
 
 pub fn run(a: ReduceArgs) -> Result<()> {
+    let mut o = crate::out::stdout();
     let (mesh, config, r) = prepare(&a)?;
     let (b, rep) = (&r.basis, &r.report);
     if a.json {
@@ -282,7 +298,7 @@ pub fn run(a: ReduceArgs) -> Result<()> {
             "timings": rep.timings.iter().map(|(k, v)| json!({ "stage": k, "seconds": v })).collect::<Vec<_>>(),
             "warnings": rep.warnings,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        writeln!(o, "{}", serde_json::to_string_pretty(&out)?)?;
         return Ok(());
     }
     if !a.quiet {
@@ -291,20 +307,22 @@ pub fn run(a: ReduceArgs) -> Result<()> {
         }
     }
     let cfg = config.reduction();
-    println!(
+    writeln!(
+        o,
         "mesh         {} ({} nodes, {} DOF; {} retained after constraints)",
         a.mesh.display(),
         mesh.nodes.len(),
         rep.full_dofs,
         rep.constrained_dofs
-    );
-    println!(
+    )?;
+    writeln!(
+        o,
         "config       {}",
         config.source.as_ref().map_or_else(
             || "defaults (no configuration file)".to_string(),
             |p| p.display().to_string()
         )
-    );
+    )?;
     let reference = match &cfg.reference {
         Reference::Free => "free (mean axes: centre of mass, principal axes)".to_string(),
         Reference::Clamped { interface } => format!("clamped at '{interface}'"),
@@ -313,14 +331,15 @@ pub fn run(a: ReduceArgs) -> Result<()> {
             points[0], points[1], points[2]
         ),
     };
-    println!("reference    {reference}");
-    println!(
+    writeln!(o, "reference    {reference}")?;
+    writeln!(
+        o,
         "frame        origin {} m, axes x̄ {} ȳ {} z̄ {}",
         v3(b.frame.origin, 6),
         v3(b.frame.axes[0], 6),
         v3(b.frame.axes[1], 6),
         v3(b.frame.axes[2], 6)
-    );
+    )?;
     let size = match (cfg.method, cfg.modes, cfg.fmax) {
         (Method::Guyan, _, _) => String::new(),
         (_, _, Some(f)) => format!(
@@ -336,17 +355,19 @@ pub fn run(a: ReduceArgs) -> Result<()> {
     } else {
         format!(", orthonormalize {}", cfg.orthonormalize)
     };
-    println!(
+    writeln!(
+        o,
         "method       {}{size}{ortho}: {} basis vectors",
         cfg.method.name(),
         b.modes.ncols()
-    );
+    )?;
     if !rep.dropped_rigid_hz.is_empty() {
-        println!("rigid modes  6 dropped (mean axes); mean-axis residuals {:.1e} (translation), {:.1e} (rotation)", rep.mean_axis.translation, rep.mean_axis.rotation);
+        writeln!(o, "rigid modes  6 dropped (mean axes); mean-axis residuals {:.1e} (translation), {:.1e} (rotation)", rep.mean_axis.translation, rep.mean_axis.rotation)?;
     }
     if !rep.interfaces.is_empty() {
-        println!("interfaces");
-        println!(
+        writeln!(o, "interfaces")?;
+        writeln!(
+            o,
             "  {:<20} {:<8} {:>7} {:<8} {:>12}  {:<34} {}",
             "name",
             "coupling",
@@ -355,9 +376,10 @@ pub fn run(a: ReduceArgs) -> Result<()> {
             "measure",
             "master (mesh frame) [m]",
             "master (body frame) [m]"
-        );
+        )?;
         for i in &rep.interfaces {
-            println!(
+            writeln!(
+                o,
                 "  {:<20} {:<8} {:>7} {:<8} {:>12}  {:<34} {}",
                 i.name,
                 coupling_name(i.coupling),
@@ -366,17 +388,18 @@ pub fn run(a: ReduceArgs) -> Result<()> {
                 g(i.measure, 6),
                 v3(i.master_mesh, 6),
                 v3(i.master_body, 6)
-            );
+            )?;
         }
     }
-    println!("{:>5} {:>16}  kind", "mode", "frequency [Hz]");
+    writeln!(o, "{:>5} {:>16}  kind", "mode", "frequency [Hz]")?;
     for (i, m) in b.mode_info.iter().enumerate() {
-        println!(
+        writeln!(
+            o,
             "{:>5} {:>16}  {}",
             i + 1,
             g(m.frequency_hz, 9),
             kind_name(&m.kind)
-        );
+        )?;
     }
     if a.verbose {
         let t: Vec<String> = rep
@@ -384,9 +407,10 @@ pub fn run(a: ReduceArgs) -> Result<()> {
             .iter()
             .map(|(k, v)| format!("{k} {v:.3} s"))
             .collect();
-        println!("time         {}", t.join(", "));
+        writeln!(o, "time         {}", t.join(", "))?;
         for e in &rep.eigen {
-            println!(
+            writeln!(
+                o,
                 "eigen        {}: {} modes, max residual {:.1e}, Sturm {}, {:.3} s",
                 e.stage,
                 e.modes,
@@ -394,7 +418,7 @@ pub fn run(a: ReduceArgs) -> Result<()> {
                 e.sturm_passed
                     .map_or("not run", |p| if p { "passed" } else { "FAILED" }),
                 e.stats.total_seconds
-            );
+            )?;
         }
     }
     Ok(())

@@ -3,6 +3,12 @@
 //! optionally an animation of the deformed meshes. A thin shell over
 //! `ffr_reduce::runtime`.
 
+/// Non-panicking stderr printing (shared with `ffr-reduce`).
+#[path = "../ffr-reduce/out.rs"]
+#[macro_use]
+#[allow(dead_code)]
+mod out;
+
 use anyhow::{Context, Result};
 use clap::Parser;
 use ffr_reduce::runtime::animation::MshAnimation;
