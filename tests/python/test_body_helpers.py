@@ -1,10 +1,15 @@
 """Helpers of the body-file tests (no tests here).
 
-* ``write_body(mesh, out, *opts)`` writes a body file from a mesh with the
-  development tool ``examples/write_body.rs`` (assemble → free-free modes →
-  body with full modes); $FFR_WRITE_BODY_BIN overrides the binary, else
-  target/release/examples/write_body is built on first use. The lead will
-  switch these tests to the main command once `reduce` exists.
+* ``reduce_body(mesh, out, *opts, damping=...)`` writes a body file with the
+  main command ``ffr-reduce MESH -o OUT`` (free body = mean axes: centre of
+  mass and principal axes; clamped; three-point), full modes stored unless
+  ``full_modes=False``; ``damping`` is the body of a ``[damping]`` table
+  written to a configuration file beside OUT.
+* ``write_body(mesh, out, *opts)`` writes a body file with the development
+  tool ``examples/write_body.rs`` — only for frames the main command cannot
+  produce (the mesh frame, and an arbitrary rotated frame that checks the
+  frame transformation of the invariants); $FFR_WRITE_BODY_BIN overrides the
+  binary, else target/release/examples/write_body is built on first use.
 * ``Body(path)`` reads a body file with the safetensors package only
   (independent of ffr-reduce's reader): ``tensors``, ``doc`` (the ffrb
   header document), and convenience views.
@@ -34,6 +39,28 @@ def write_body_bin() -> Path:
     if not WRITE_BODY.is_file():
         subprocess.run(["cargo", "build", "--release", "--example", "write_body"], cwd=ffr.REPO, check=True)
     return WRITE_BODY
+
+
+def reduce_body(mesh, out, *opts, damping: str | None = None, full_modes: bool = True,
+                env: dict | None = None) -> Path:
+    """``ffr-reduce MESH -o OUT -q [--store-full-modes] [opts]``; returns OUT.
+
+    ``damping`` (e.g. ``"ratio = 0.02"``) goes to ``OUT.toml``'s ``[damping]``
+    (passed with --config); without it no configuration file is read."""
+    out = Path(out)
+    args = [mesh, "-o", out, "-q", *(["--store-full-modes"] if full_modes else [])]
+    if damping is None:
+        args.append("--no-config")
+    else:
+        cfg = out.with_suffix(".toml")
+        cfg.write_text(f"[damping]\n{damping}\n")
+        args += ["--config", cfg]
+    full_env = dict(os.environ, **(env or {}))
+    proc = subprocess.run([str(ffr.binary_path()), *map(str, args), *map(str, opts)],
+                          capture_output=True, text=True, timeout=300, env=full_env)
+    if proc.returncode != 0:
+        raise AssertionError(f"ffr-reduce {mesh} failed ({proc.returncode}):\n{proc.stderr}")
+    return out
 
 
 def write_body(mesh, out, *opts) -> Path:

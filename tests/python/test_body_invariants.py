@@ -1,13 +1,18 @@
 """Body files read with the safetensors package; every invariant recomputed
 from scikit-fem's scalar mass matrix and the stored full modes.
 
+Bodies come from the main command (`ffr-reduce MESH -o OUT`: a free body in
+mean axes, a clamped body) and, for frames it cannot produce (the mesh frame
+and an arbitrary rotated frame, which check the frame transformation of the
+invariants), from examples/write_body.
+
 * Same mesh, same element, exact quadrature on both sides (straight-sided
   tets, rectangular hexes), so M_s agrees to rounding and every invariant of
   DESIGN.md's table must match to 1e-10 (relative to its natural scale).
 * The stored body-frame positions are A (x − o) of the mesh nodes (read
   through gmsh), and the modes are M-orthonormal: Φᵀ M Φ = I.
-* Mass, centre of mass and inertia tensor of a box (mesh frame and a
-  rotated COM frame) equal the analytic values to 1e-12.
+* Mass, centre of mass and inertia tensor of a box (mean axes from the main
+  command and a rotated COM frame) equal the analytic values to 1e-12.
 * K_ff = Φᵀ K Φ with scikit-fem's K (1e-10), and
   D_ff follows the stored damping specification.
 """
@@ -17,23 +22,38 @@ import pytest
 import scipy.sparse as sp
 
 import meshgen
-from test_body_helpers import Body, reference_ms, rel_err, write_body
+from test_body_helpers import Body, reduce_body, reference_ms, rel_err, write_body
 
 STEEL = dict(E=210e9, nu=0.3, rho=7850.0)
 ALU = dict(E=70e9, nu=0.33, rho=2700.0)
 
-# id: (generator, kwargs, skfem intorder, frame, material, write_body options)
+# id: (generator, kwargs, skfem intorder, frame, material, options). Frame "free" / "clamped":
+# the main command (options, and the [damping] table as "damping=..."); else write_body --frame.
 CASES = {
-    "beam-tet10-com": (meshgen.beam, dict(kind="tet10", size=0.05), 4, "com", STEEL, ["--zeta", "0.02"]),
+    "beam-tet10-free": (meshgen.beam, dict(kind="tet10", size=0.05), 4, "free", STEEL,
+                        ["damping=ratio = 0.02", "--interface", "tip=rbe2"]),
     "beam-hex8-rotated": (meshgen.beam, dict(kind="hex8", divisions=(10, 2, 2)), 3, "rotated", ALU,
                           ["--rayleigh", "1.5,2e-5", "--interface", "fixed", "--interface", "tip"]),
-    "beam-hex20-mesh": (meshgen.beam, dict(kind="hex20", divisions=(6, 2, 1)), 5, "mesh", STEEL, []),
+    "beam-hex20-clamped": (meshgen.beam, dict(kind="hex20", divisions=(6, 2, 1)), 5, "clamped", STEEL,
+                           ["--interface", "fixed=rbe2", "--interface", "tip=rbe3", "--reference", "clamped:fixed"]),
     "beam-tet4-rotated": (meshgen.beam, dict(kind="tet4", size=0.04), 2, "rotated", STEEL, ["--modes", "8"]),
 }
 
 
-def _material_opt(mat):
-    return ["--material", f"{mat['E']!r},{mat['nu']!r},{mat['rho']!r}"]
+def _material_opt(mat, main=False):
+    return ["--material", ("default=" if main else "") + f"{mat['E']!r},{mat['nu']!r},{mat['rho']!r}"]
+
+
+def _main_command(frame) -> bool:
+    return frame in ("free", "clamped")
+
+
+def _make_body(mesh, out, frame, mat, opts):
+    if not _main_command(frame):
+        return write_body(mesh, out, "--frame", frame, *_material_opt(mat), *opts)
+    damping = [o.split("=", 1)[1] for o in opts if o.startswith("damping=")]
+    rest = [o for o in opts if not o.startswith("damping=")]
+    return reduce_body(mesh, out, *_material_opt(mat, main=True), *rest, damping=damping[0] if damping else None)
 
 
 @pytest.fixture(scope="module", params=sorted(CASES))
@@ -41,7 +61,7 @@ def case(request, meshes):
     name = request.param
     gen, kw, intorder, frame, mat, opts = CASES[name]
     mesh = gen(meshes / f"body_{name}.msh", **kw)
-    out = write_body(mesh, meshes / f"body_{name}.ffrb", "--frame", frame, *_material_opt(mat), *opts)
+    out = _make_body(mesh, meshes / f"body_{name}.ffrb", frame, mat, opts)
     body = Body(out)
     Ms, K = reference_ms(mesh, body, intorder=intorder, **mat)
     return name, mesh, body, Ms, K
@@ -125,18 +145,38 @@ def test_stiffness_and_damping(case):
         np.testing.assert_allclose(np.diag(D), 2 * d["ratio"] * w * np.sqrt(np.diag(Mff)), rtol=1e-10)
 
 
+# Centres of the beam's end faces (mesh frame): the masters of the main command's interfaces.
+FACE_CENTRES = {"fixed": [0.0, 0.05, 0.025], "tip": [1.0, 0.05, 0.025]}
+
+
 def test_interfaces_are_rigid_fits_of_the_groups(case, meshes):
     name, mesh, body, _, _ = case
-    names = [i["name"] for i in body.doc["interfaces"]]
-    for iname in names:
+    main = _main_command(CASES[name][3])
+    for spec in body.doc["interfaces"]:
+        iname = spec["name"]
         pos, tr, rot = body.interface(iname)
         assert tr.shape == (3, body.m) and rot.shape == (3, body.m)
         group = meshgen.group_nodes(mesh, iname)
         idx = np.array([i for i, t in enumerate(body.tags) if int(t) in group])
-        np.testing.assert_allclose(pos, body.x[idx].mean(axis=0), atol=1e-13)
-        # the fitted rigid motion t + θ × r reproduces the mean displacement
         u = body["modes/full"][idx]  # (k, 3, m)
-        np.testing.assert_allclose(tr, u.mean(axis=0), atol=1e-12 * np.abs(u).max())
+        if not main:
+            np.testing.assert_allclose(pos, body.x[idx].mean(axis=0), atol=1e-13)
+            # the fitted rigid motion t + θ × r reproduces the mean displacement
+            np.testing.assert_allclose(tr, u.mean(axis=0), atol=1e-12 * np.abs(u).max())
+            continue
+        # master at the face centre (area-weighted centroid), in the body frame
+        np.testing.assert_allclose(pos, body.axes @ (np.asarray(FACE_CENTRES[iname]) - body.origin), atol=1e-12)
+        scale = max(np.abs(u).max(), 1e-300)
+        if spec["coupling"] == "rbe2":
+            # a rigid group: every node moves with the master, u = t + θ × (x − p)
+            r = body.x[idx] - pos
+            rigid = tr[None, :, :] + np.cross(np.broadcast_to(rot.T[None], (len(idx), body.m, 3)),
+                                              r[:, None, :]).transpose(0, 2, 1)
+            np.testing.assert_allclose(u, rigid, rtol=0, atol=1e-10 * scale, err_msg=iname)
+        else:
+            # rbe3: the master translation is a weighted mean of the group's displacements
+            assert np.all(tr <= u.max(axis=0) + 1e-12 * scale) and np.all(tr >= u.min(axis=0) - 1e-12 * scale)
+            assert np.abs(tr).max() > 1e-6 * scale, f"{iname}: the rbe3 master does not move"
 
 
 BOX_ORIGIN = (0.1, -0.2, 0.3)
@@ -146,12 +186,15 @@ BOX_RHO = 7850.0
 
 @pytest.mark.parametrize("kind,kw", [("hex8", dict(divisions=(6, 4, 2))), ("tet10", dict(size=0.06)),
                                      ("tet4", dict(size=0.05))])
-@pytest.mark.parametrize("frame", ["mesh", "rotated"])
+@pytest.mark.parametrize("frame", ["free", "rotated"])
 def test_box_mass_properties_are_analytic(kind, kw, frame, meshes):
     mesh = meshgen.block(meshes / f"body_box_{kind}.msh", kind, dims=BOX_DIMS, origin=BOX_ORIGIN,
                          groups=("box", None, None), **kw)
-    body = Body(write_body(mesh, meshes / f"body_box_{kind}_{frame}.ffrb", "--frame", frame, "--modes", "3",
-                           "--no-full-modes"))
+    out = meshes / f"body_box_{kind}_{frame}.ffrb"
+    if frame == "free":
+        body = Body(reduce_body(mesh, out, "-n", "3", full_modes=False))
+    else:
+        body = Body(write_body(mesh, out, "--frame", frame, "--modes", "3", "--no-full-modes"))
     assert "modes/full" not in body.tensors
     a, b, c = BOX_DIMS
     m = BOX_RHO * a * b * c
