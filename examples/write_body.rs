@@ -1,6 +1,9 @@
-//! Development tool: mesh → assemble → free-free modes → body file, without
-//! the `reduce` stage (the Python body tests use it until the main command
-//! exists).
+//! Development tool: mesh → assemble → free-free modes → body file in a
+//! chosen frame, without the `reduce` stage. Body files are made by the main
+//! command `ffr-reduce MESH`; the Python tests use this tool only for frames
+//! the main command cannot produce: the mesh frame and an arbitrary rotated
+//! frame (which checks the frame transformation of the invariants and of the
+//! exports).
 //!
 //! ```text
 //! cargo run --release --example write_body -- MESH OUT.ffrb [--modes 12]

@@ -1,5 +1,6 @@
 """`ffr-reduce inspect` and the command-line errors for bad body files;
-byte-identical body files across runs and thread counts; the json export."""
+byte-identical body files from the main command across runs and thread
+counts; the json export."""
 
 import json
 import struct
@@ -9,14 +10,17 @@ import pytest
 
 import ffr
 import meshgen
-from test_body_helpers import Body, write_body
+from test_body_helpers import Body, reduce_body
 
 
 @pytest.fixture(scope="module")
 def body_file(meshes):
     mesh = meshgen.beam(meshes / "cli_beam.msh", "hex8", divisions=(10, 2, 2))
-    return mesh, write_body(mesh, meshes / "cli_beam.ffrb", "--modes", "5", "--frame", "com",
-                            "--interface", "fixed", "--interface", "tip", "--rayleigh", "0.1,1e-6")
+    return mesh, reduce_body(mesh, meshes / "cli_beam.ffrb", *BODY_OPTS, damping=BODY_DAMPING)
+
+
+BODY_OPTS = ["-n", "5", "--interface", "fixed=rbe2", "--interface", "tip=rbe3"]
+BODY_DAMPING = "rayleigh = [0.1, 1e-6]"
 
 
 def test_inspect_json(body_file, ffr_bin):
@@ -89,10 +93,9 @@ def test_bad_body_files(body_file, ffr_bin, tmp_path):
 
 def test_body_files_are_byte_identical(body_file, meshes):
     mesh, path = body_file
-    opts = ["--modes", "5", "--frame", "com", "--interface", "fixed", "--interface", "tip", "--rayleigh", "0.1,1e-6"]
-    a = write_body(mesh, meshes / "cli_again.ffrb", *opts, "--threads", "1").read_bytes()
-    b = write_body(mesh, meshes / "cli_again2.ffrb", *opts, "--threads", "2").read_bytes()
-    assert a == path.read_bytes() == b
+    runs = [reduce_body(mesh, meshes / f"cli_again{t}.ffrb", *BODY_OPTS, damping=BODY_DAMPING,
+                        env={"RAYON_NUM_THREADS": str(t)}).read_bytes() for t in (1, 2)]
+    assert runs[0] == path.read_bytes() == runs[1]
 
 
 def test_json_export(body_file, ffr_bin, tmp_path):

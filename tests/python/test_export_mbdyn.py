@@ -9,7 +9,7 @@ import scipy.sparse as sp
 
 import ffr
 import meshgen
-from test_body_helpers import Body, reference_ms, write_body
+from test_body_helpers import Body, reduce_body, reference_ms
 
 
 def parse_fem(text: str) -> dict[int, list[str]]:
@@ -28,8 +28,8 @@ def parse_fem(text: str) -> dict[int, list[str]]:
 @pytest.fixture(scope="module")
 def body(meshes):
     mesh = meshgen.beam(meshes / "mbdyn_beam.msh", "tet10", size=0.05)
-    path = write_body(mesh, meshes / "mbdyn_beam.ffrb", "--frame", "com", "--modes", "5",
-                      "--interface", "fixed", "--interface", "tip", "--zeta", "0.01")
+    path = reduce_body(mesh, meshes / "mbdyn_beam.ffrb", "-n", "5", "--interface", "fixed=rbe3",
+                       "--interface", "tip=rbe3", damping="ratio = 0.01")
     return mesh, path, Body(path)
 
 

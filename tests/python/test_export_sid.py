@@ -72,6 +72,8 @@ def parse_sid(text: str):
 @pytest.fixture(scope="module")
 def exported(meshes, ffr_bin):
     mesh = meshgen.beam(meshes / "sid_beam.msh", "hex8", divisions=(12, 2, 2))
+    # write_body: an arbitrary rotated body frame (the main command gives mean axes or
+    # interface-based frames), so that the export's frame transformation is exercised.
     body_path = write_body(mesh, meshes / "sid_beam.ffrb", "--frame", "rotated", "--modes", "6",
                            "--interface", "fixed", "--interface", "tip", "--rayleigh", "0.3,1e-5",
                            "--material", f"{ALU['E']!r},{ALU['nu']!r},{ALU['rho']!r}")

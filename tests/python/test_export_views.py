@@ -12,7 +12,7 @@ import gmsh
 
 import ffr
 import meshgen
-from test_body_helpers import Body, write_body
+from test_body_helpers import Body, reduce_body, write_body
 
 # VTK node order of gmsh's tet10 (src/fem/element/tet.rs TET10_TO_VTK): vtk[i] = gmsh[perm[i]]
 TET10_TO_VTK = [0, 1, 2, 3, 4, 5, 6, 7, 9, 8]
@@ -21,6 +21,8 @@ TET10_TO_VTK = [0, 1, 2, 3, 4, 5, 6, 7, 9, 8]
 @pytest.fixture(scope="module")
 def body(meshes):
     mesh = meshgen.beam(meshes / "views_beam.msh", "tet10", size=0.05)
+    # write_body: an arbitrary rotated body frame (the main command gives mean axes or
+    # interface-based frames), so that the export's frame transformation is exercised.
     path = write_body(mesh, meshes / "views_beam.ffrb", "--frame", "rotated", "--modes", "4")
     return mesh, path, Body(path)
 
@@ -82,7 +84,7 @@ def test_vtu_reads_with_meshio(body, ffr_bin, tmp_path):
 
 def test_views_need_full_modes(meshes, ffr_bin, tmp_path):
     mesh = meshgen.beam(meshes / "views_small.msh", "hex8", divisions=(4, 1, 1))
-    path = write_body(mesh, tmp_path / "small.ffrb", "--modes", "2", "--no-full-modes")
+    path = reduce_body(mesh, tmp_path / "small.ffrb", "-n", "2", full_modes=False)
     for fmt in ("msh", "vtu"):
         out = tmp_path / f"x.{fmt}"
         proc = ffr.run(ffr_bin, "export", path, "--to", fmt, "-o", out, check=False)
