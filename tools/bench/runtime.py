@@ -10,7 +10,8 @@ The body: meshes/beam_tet10.msh (steel beam 1 m x 0.1 m x 0.05 m, 3900
 nodes, tet10) clamped at its "fixed" face, 20 elastic modes, no damping
 (tools/bench/runtime_body.toml), hinged at the clamp about the global y axis,
 released horizontally. Our side: `cargo run --release --example
-runtime_bench BODY.ffrb fixed STEPS STEP RHO` (integration only). Exudyn
+runtime_bench BODY.ffrb fixed STEPS STEP RHO` (integration only; the body
+file from `ffr-reduce MESH --config tools/bench/runtime_body.toml`). Exudyn
 side: the full M and K of the same mesh (`ffr-reduce assemble --export-mtx`)
 and the body file's full mode shapes (safetensors `modes/full`), so both codes
 integrate the same reduced model; Exudyn is installed into tools/.venv on
@@ -41,14 +42,18 @@ def run(cmd, **kw):
     return subprocess.run(cmd, check=True, cwd=ROOT, **kw)
 
 
+def ffr_reduce_bin():
+    return os.environ.get("FFR_REDUCE_BIN") or os.path.join(ROOT, "target", "release", "ffr-reduce")
+
+
 def build_body():
-    """Body file of the benchmark, via the make_body example (library)."""
+    """Body file of the benchmark, via the main command `ffr-reduce MESH`."""
     os.makedirs(WORK, exist_ok=True)
     body = os.path.join(WORK, "beam20.ffrb")
-    cmd = ["cargo", "build", "--release", "--quiet", "--example", "make_body", "--example", "runtime_bench"]
+    cmd = ["cargo", "build", "--release", "--quiet", "--example", "runtime_bench"]
     run(cmd if os.environ.get("FFR_REDUCE_BIN") else cmd + ["--bin", "ffr-reduce"])
     if not os.path.exists(body) or os.path.getmtime(body) < max(os.path.getmtime(CONFIG), os.path.getmtime(MESH)):
-        run([os.path.join(ROOT, "target", "release", "examples", "make_body"), MESH, CONFIG, body])
+        run([ffr_reduce_bin(), MESH, "--config", CONFIG, "-o", body, "-q"], stdout=subprocess.DEVNULL)
     return body
 
 
