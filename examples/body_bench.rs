@@ -9,7 +9,10 @@
 //! `--synthetic`, 20 smooth synthetic fields of the same size: the
 //! invariants cost does not depend on what the vectors are). Prints the time
 //! of `Invariants::compute` (best of 5), of saving and loading the body file
-//! without full modes (load: median of 200) and with full modes.
+//! without full modes (load: median of 200) and with full modes, each also
+//! as a ratio to a reference measured in the same process: the invariants to
+//! the basis computation (the eigen solve the invariants follow), a load to
+//! `std::fs::read` of the same file (the I/O floor).
 
 #[path = "../tests/body_common/mod.rs"]
 mod body_common;
@@ -58,6 +61,7 @@ fn main() {
             &[],
         )
     };
+    let t_basis = t.elapsed().as_secs_f64();
     println!(
         "mesh {}: {} nodes, {} DOF, {} modes ({}), basis in {:.2} s, {} threads",
         mesh_path.display(),
@@ -69,7 +73,7 @@ fn main() {
         } else {
             "eigen::solve"
         },
-        t.elapsed().as_secs_f64(),
+        t_basis,
         rayon::current_num_threads()
     );
     let ms = asm.scalar_mass.as_ref();
@@ -81,8 +85,9 @@ fn main() {
         std::hint::black_box(inv);
     }
     println!(
-        "Invariants::compute            {:8.1} ms (best of 5; budget 500 ms)",
-        best * 1e3
+        "Invariants::compute            {:8.1} ms (best of 5; budget 500 ms), {:.4} × the basis",
+        best * 1e3,
+        best / t_basis
     );
 
     let dir = std::env::temp_dir().join(format!("ffr-body-bench-{}", std::process::id()));
@@ -108,8 +113,16 @@ fn main() {
             })
             .collect();
         times.sort_by(f64::total_cmp);
+        let mut raw: Vec<f64> = (0..reps)
+            .map(|_| {
+                let t = Instant::now();
+                std::hint::black_box(std::fs::read(&path).unwrap());
+                t.elapsed().as_secs_f64()
+            })
+            .collect();
+        raw.sort_by(f64::total_cmp);
         println!(
-            "{:<30} {:8.3} ms save, {:8.3} ms load (median of {reps}{}), {:.1} kB",
+            "{:<30} {:8.3} ms save, {:8.3} ms load (median of {reps}{}), {:.2} × fs::read, {:.1} kB",
             if full {
                 "body with full modes"
             } else {
@@ -118,6 +131,7 @@ fn main() {
             save * 1e3,
             times[reps / 2] * 1e3,
             if full { "" } else { "; budget 5 ms" },
+            times[reps / 2] / raw[reps / 2],
             size as f64 / 1e3
         );
     }
