@@ -27,7 +27,7 @@ from test_body_helpers import Body, reduce_body, reference_ms, rel_err, write_bo
 STEEL = dict(E=210e9, nu=0.3, rho=7850.0)
 ALU = dict(E=70e9, nu=0.33, rho=2700.0)
 
-# id: (generator, kwargs, skfem intorder, frame, material, options). Frame "free" / "clamped":
+# id: (generator, kwargs, skfem intorder, frame, material, options). Frame "free" / "clamped" / "three-point":
 # the main command (options, and the [damping] table as "damping=..."); else write_body --frame.
 CASES = {
     "beam-tet10-free": (meshgen.beam, dict(kind="tet10", size=0.05), 4, "free", STEEL,
@@ -36,6 +36,10 @@ CASES = {
                           ["--rayleigh", "1.5,2e-5", "--interface", "fixed", "--interface", "tip"]),
     "beam-hex20-clamped": (meshgen.beam, dict(kind="hex20", divisions=(6, 2, 1)), 5, "clamped", STEEL,
                            ["--interface", "fixed=rbe2", "--interface", "tip=rbe3", "--reference", "clamped:fixed"]),
+    "bracket-tet10-three-point": (meshgen.bracket, dict(kind="tet10", size=0.015), 4, "three-point", ALU,
+                                 ["damping=rayleigh = [0.5, 1e-6]", "-n", "6", "--interface", "hole=rbe2",
+                                  "--interface", "bolt=rbe3", "--interface", "mount=rbe3",
+                                  "--reference", "three-point:hole,bolt,mount"]),
     "beam-tet4-rotated": (meshgen.beam, dict(kind="tet4", size=0.04), 2, "rotated", STEEL, ["--modes", "8"]),
 }
 
@@ -45,7 +49,7 @@ def _material_opt(mat, main=False):
 
 
 def _main_command(frame) -> bool:
-    return frame in ("free", "clamped")
+    return frame in ("free", "clamped", "three-point")
 
 
 def _make_body(mesh, out, frame, mat, opts):
@@ -164,8 +168,10 @@ def test_interfaces_are_rigid_fits_of_the_groups(case, meshes):
             # the fitted rigid motion t + θ × r reproduces the mean displacement
             np.testing.assert_allclose(tr, u.mean(axis=0), atol=1e-12 * np.abs(u).max())
             continue
-        # master at the face centre (area-weighted centroid), in the body frame
-        np.testing.assert_allclose(pos, body.axes @ (np.asarray(FACE_CENTRES[iname]) - body.origin), atol=1e-12)
+        if iname in FACE_CENTRES:
+            # master at the face centre (area-weighted centroid), in the body frame
+            np.testing.assert_allclose(pos, body.axes @ (np.asarray(FACE_CENTRES[iname]) - body.origin),
+                                       atol=1e-12)
         scale = max(np.abs(u).max(), 1e-300)
         if spec["coupling"] == "rbe2":
             # a rigid group: every node moves with the master, u = t + θ × (x − p)
@@ -177,6 +183,20 @@ def test_interfaces_are_rigid_fits_of_the_groups(case, meshes):
             # rbe3: the master translation is a weighted mean of the group's displacements
             assert np.all(tr <= u.max(axis=0) + 1e-12 * scale) and np.all(tr >= u.min(axis=0) - 1e-12 * scale)
             assert np.abs(tr).max() > 1e-6 * scale, f"{iname}: the rbe3 master does not move"
+
+
+def test_three_point_frame(meshes):
+    """Three-point reference A, B, C: origin at A's master, x̄ towards B, C in the x̄ȳ plane."""
+    name = "bracket-tet10-three-point"
+    gen, kw, _, frame, mat, opts = CASES[name]
+    body = Body(meshes / f"body_{name}.ffrb") if (meshes / f"body_{name}.ffrb").exists() else \
+        Body(_make_body(gen(meshes / f"body_{name}.msh", **kw), meshes / f"body_{name}.ffrb", frame, mat, opts))
+    a, b, c = (body.interface(n)[0] for n in ("hole", "bolt", "mount"))
+    np.testing.assert_allclose(a, 0, atol=1e-15)
+    assert b[0] > 0 and abs(b[1]) < 1e-15 and abs(b[2]) < 1e-15
+    assert c[1] > 0 and abs(c[2]) < 1e-15
+    # the hole's master: on the hole's axis (y = 0.03, z = 0.045) in the mesh frame
+    np.testing.assert_allclose(body.origin[1:], [0.03, 0.045], atol=1e-5)
 
 
 BOX_ORIGIN = (0.1, -0.2, 0.3)
