@@ -149,3 +149,12 @@ def test_closed_stderr_is_not_a_panic(ffr_bin, tmp_path):
                  [ffr_bin.parent / "ffr-sim", tmp_path / "nope.toml"]):
         proc = _into_closed_pipe(args, stream="stderr")
         assert proc.returncode == 1, f"{args[0].name}: exit {proc.returncode} (101 = panic)"
+
+
+def test_verbose_adds_the_eigen_solves(ffr_bin, tmp_path):
+    mesh = ffr.REPO / "meshes" / "beam_tet10.msh"
+    plain = ffr.run(ffr_bin, mesh, "--no-config", "-n", "2", "-o", tmp_path / "a.ffrb").stdout
+    verbose = ffr.run(ffr_bin, mesh, "--no-config", "-n", "2", "-o", tmp_path / "b.ffrb", "-v").stdout
+    assert "eigen " not in plain
+    line = [x for x in verbose.splitlines() if x.startswith("eigen ")]
+    assert len(line) == 1 and "modal: 8 modes" in line[0] and "Sturm passed" in line[0], verbose

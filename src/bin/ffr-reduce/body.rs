@@ -147,6 +147,7 @@ pub fn run(a: BodyArgs) -> Result<()> {
         file: &out,
         size,
         total,
+        verbose: r.verbose,
     };
     if r.json {
         let mut v = json_summary(&out, &body);
@@ -188,6 +189,7 @@ struct Written<'a> {
     file: &'a Path,
     size: u64,
     total: f64,
+    verbose: bool,
 }
 
 fn print_table(o: &mut dyn Write, w: &Written, body: &Body) -> io::Result<()> {
@@ -220,5 +222,9 @@ fn print_table(o: &mut dyn Write, w: &Written, body: &Body) -> io::Result<()> {
         "time             {}; total {:.3} s",
         t.join(", "),
         w.total
-    )
+    )?;
+    if w.verbose {
+        crate::reduce::print_eigen(o, rep, "eigen            ")?;
+    }
+    Ok(())
 }

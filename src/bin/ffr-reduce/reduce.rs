@@ -71,7 +71,8 @@ pub struct ReduceArgs {
     /// Print nothing but the result (no progress, no warnings).
     #[arg(short, long)]
     pub quiet: bool,
-    /// Also print timings and solver statistics.
+    /// Also print timings and solver statistics (the main command always
+    /// prints the time of each phase; -v adds the eigen solves).
     #[arg(short, long)]
     pub verbose: bool,
 }
@@ -203,6 +204,7 @@ pub fn prepare(a: &ReduceArgs) -> Result<(Mesh, Config, Reduction)> {
 /// report's timings start with `read` and `assemble`.
 pub fn prepare_with(a: &ReduceArgs, config: Config) -> Result<(Mesh, Config, Assembly, Reduction)> {
     let spinner = Spinner::new(!a.quiet, "read");
+    spinner.message(&a.mesh.display().to_string());
     let t = Instant::now();
     let mut mesh = Mesh::read(&a.mesh)?;
     let t_read = t.elapsed().as_secs_f64();
@@ -219,6 +221,7 @@ pub fn prepare_with(a: &ReduceArgs, config: Config) -> Result<(Mesh, Config, Ass
     let asm = fem::assemble(&mesh, &config.materials)?;
     let t_assemble = t.elapsed().as_secs_f64();
     spinner.prefix("reduce");
+    spinner.message("");
     let mut on_progress = |p: ReduceProgress| match p {
         ReduceProgress::Stage { stage } => spinner.message(stage),
         ReduceProgress::Eigen { stage, progress } => {
@@ -408,18 +411,29 @@ pub fn run(a: ReduceArgs) -> Result<()> {
             .map(|(k, v)| format!("{k} {v:.3} s"))
             .collect();
         writeln!(o, "time         {}", t.join(", "))?;
-        for e in &rep.eigen {
-            writeln!(
-                o,
-                "eigen        {}: {} modes, max residual {:.1e}, Sturm {}, {:.3} s",
-                e.stage,
-                e.modes,
-                e.max_residual,
-                e.sturm_passed
-                    .map_or("not run", |p| if p { "passed" } else { "FAILED" }),
-                e.stats.total_seconds
-            )?;
-        }
+        print_eigen(&mut o, rep, "eigen        ")?;
+    }
+    Ok(())
+}
+
+/// One line per eigen solve of the reduction: modes, largest residual,
+/// Sturm check, time; each line starts with `label`.
+pub fn print_eigen(
+    o: &mut dyn std::io::Write,
+    rep: &ffr_reduce::reduce::ReductionReport,
+    label: &str,
+) -> std::io::Result<()> {
+    for e in &rep.eigen {
+        writeln!(
+            o,
+            "{label}{}: {} modes, max residual {:.1e}, Sturm {}, {:.3} s",
+            e.stage,
+            e.modes,
+            e.max_residual,
+            e.sturm_passed
+                .map_or("not run", |p| if p { "passed" } else { "FAILED" }),
+            e.stats.total_seconds
+        )?;
     }
     Ok(())
 }
