@@ -95,7 +95,9 @@ def test_errors_leave_files_alone(ffr_bin, tmp_path):
     before = (good.read_bytes(), good.stat().st_mtime_ns)
     # missing mesh
     err = _fails(ffr.run(ffr_bin, tmp_path / "nope.msh", "-o", good, check=False))
-    assert "nope.msh" in err
+    assert "nope.msh" in err and err.count("No such file") == 1, err
+    err = _fails(ffr.run(ffr_bin, "inspect", tmp_path / "nope.ffrb", check=False))
+    assert "nope.ffrb" in err and err.count("No such file") == 1, err
     # bad configuration: names the file, the line and the key
     bad = tmp_path / "bad.toml"
     bad.write_text('[reduction]\nmodez = 4\n')

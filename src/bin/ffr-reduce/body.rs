@@ -106,8 +106,8 @@ pub fn run(a: BodyArgs) -> Result<()> {
     check_output(&out)?;
     let mut recorded = config.to_json();
     recorded["output"]["file"] = serde_json::Value::Null;
-    let source = BodySource::from_mesh_file(&r.mesh, recorded)?;
     let (mesh, config, asm, reduction) = prepare_with(r, config)?;
+    let source = BodySource::from_mesh_file(&r.mesh, recorded)?;
     let mut rep = reduction.report;
     let spinner = crate::progress::Spinner::new(!r.quiet, "body");
     spinner.message("invariants");

@@ -22,6 +22,24 @@ pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
     })
 }
 
+/// `e` and its causes joined by `": "` (like `{e:#}`), skipping a cause whose
+/// text the message already holds: errors that print their source
+/// themselves would otherwise show it twice.
+pub fn error_message(e: &anyhow::Error) -> String {
+    let mut msg = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if msg.contains(&text) {
+            continue;
+        }
+        if !msg.is_empty() {
+            msg.push_str(": ");
+        }
+        msg.push_str(&text);
+    }
+    msg
+}
+
 /// `eprintln!` that ignores write errors: a closed standard error (`2>&1 |
 /// head`) must not panic. Shadows the standard macro in the modules declared
 /// after `#[macro_use] mod out;`.

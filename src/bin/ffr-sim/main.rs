@@ -43,7 +43,7 @@ struct Cli {
 fn main() {
     let cli = Cli::parse();
     if let Err(e) = run(&cli) {
-        eprintln!("ffr-sim: error: {e:#}");
+        eprintln!("ffr-sim: error: {}", out::error_message(&e));
         std::process::exit(1);
     }
 }
