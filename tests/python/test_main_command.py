@@ -107,6 +107,10 @@ def test_errors_leave_files_alone(ffr_bin, tmp_path):
     err = _fails(ffr.run(ffr_bin, mesh, "--no-config", "--interface", "nosuch=rbe2", "-o", good, check=False))
     assert "nosuch" in err
     assert (good.read_bytes(), good.stat().st_mtime_ns) == before, "a failed run touched the existing file"
+    # the mesh itself as output
+    mesh_bytes = mesh.read_bytes()
+    err = _fails(ffr.run(ffr_bin, mesh, "--no-config", "-n", "1", "-o", tmp_path / "." / "beam.msh", check=False))
+    assert "it is the mesh" in err and mesh.read_bytes() == mesh_bytes
     # unwritable output: a missing directory, a regular file as directory, a directory as file
     for out in (tmp_path / "missing" / "x.ffrb", good / "x.ffrb", tmp_path):
         err = _fails(ffr.run(ffr_bin, mesh, "--no-config", "-n", "1", "-o", out, check=False))

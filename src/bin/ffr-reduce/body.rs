@@ -77,6 +77,14 @@ fn check_output(path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Whether `a` and `b` name the same existing file.
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
+}
+
 /// The body's damping from the configuration's `[damping]`; a `ratios`
 /// list shorter than the mode count repeats its last ratio.
 fn damping(d: &ConfigDamping, modes: usize) -> Damping {
@@ -104,8 +112,16 @@ pub fn run(a: BodyArgs) -> Result<()> {
     config.output.store_full_modes |= a.store_full_modes;
     let out = output_path(&a, &config);
     check_output(&out)?;
+    if same_file(&out, &r.mesh) {
+        bail!(
+            "cannot write {}: it is the mesh; give another body file (-o FILE.ffrb)",
+            out.display()
+        );
+    }
     let mut recorded = config.to_json();
-    recorded["output"]["file"] = serde_json::Value::Null;
+    if let Some(output) = recorded.get_mut("output").and_then(|v| v.as_object_mut()) {
+        output.insert("file".into(), serde_json::Value::Null);
+    }
     let (mesh, config, asm, reduction) = prepare_with(r, config)?;
     let source = BodySource::from_mesh_file(&r.mesh, recorded)?;
     let mut rep = reduction.report;
