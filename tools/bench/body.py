@@ -69,11 +69,12 @@ def main() -> int:
     if a.store_full_modes:
         main_cmd.append("--store-full-modes")
     modes_cmd = [exe, "modes", mesh, "-n", a.modes, "--json", "-q"]
-    best_main, best_modes = float("inf"), float("inf")
+    best_main, best_modes, best_inv = float("inf"), float("inf"), float("inf")
     for r in range(a.repeat):
         w_modes, j_modes = timed(modes_cmd)
         w_main, j_main = timed(main_cmd)
         best_main, best_modes = min(best_main, w_main), min(best_modes, w_modes)
+        best_inv = min(best_inv, next(t["seconds"] for t in j_main["timings"] if t["stage"] == "invariants"))
         if r == 0:
             print(f"mesh {mesh.name}: {j_modes['dofs']} DOF, {a.modes} modes; body {body.name} "
                   f"{body.stat().st_size / 1e3:.1f} kB")
@@ -81,9 +82,8 @@ def main() -> int:
         ref = ", ".join(f"{k} {v:.3f}" for k, v in j_modes["timings"].items() if isinstance(v, float))
         print(f"run {r + 1}: ffr-reduce MESH {w_main:6.2f} s wall ({phases} s)")
         print(f"       ffr-reduce modes {w_modes:6.2f} s wall ({ref} s)")
-    inv = next(t["seconds"] for t in j_main["timings"] if t["stage"] == "invariants")
     print(f"best: ffr-reduce MESH {best_main:.2f} s (target 8 s), ffr-reduce modes {best_modes:.2f} s, "
-          f"ratio {best_main / best_modes:.3f}; invariants {inv * 1e3:.0f} ms (target 500 ms)")
+          f"ratio {best_main / best_modes:.3f}; invariants {best_inv * 1e3:.0f} ms (target 500 ms)")
     if a.check is not None and best_main / best_modes > a.check:
         print(f"FAIL: ratio {best_main / best_modes:.3f} > {a.check}", file=sys.stderr)
         return 1
