@@ -8,22 +8,20 @@
 //! written under temporary names and renamed when the run ends, also when
 //! Newton fails (then they hold the output up to the failure).
 
+/// Non-panicking stderr printing (shared with `ffr-reduce`).
+#[path = "../ffr-reduce/out.rs"]
+#[macro_use]
+#[allow(dead_code)]
+mod out;
+
 use anyhow::{Context, Result};
 use clap::Parser;
 use ffr_reduce::runtime::animation::Animation;
 use ffr_reduce::runtime::output::CsvOutput;
 use ffr_reduce::runtime::{Integrator, Scenario, SimError};
 use indicatif::{ProgressBar, ProgressStyle};
-use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
-
-/// `eprintln!` that ignores write errors (closed or full stderr).
-macro_rules! note {
-    ($($arg:tt)*) => {{
-        let _ = writeln!(std::io::stderr(), $($arg)*);
-    }};
-}
 
 /// Simulate flexible multibody systems of reduced FFR bodies.
 #[derive(Parser, Debug)]
@@ -50,7 +48,7 @@ struct Cli {
 fn main() {
     let cli = Cli::parse();
     if let Err(e) = run(&cli) {
-        note!("ffr-sim: error: {e:#}");
+        eprintln!("ffr-sim: error: {}", out::error_message(&e));
         std::process::exit(1);
     }
 }
@@ -76,17 +74,17 @@ fn run(cli: &Cli) -> Result<()> {
     let (dq, dv) = it.initial_correction;
     if !cli.quiet {
         let bodies = if nb == 1 { "body" } else { "bodies" };
-        note!(
+        eprintln!(
             "{}: {nb} {bodies}, {nq} coordinates, {nc} constraint equations",
             cli.scenario.display()
         );
         if dq > 1e-9 || dv > 1e-9 {
-            note!("note: initial positions / velocities were moved onto the joints (largest correction {dq:.2e} / {dv:.2e}, relative to the body size)");
+            eprintln!("note: initial positions / velocities were moved onto the joints (largest correction {dq:.2e} / {dv:.2e}, relative to the body size)");
         }
     }
     if cli.check {
         if !cli.quiet {
-            note!("scenario OK");
+            eprintln!("scenario OK");
         }
         return Ok(());
     }
@@ -180,7 +178,7 @@ fn run(cli: &Cli) -> Result<()> {
     if !cli.quiet {
         let s = it.stats;
         let wall = start.elapsed().as_secs_f64();
-        note!(
+        eprintln!(
             "{} steps to t = {:.6} s in {wall:.2} s ({:.1} µs/step): {} Newton iterations ({:.2}/step, at most {}), {} matrix factorisations; largest constraint violation {worst:.1e}",
             s.steps,
             it.state.t,
@@ -190,9 +188,9 @@ fn run(cli: &Cli) -> Result<()> {
             s.max_step_iterations,
             s.jacobians
         );
-        note!("wrote {}", output.file.display());
+        eprintln!("wrote {}", output.file.display());
         for m in &anims {
-            note!("wrote {}", m.path().display());
+            eprintln!("wrote {}", m.path().display());
         }
     }
     Ok(())
