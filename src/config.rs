@@ -38,10 +38,11 @@
 //! options override the file through [`Overrides`].
 
 use crate::fem::{Material, MaterialAssignment};
-use crate::mesh::{LengthUnit, Mesh};
+use crate::mesh::LengthUnit;
 use crate::reduce::{self, Coupling, InterfaceSpec, Method, ReductionConfig, Reference};
 use serde_json::{json, Value};
 
+mod check;
 mod raw;
 use raw::*;
 use std::path::{Path, PathBuf};
@@ -119,6 +120,9 @@ pub struct Output {
 pub struct Config {
     /// Where it was read from (`None`: defaults / string).
     pub source: Option<PathBuf>,
+    /// Keys set by [`Config::apply`] (`interfaces.NAME`, `reference`,
+    /// `reduction`, …): errors about them say `command line`.
+    pub command_line: Vec<String>,
     /// Length unit of the mesh (and of interface master positions).
     pub length_unit: LengthUnit,
     /// Default material and materials per physical volume group (file order).
@@ -148,6 +152,7 @@ impl Default for Config {
     fn default() -> Self {
         Config {
             source: None,
+            command_line: Vec::new(),
             length_unit: LengthUnit::Metre,
             materials: MaterialAssignment::uniform(Material::STEEL),
             interfaces: Vec::new(),
@@ -380,6 +385,34 @@ impl Config {
 
     /// Applies command-line overrides, then re-validates.
     pub fn apply(&mut self, o: Overrides) -> Result<(), ConfigError> {
+        let mut set = |key: String| {
+            if !self.command_line.contains(&key) {
+                self.command_line.push(key);
+            }
+        };
+        if o.length_unit.is_some() {
+            set("mesh.length_unit".into());
+        }
+        for (name, _) in &o.materials {
+            set(format!("material.{name}"));
+        }
+        for i in &o.interfaces {
+            set(format!("interfaces.{}", i.name));
+        }
+        if o.reference.is_some() {
+            set("reference".into());
+        }
+        if o.method.is_some()
+            || o.modes.is_some()
+            || o.fmax.is_some()
+            || o.orthonormalize.is_some()
+            || o.sturm_check.is_some()
+        {
+            set("reduction".into());
+        }
+        if o.output_file.is_some() {
+            set("output.file".into());
+        }
         if let Some(u) = o.length_unit {
             self.length_unit = u;
         }
@@ -420,92 +453,6 @@ impl Config {
             self.output.file = Some(f);
         }
         self.validate("command line")
-    }
-
-    /// Checks every group name against the mesh; errors list the valid
-    /// names of the dimensions that would be accepted.
-    pub fn check_mesh(&self, mesh: &Mesh) -> Result<(), ConfigError> {
-        let origin = self
-            .source
-            .as_ref()
-            .map_or_else(|| "<config>".to_string(), |p| p.display().to_string());
-        let names = |dims: &[u8]| -> String {
-            let label = ["point", "curve", "surface", "volume"];
-            dims.iter()
-                .rev()
-                .map(|&d| {
-                    let v: Vec<&str> = mesh
-                        .groups
-                        .iter()
-                        .filter(|g| g.dim == d)
-                        .map(|g| g.name.as_str())
-                        .collect();
-                    format!(
-                        "{} groups: {}",
-                        label[d as usize],
-                        if v.is_empty() {
-                            "none".into()
-                        } else {
-                            v.join(", ")
-                        }
-                    )
-                })
-                .collect::<Vec<_>>()
-                .join("; ")
-        };
-        let has = |name: &str, dims: &[u8]| {
-            mesh.groups
-                .iter()
-                .any(|g| g.name == name && dims.contains(&g.dim))
-        };
-        let err = |key: String, message: String| ConfigError::Invalid {
-            origin: origin.clone(),
-            key,
-            message,
-        };
-        for (name, _) in &self.materials.groups {
-            if !has(name, &[3]) {
-                return Err(err(
-                    format!("material.{name}"),
-                    format!(
-                        "the mesh has no physical volume group '{name}'; {}",
-                        names(&[3])
-                    ),
-                ));
-            }
-        }
-        for i in &self.interfaces {
-            if !has(&i.name, &[0, 1, 2]) {
-                return Err(err(
-                    format!("interfaces.{}", i.name),
-                    format!(
-                        "the mesh has no surface, curve or point group '{}'; {}",
-                        i.name,
-                        names(&[0, 1, 2])
-                    ),
-                ));
-            }
-        }
-        if let Reference::ThreePoint { points } = &self.reference {
-            for p in points {
-                if !self.interfaces.iter().any(|i| &i.name == p) && !has(p, &[0]) {
-                    let ifs: Vec<&str> = self.interfaces.iter().map(|i| i.name.as_str()).collect();
-                    return Err(err(
-                        "reference.points".into(),
-                        format!(
-                            "'{p}' is neither an interface ({}) nor a physical point group ({})",
-                            if ifs.is_empty() {
-                                "none".into()
-                            } else {
-                                ifs.join(", ")
-                            },
-                            names(&[0])
-                        ),
-                    ));
-                }
-            }
-        }
-        Ok(())
     }
 
     /// The reduction input, master positions converted to metres.

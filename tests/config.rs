@@ -1,8 +1,7 @@
 //! The configuration file: parsing, defaults, error messages, overrides,
 //! mesh checks, the effective JSON.
 
-#[path = "reduce_mesh.rs"]
-mod reduce_mesh;
+mod reduce_support;
 
 use ffr_reduce::config::{Config, ConfigError, Damping, Overrides};
 use ffr_reduce::fem::Material;
@@ -217,7 +216,7 @@ fn semantic_errors() {
 
 #[test]
 fn mesh_checks_list_the_valid_groups_per_dimension() {
-    let mesh = reduce_mesh::beam_hex20([1.0, 0.1, 0.05], [2, 2, 2], 0.0);
+    let mesh = reduce_support::beam_hex20([1.0, 0.1, 0.05], [2, 2, 2], 0.0);
     let c = Config::from_str("[interfaces.tipp]\ncoupling = \"rbe2\"\n").unwrap();
     let e = c.check_mesh(&mesh).unwrap_err().to_string();
     assert!(

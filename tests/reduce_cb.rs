@@ -1,8 +1,7 @@
 //! Craig–Bampton and Guyan bases against the full model with the same
 //! boundary conditions, RBE2 clamping, interface shapes.
 
-#[path = "reduce_mesh.rs"]
-mod reduce_mesh;
+mod reduce_support;
 
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Side};
@@ -10,7 +9,7 @@ use ffr_reduce::eigen::{self, EigenOptions};
 use ffr_reduce::reduce::{
     self, ConstrainedModel, Coupling, Method, ModeKind, ReductionConfig, Reference,
 };
-use reduce_mesh::*;
+use reduce_support::*;
 
 fn clamped_tip(tip: Coupling) -> ReductionConfig {
     ReductionConfig {
@@ -96,6 +95,7 @@ fn convergence(
         }
         if free {
             assert_eq!(r.report.dropped_rigid_hz.len(), 6);
+            assert_mean_axes(&asm, &r.basis);
             assert!(
                 r.report.mean_axis.translation < 1e-10 && r.report.mean_axis.rotation < 1e-10,
                 "{:?}",
@@ -218,6 +218,7 @@ fn rbe2_clamp_equals_clamping_the_nodes() {
         &mut |_| {},
     )
     .unwrap();
+    assert_eq!((b.mode_info.len(), sol.eigenvalues.len()), (10, 10));
     for (info, f) in b.mode_info.iter().zip(sol.frequencies_hz()) {
         assert!(
             rel(info.frequency_hz, f) < 1e-9,
@@ -343,7 +344,20 @@ fn configuration_errors() {
         interfaces: vec![iface("C", Coupling::Rbe2)],
         ..Default::default()
     });
-    assert!(e.contains("collinear"), "{e}");
+    assert!(
+        e.contains("interface 'C'")
+            && e.contains("has 1 node(s)")
+            && e.contains("at least 3 nodes"),
+        "{e}"
+    );
+    let e = run(ReductionConfig {
+        interfaces: vec![iface("C", Coupling::Rbe3)],
+        ..Default::default()
+    });
+    assert!(
+        e.contains("interface 'C'") && e.contains("has 1 node(s)"),
+        "{e}"
+    );
     let e = run(ReductionConfig {
         interfaces: vec![
             iface("fixed", Coupling::Rbe2),

@@ -1,14 +1,13 @@
 //! Free body (mean axes): frame, mean-axis conditions, agreement with the
 //! plain free-free eigen solve, body-frame components.
 
-#[path = "reduce_mesh.rs"]
-mod reduce_mesh;
+mod reduce_support;
 
 use faer::Mat;
 use ffr_reduce::eigen::{self, EigenOptions};
 use ffr_reduce::fem::MassProperties;
 use ffr_reduce::reduce::{self, Coupling, ModeKind, ReductionConfig};
-use reduce_mesh::*;
+use reduce_support::*;
 
 fn free(n: usize) -> ReductionConfig {
     ReductionConfig {
@@ -77,18 +76,22 @@ fn free_modal_matches_free_free_eigen_solve_and_mean_axes() {
         "{check:?}"
     );
     assert!(r.report.mean_axis.translation < 1e-10);
-    // Direct check of one component, independent of mean_axis_check.
+    // All six integrals per mode, independent of mean_axis_check; and the
+    // check is not vacuous: a rigid translation and a rotation fail it.
+    assert_mean_axes(&asm, b);
     let n = b.nodes.len();
-    for j in 0..b.modes.ncols() {
-        let ux = Mat::from_fn(n, 1, |a, _| b.modes[(3 * a, j)]);
-        let w = &asm.scalar_mass * &ux;
-        let s: f64 = (0..n).map(|a| w[(a, 0)]).sum();
-        let norm: f64 = (0..n).map(|a| ux[(a, 0)] * w[(a, 0)]).sum::<f64>().sqrt();
-        assert!(
-            s.abs() <= 1e-10 * (mp.mass.sqrt() * norm).max(1e-300),
-            "mode {j}: ∫ρu_x = {s}"
-        );
-    }
+    let rigid = Mat::from_fn(3 * n, 2, |i, j| match j {
+        0 => f64::from(u8::from(i % 3 == 1)),
+        _ => {
+            if i % 3 == 1 {
+                b.nodes[i / 3][0]
+            } else {
+                0.0
+            }
+        }
+    });
+    let (et, er) = mean_axis_residuals(&asm, &b.nodes, &rigid);
+    assert!(et > 0.5 && er > 0.5, "{et} {er}");
     // M-orthonormal, K-diagonal, reduced matrices = Φᵀ K Φ, Φᵀ M Φ with the full K, M.
     let mff = project(&m, &b.modes);
     let kff = project(&k, &b.modes);
@@ -121,6 +124,7 @@ fn rotated_part_gives_the_same_body_frame_description() {
         (ax[0] - angle.cos()).abs() < 1e-9 && (ax[1] - angle.sin()).abs() < 1e-9,
         "{ax:?}"
     );
+    assert_mean_axes(&assemble(&b), &rb);
     for (ia, ib) in ra.mode_info.iter().zip(&rb.mode_info) {
         assert!(rel(ib.frequency_hz, ia.frequency_hz) < 1e-7);
     }
@@ -166,6 +170,7 @@ fn free_body_with_interfaces_rbe2_stiffens_rbe3_does_not() {
         assert!(f2 >= f0 * (1.0 - 1e-9), "mode {j}: rbe2 {f2} below {f0}");
     }
     for r in [&rbe2, &rbe3] {
+        assert_mean_axes(&asm, &r.basis);
         assert!(
             r.report.mean_axis.translation < 1e-10 && r.report.mean_axis.rotation < 1e-10,
             "{:?}",
@@ -174,5 +179,44 @@ fn free_body_with_interfaces_rbe2_stiffens_rbe3_does_not() {
         assert_eq!(r.basis.interfaces.len(), 2);
         // Face area of the end faces, as tributary weights.
         assert!((r.report.interfaces[0].measure - 0.005).abs() < 1e-14);
+        // Each master: its body-frame position (the face centroid) and, per
+        // basis vector, 3 translation and 3 rotation rows.
+        for (k, x) in [0.0, 1.0].into_iter().enumerate() {
+            let t = &r.basis.interfaces[k];
+            let expected = r.basis.frame.to_body([x, 0.05, 0.025]);
+            assert!(
+                (0..3).all(|c| (t.position[c] - expected[c]).abs() < 1e-12),
+                "{:?}",
+                t.position
+            );
+            assert_eq!((t.translation.nrows(), t.translation.ncols()), (3, 6));
+            assert_eq!((t.rotation.nrows(), t.rotation.ncols()), (3, 6));
+        }
+    }
+    // RBE2 with a modal basis too: the face nodes move rigidly with the
+    // master, u = t + θ × (x̄ − x̄_m), in body axes.
+    let b = &rbe2.basis;
+    for (k, name) in ["fixed", "tip"].into_iter().enumerate() {
+        let t = &b.interfaces[k];
+        for &a in &mesh.group(name).unwrap().nodes {
+            let r = [0, 1, 2].map(|c| b.nodes[a][c] - t.position[c]);
+            for j in 0..6 {
+                let (tr, th) = (
+                    [0, 1, 2].map(|c| t.translation[(c, j)]),
+                    [0, 1, 2].map(|c| t.rotation[(c, j)]),
+                );
+                let u = [
+                    tr[0] + th[1] * r[2] - th[2] * r[1],
+                    tr[1] + th[2] * r[0] - th[0] * r[2],
+                    tr[2] + th[0] * r[1] - th[1] * r[0],
+                ];
+                let scale = (0..b.modes.nrows())
+                    .map(|i| b.modes[(i, j)].abs())
+                    .fold(0.0, f64::max);
+                for c in 0..3 {
+                    assert!((b.modes[(3 * a + c, j)] - u[c]).abs() < 1e-12 * scale);
+                }
+            }
+        }
     }
 }

@@ -3,15 +3,14 @@
 //! deformable; weights are tributary areas. Also the three-point condition
 //! with a Craig–Bampton basis.
 
-#[path = "reduce_mesh.rs"]
-mod reduce_mesh;
+mod reduce_support;
 
 use ffr_reduce::reduce::facets::{tributary, WeightKind};
 use ffr_reduce::reduce::{
     self, ConstrainedModel, Coupling, InterfaceSpec, Method, ReductionConfig, Reference,
 };
 use nalgebra::{Matrix6, Vector6};
-use reduce_mesh::*;
+use reduce_support::*;
 
 #[test]
 fn tributary_weights_are_areas() {

@@ -14,11 +14,10 @@
 //! The meshes are nested, so each frequency decreases monotonically
 //! (Rayleigh–Ritz), and the changes shrink.
 
-#[path = "reduce_mesh.rs"]
-mod reduce_mesh;
+mod reduce_support;
 
 use ffr_reduce::reduce::{self, Coupling, ReductionConfig, Reference};
-use reduce_mesh::*;
+use reduce_support::*;
 use std::f64::consts::PI;
 
 const H: f64 = 0.05;
@@ -190,4 +189,13 @@ fn three_point_frame() {
         assert!(bb.translation[(0, j)].abs() + bb.rotation[(1, j)].abs() > 0.0);
     }
     assert!(close(bb.position, [1.0, 0.0, 0.0]));
+    // C (a node) does not move along z̄ (normal to ABC), which fixes the
+    // rotation about AB; it moves along x̄ and ȳ.
+    let c = mesh.group("C").unwrap().nodes[0];
+    let mut free_motion = 0.0f64;
+    for j in 0..b.modes.ncols() {
+        assert!(b.modes[(3 * c + 2, j)].abs() < 1e-14, "mode {j}");
+        free_motion = free_motion.max(b.modes[(3 * c, j)].abs() + b.modes[(3 * c + 1, j)].abs());
+    }
+    assert!(free_motion > 0.0);
 }

@@ -20,7 +20,8 @@
 //!   iterative refinement of `Ψ` was measured to change nothing and is not
 //!   done.)
 //! * `Φ_n`: the lowest `n` (or all below `f_max`) modes of
-//!   `(K_ii, M_ii)` by the Lanczos solver. Guyan: `n = 0`. The solver's
+//!   `(K_ii, M_ii)` by the Lanczos solver (a cutoff below the first of them
+//!   is an error, not a silent Guyan basis). Guyan: `n = 0`. The solver's
 //!   Sturm check is off unless asked for (`sturm_check`): it costs one more
 //!   factorisation, and these modes only enrich the Rayleigh–Ritz basis.
 //! * **orthonormalize** (default): the reduced eigenproblem
@@ -37,6 +38,7 @@
 //!   at all, so they are in neither set.
 
 use super::dense::{mul, rigid_complement, ritz, triple};
+use super::modal::lowest_hz;
 use super::model::{ConstrainedModel, DofKind};
 use super::sparse::{project, submatrix, symmetrize};
 use super::spec::{Method, ReductionConfig, Reference};
@@ -157,6 +159,20 @@ pub(crate) fn basis(
             .map_err(|source| ReduceError::Eigen { stage, source })?;
             report.record_eigen(stage, &sol);
             report.timing(stage, t.elapsed().as_secs_f64());
+            if sol.eigenvalues.is_empty() {
+                // A cutoff below the first normal mode: say so rather than
+                // return a Guyan basis that was not asked for.
+                return Err(match config.fmax {
+                    Some(fmax) => ReduceError::BelowCutoff {
+                        what: "fixed-interface normal mode",
+                        fmax,
+                        lowest_hz: lowest_hz(k_ii.as_ref(), m_ii.as_ref(), false),
+                    },
+                    None => ReduceError::Numerical(
+                        "the eigen solver returned no fixed-interface mode".into(),
+                    ),
+                });
+            }
             (sol.eigenvalues.clone(), sol.modes)
         };
     report.normal_mode_hz = lambda_n.iter().map(|&l| frequency_hz(l)).collect();

@@ -120,7 +120,7 @@ pub fn three_point_frame(
     let size = ab.norm().max(ac.norm());
     if !(ab.norm() > 1e-9 * size.max(f64::MIN_POSITIVE)) || ab.norm() == 0.0 {
         return Err(ReduceError::Reference(format!(
-            "three-point: points A '{}' and B '{}' coincide",
+            "three-point: points A '{}' and B '{}' coincide; A, B and C must be distinct points",
             names[0], names[1]
         )));
     }

@@ -21,8 +21,11 @@
 //!   6 × 6 block to invert well conditioned.
 //!
 //! The master node is the tributary-weighted centroid of the group unless
-//! given. A group whose (weighted) nodes are collinear is rejected: the
-//! master rotation about that line would be undetermined.
+//! given. A group of fewer than three nodes, or whose (weighted) nodes are
+//! collinear, is rejected: the master rotation about that line would be
+//! undetermined. The test is the weighted polar inertia about the centroid,
+//! `J = Σ w_i (|r_i|² I − r_i r_iᵀ)`: its smallest eigenvalue must exceed
+//! `1e-9` times its largest.
 
 use super::facets::{tributary, WeightKind};
 use super::spec::InterfaceSpec;
@@ -147,13 +150,21 @@ fn check_not_collinear(mesh: &Mesh, g: &InterfaceGeometry) -> Result<(), ReduceE
     let eig = SymmetricEigen::new(j).eigenvalues;
     let (lo, hi) = (eig.min(), eig.max());
     if !(hi > 0.0 && lo > 1e-9 * hi) {
+        let count = g.weights.iter().filter(|&&w| w > 0.0).count();
+        let message = if count < 3 {
+            format!(
+                "the group has {count} node(s); an interface needs at least 3 nodes that are not collinear \
+                 (a surface group, or a curve group that is not straight), else the master rotations are undetermined"
+            )
+        } else {
+            format!(
+                "its {count} nodes are collinear, so the master rotation about that line is undetermined; \
+                 use a surface group, or a curve group that is not straight"
+            )
+        };
         return Err(ReduceError::Interface {
             name: g.name.clone(),
-            message: format!(
-                "its {} weighted node(s) are collinear, so the master rotation about that line is undetermined; \
-                 use a surface group, or a curve group that is not straight",
-                g.weights.iter().filter(|&&w| w > 0.0).count()
-            ),
+            message,
         });
     }
     Ok(())

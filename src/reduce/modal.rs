@@ -72,9 +72,14 @@ pub(crate) fn basis(
         ));
     }
     if elastic.is_empty() {
-        return Err(ReduceError::Invalid(
-            "no elastic mode was found (fmax below the first elastic frequency?)".into(),
-        ));
+        return Err(match config.fmax {
+            Some(fmax) => ReduceError::BelowCutoff {
+                what: "elastic mode",
+                fmax,
+                lowest_hz: lowest_hz(model.stiffness.as_ref(), model.mass.as_ref(), free),
+            },
+            None => ReduceError::Numerical("the eigen solver returned no elastic mode".into()),
+        });
     }
     let phi = Mat::from_fn(nz, elastic.len(), |i, j| sol.modes[(i, elastic[j])]);
     let k_phi = project(model.stiffness.as_ref(), phi.as_ref());
@@ -107,4 +112,23 @@ pub(crate) fn basis(
         stiffness,
         mass,
     })
+}
+
+/// The lowest (elastic) frequency of `(K, M)` [Hz], for the message of a
+/// cutoff below it; `None` if that solve fails too.
+pub(crate) fn lowest_hz(
+    k: faer::sparse::SparseColMatRef<'_, usize, f64>,
+    m: faer::sparse::SparseColMatRef<'_, usize, f64>,
+    exclude_rigid: bool,
+) -> Option<f64> {
+    let options = EigenOptions {
+        count: 1,
+        exclude_rigid,
+        sturm_check: false,
+        ..Default::default()
+    };
+    let sol = eigen::solve(k, m, &options, &mut |_| {}).ok()?;
+    (0..sol.rigid.len())
+        .find(|&j| !sol.rigid[j])
+        .map(|j| frequency_hz(sol.eigenvalues[j]))
 }

@@ -127,7 +127,7 @@ impl ConstrainedModel {
             if let PointRef::Node { node, ref name } = *p {
                 if let Some(o) = owner[node] {
                     return Err(ReduceError::Reference(format!(
-                        "point group '{name}' (node {}) is a slave of RBE2 interface '{}'; name the interface instead",
+                        "three-point: point group '{name}' (node {}) is a slave of RBE2 interface '{}'; name the interface instead",
                         mesh.node_tags[node], interfaces[o].name
                     )));
                 }

@@ -213,7 +213,11 @@ pub fn prepare(a: &ReduceArgs) -> Result<(Mesh, Config, Reduction)> {
     };
     let result = reduce::run(&mesh, &asm, &config.reduction(), &mut on_progress);
     spinner.finish();
-    let mut reduction = result?;
+    // Errors about a configured item name the file (or command line) and key.
+    let mut reduction = result.map_err(|e| match config.locate(&e) {
+        Some(located) => anyhow::Error::new(located),
+        None => anyhow::Error::new(e),
+    })?;
     reduction.report.timings.insert(0, ("assemble", t_assemble));
     Ok((mesh, config, reduction))
 }

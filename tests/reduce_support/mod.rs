@@ -1,6 +1,5 @@
-//! Shared helpers of the reduction tests (included by the `reduce_*` test
-//! files with `#[path = "reduce_mesh.rs"] mod reduce_mesh;`; this file has no
-//! tests of its own).
+//! Shared helpers of the reduction tests (`mod reduce_support;` in the
+//! `reduce_*` and `config` test files; no tests of its own).
 #![allow(dead_code)]
 
 use faer::sparse::SparseColMat;
@@ -316,4 +315,49 @@ pub fn timoshenko_hz(left: End, right: End, l: f64, h: f64, count: usize) -> Vec
         d0 = d1;
     }
     roots
+}
+
+/// The mean-axis residuals of each column of `modes` (nodal shapes in body
+/// axes at the body-frame nodes `nodes`), computed here from the assembled
+/// `M` (isotropic, `M_s ⊗ I₃`, so body and mesh axes give the same
+/// integrals), independently of `reduce::mean_axis_check`:
+/// `max_j |∫ρ u_j dV| / √(m ∫ρ|u_j|² dV)` and
+/// `max_j |∫ρ x̄ × u_j dV| / √(∫ρ|x̄|² dV ∫ρ|u_j|² dV)`.
+pub fn mean_axis_residuals(asm: &Assembly, nodes: &[[f64; 3]], modes: &Mat<f64>) -> (f64, f64) {
+    let m = asm.mass();
+    let n = nodes.len();
+    let mphi = &m * modes;
+    let x = Mat::from_fn(3 * n, 1, |i, _| nodes[i / 3][i % 3]);
+    let ones = Mat::from_fn(3 * n, 1, |i, _| if i % 3 == 0 { 1.0 } else { 0.0 });
+    let mass: f64 = (&ones.transpose() * (&m * &ones))[(0, 0)];
+    let polar: f64 = (&x.transpose() * (&m * &x))[(0, 0)];
+    let (mut et, mut er) = (0.0f64, 0.0f64);
+    for j in 0..modes.ncols() {
+        let (mut lin, mut ang, mut energy) = ([0.0f64; 3], [0.0f64; 3], 0.0);
+        for a in 0..n {
+            let f = [0, 1, 2].map(|k| mphi[(3 * a + k, j)]);
+            let p = nodes[a];
+            for k in 0..3 {
+                lin[k] += f[k];
+                energy += modes[(3 * a + k, j)] * f[k];
+            }
+            ang[0] += p[1] * f[2] - p[2] * f[1];
+            ang[1] += p[2] * f[0] - p[0] * f[2];
+            ang[2] += p[0] * f[1] - p[1] * f[0];
+        }
+        let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        et = et.max(norm(lin) / (mass * energy).sqrt());
+        er = er.max(norm(ang) / (polar * energy).sqrt());
+    }
+    (et, er)
+}
+
+/// Asserts the mean-axis conditions `∫ρ u_f dV = 0`, `∫ρ x̄ × u_f dV = 0`
+/// of every mode of `b` to 1e-10 relative ([`mean_axis_residuals`]).
+pub fn assert_mean_axes(asm: &Assembly, b: &ffr_reduce::reduce::ReducedBasis) {
+    let (et, er) = mean_axis_residuals(asm, &b.nodes, &b.modes);
+    assert!(
+        et < 1e-10 && er < 1e-10,
+        "mean-axis residuals {et:e}, {er:e}"
+    );
 }
