@@ -258,3 +258,110 @@ def test_errors_name_the_key_and_the_valid_choices(ffr_bin, beam, tmp_path):
     bad.write_text('[material.steel]\nE = 1e9\n')
     err = _fails(ffr.run(ffr_bin, "reduce", beam, "--config", bad, check=False))
     assert "volume groups: beam" in err
+
+
+@pytest.fixture(scope="module")
+def groups_beam(meshes):
+    """A coarse 1 × 0.1 × 0.05 beam (tet10, h = 0.05) with groups for bad
+    input: faces 'fixed', 'tip'; the straight edge 'edge' (y = z = 0);
+    points 'corner' and 'corner2' (both the vertex (0, 0, 0)) and 'far'
+    (1, 0, 0)."""
+    path = meshes / "reduce_groups_beam.msh"
+    with meshgen.session("reduce_groups_beam"):
+        occ = gmsh.model.occ
+        vol = occ.addBox(0, 0, 0, 1.0, 0.1, 0.05)
+        occ.synchronize()
+        gmsh.option.setNumber("Mesh.MeshSizeMin", 0.05)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", 0.05)
+        eps = 1e-6
+
+        def at(dim, lo, hi):
+            return [t for _, t in gmsh.model.getEntitiesInBoundingBox(*lo, *hi, dim=dim)]
+
+        def point(x, y, z):
+            return at(0, (x - eps, y - eps, z - eps), (x + eps, y + eps, z + eps))
+
+        for dim, tags, name in [(3, [vol], "beam"), (2, meshgen._surfaces_at(0, 0.0, eps), "fixed"),
+                                (2, meshgen._surfaces_at(0, 1.0, eps), "tip"),
+                                (1, at(1, (-eps, -eps, -eps), (1 + eps, eps, eps)), "edge"),
+                                (0, point(0, 0, 0), "corner"), (0, point(0, 0, 0), "corner2"),
+                                (0, point(1, 0, 0), "far")]:
+            gmsh.model.setPhysicalName(dim, gmsh.model.addPhysicalGroup(dim, tags), name)
+        return meshgen._finish(path, "tet10")
+
+
+CLAMPED_TWO = ('[interfaces.fixed]\ncoupling = "rbe2"\n[interfaces.tip]\ncoupling = "rbe2"\n'
+               '[reference]\ncondition = "clamped"\ninterface = "fixed"\n')
+
+# (configuration file, expected fragments after "FILE: "); every message names
+# the file, the key and what is expected instead.
+BAD_CONFIGS = {
+    "unknown group": ('[interfaces.tipp]\ncoupling = "rbe3"\n',
+                      ["`interfaces.tipp`", "no surface, curve or point group 'tipp'",
+                       "surface groups: fixed, tip", "curve groups: edge", "point groups: corner, corner2, far"]),
+    "unknown material group": ('[material.steel]\nE = 1e9\n', ["`material.steel`", "volume groups: beam"]),
+    "too few nodes": ('[interfaces.corner]\ncoupling = "rbe3"\n',
+                      ["`interfaces.corner`", "has 1 node(s)", "at least 3 nodes that are not collinear"]),
+    "collinear rbe3": ('[interfaces.edge]\ncoupling = "rbe3"\n',
+                       ["`interfaces.edge`", "nodes are collinear", "use a surface group"]),
+    "collinear rbe2": ('[interfaces.edge]\ncoupling = "rbe2"\n', ["`interfaces.edge`", "nodes are collinear"]),
+    "clamped on no interface": ('[interfaces.fixed]\ncoupling = "rbe2"\n[reference]\ncondition = "clamped"\n'
+                                'interface = "tip"\n',
+                                ["`reference.interface`", "'tip' is not an interface", "configured interfaces: fixed"]),
+    "clamped without interface": ('[reference]\ncondition = "clamped"\n',
+                                  ["`reference.interface`", "needs the interface to clamp"]),
+    "three-point coincident A B": ('[interfaces.fixed]\ncoupling = "rbe3"\n[reference]\ncondition = "three-point"\n'
+                                   'points = ["corner", "corner2", "far"]\n',
+                                   ["`reference.points`", "'corner' and B 'corner2' coincide", "distinct"]),
+    "three-point C on AB": ('[interfaces.fixed]\ncoupling = "rbe3"\n[reference]\ncondition = "three-point"\n'
+                            'points = ["corner", "far", "corner2"]\n',
+                            ["`reference.points`", "C 'corner2' lies on the line through A 'corner' and B 'far'"]),
+    "three-point unknown point": ('[interfaces.fixed]\ncoupling = "rbe3"\n[reference]\ncondition = "three-point"\n'
+                                  'points = ["fixed", "far", "nowhere"]\n',
+                                  ["`reference.points`", "'nowhere'", "point groups: corner, corner2, far"]),
+    "modal fmax below the first": ('[reduction]\nfmax = 1.0\n',
+                                   ["`reduction.fmax`", "no elastic mode below fmax = 1 Hz", "the lowest is",
+                                    "raise fmax"]),
+    "craig-bampton fmax below the first": (CLAMPED_TWO + '[reduction]\nmethod = "craig-bampton"\nfmax = 1.0\n',
+                                           ["`reduction.fmax`", "no fixed-interface normal mode below fmax = 1 Hz",
+                                            "the lowest is"]),
+    "modal modes = 0": ('[reduction]\nmodes = 0\n', ["`reduction`", "needs at least one mode (modes = 0)"]),
+    "guyan with modes": (CLAMPED_TWO + '[reduction]\nmethod = "guyan"\nmodes = 4\n',
+                         ["`reduction`", "guyan has no normal modes"]),
+    "negative fmax": ('[reduction]\nfmax = -5.0\n', ["`reduction`", "fmax must be a positive frequency"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_CONFIGS))
+def test_bad_configuration_names_the_file_key_and_expectation(case, ffr_bin, groups_beam, tmp_path):
+    text, fragments = BAD_CONFIGS[case]
+    cfg = tmp_path / "part.toml"
+    cfg.write_text(text)
+    err = _fails(ffr.run(ffr_bin, "reduce", groups_beam, "--config", cfg, check=False))
+    assert err.startswith(f"error: {cfg}: "), err
+    assert err.count("\n") == 1, err  # one line, no backtrace
+    for f in fragments:
+        assert f in err, f"{f!r} not in {err!r}"
+
+
+def test_bad_command_line_values_say_command_line(ffr_bin, groups_beam, tmp_path):
+    # The same checks for values given by flags; a file beside the mesh
+    # that is fine on its own.
+    mesh = tmp_path / "part.msh"
+    shutil.copy(groups_beam, mesh)
+    (tmp_path / "ffr.toml").write_text('[reduction]\nmodes = 4\n')
+    for opts, fragments in [
+        (["--interface", "edge=rbe3"], ["command line: `interfaces.edge`", "collinear"]),
+        (["--interface", "nope=rbe2"], ["command line: `interfaces.nope`", "surface groups: fixed, tip"]),
+        (["--fmax", "2"], ["command line: `reduction.fmax`", "below fmax = 2 Hz"]),
+        (["-n", "0"], ["command line: `reduction`", "modes = 0"]),
+        (["--interface", "fixed=rbe3", "--reference", "three-point:corner,corner2,far"],
+         ["command line: `reference.points`", "coincide"]),
+    ]:
+        err = _fails(ffr.run(ffr_bin, "reduce", mesh, *opts, check=False))
+        for f in fragments:
+            assert f in err, f"{opts}: {f!r} not in {err!r}"
+    # and the file's own keys still name the file
+    (tmp_path / "ffr.toml").write_text('[interfaces.corner]\ncoupling = "rbe2"\n')
+    err = _fails(ffr.run(ffr_bin, "reduce", mesh, "-n", "3", check=False))
+    assert f"{tmp_path / 'ffr.toml'}: `interfaces.corner`" in err, err
