@@ -7,7 +7,7 @@ use faer::linalg::solvers::Solve;
 use faer::{Mat, Side};
 use ffr_reduce::eigen::{self, EigenOptions};
 use ffr_reduce::reduce::{
-    self, ConstrainedModel, Coupling, Method, ModeKind, ReductionConfig, Reference,
+    self, ConstrainedModel, Coupling, Method, ModeKind, ReduceError, ReductionConfig, Reference,
 };
 use reduce_support::*;
 
@@ -384,4 +384,53 @@ fn configuration_errors() {
         ..Default::default()
     });
     assert!(e.contains("guyan has no normal modes"), "{e}");
+}
+
+#[test]
+fn craig_bampton_frequency_cutoff_selects_the_normal_modes_below_it() {
+    let mesh = beam_hex20([1.0, 0.1, 0.05], [8, 2, 2], 0.0);
+    let asm = assemble(&mesh);
+    let base = ReductionConfig {
+        method: Method::CraigBampton,
+        modes: Some(8),
+        orthonormalize: false,
+        ..clamped_tip(Coupling::Rbe2)
+    };
+    let all = reduce::run(&mesh, &asm, &base, &mut quiet).unwrap();
+    let f = all.report.normal_mode_hz.clone();
+    assert_eq!(f.len(), 8);
+    let k = (3..8).find(|&k| rel(f[k], f[k - 1]) > 1e-3).unwrap();
+    let fmax = 0.5 * (f[k - 1] + f[k]);
+    let cut = reduce::run(
+        &mesh,
+        &asm,
+        &ReductionConfig {
+            modes: None,
+            fmax: Some(fmax),
+            ..base.clone()
+        },
+        &mut quiet,
+    )
+    .unwrap();
+    assert_eq!(cut.report.normal_mode_hz.len(), k, "{f:?}, fmax {fmax}");
+    assert_eq!(cut.basis.modes.ncols(), 6 + k);
+    for (a, b) in cut.report.normal_mode_hz.iter().zip(&f) {
+        assert!(rel(*a, *b) < 1e-8);
+    }
+    // A cutoff below the first normal mode is an error naming the lowest.
+    let e = reduce::run(
+        &mesh,
+        &asm,
+        &ReductionConfig {
+            modes: None,
+            fmax: Some(0.5 * f[0]),
+            ..base
+        },
+        &mut quiet,
+    )
+    .unwrap_err();
+    let ReduceError::BelowCutoff { lowest_hz, .. } = &e else {
+        panic!("{e}")
+    };
+    assert!(rel(lowest_hz.unwrap(), f[0]) < 1e-8, "{e}");
 }

@@ -220,3 +220,30 @@ fn free_body_with_interfaces_rbe2_stiffens_rbe3_does_not() {
         }
     }
 }
+
+#[test]
+fn frequency_cutoff_gives_all_modes_below_it() {
+    let mesh = beam_hex20([1.0, 0.1, 0.05], [8, 2, 2], 0.0);
+    let asm = assemble(&mesh);
+    let all = reduce::reduce(&mesh, &asm, &free(10), &mut quiet).unwrap();
+    let f: Vec<f64> = all.mode_info.iter().map(|m| m.frequency_hz).collect();
+    // A cutoff midway between modes 6 and 7 (distinct frequencies there).
+    let k = (4..9).find(|&k| rel(f[k], f[k - 1]) > 1e-3).unwrap();
+    let fmax = 0.5 * (f[k - 1] + f[k]);
+    let cut = |modes: Option<usize>| {
+        let c = ReductionConfig {
+            modes,
+            fmax: Some(fmax),
+            ..Default::default()
+        };
+        reduce::reduce(&mesh, &asm, &c, &mut quiet).unwrap()
+    };
+    let b = cut(None);
+    assert_eq!(b.mode_info.len(), k, "{f:?}, fmax {fmax}");
+    for (m, f) in b.mode_info.iter().zip(&f) {
+        assert!(rel(m.frequency_hz, *f) < 1e-8);
+    }
+    // With a count too, the count is an upper bound.
+    assert_eq!(cut(Some(2)).mode_info.len(), 2);
+    assert_eq!(cut(Some(k + 3)).mode_info.len(), k);
+}
