@@ -434,3 +434,103 @@ fn craig_bampton_frequency_cutoff_selects_the_normal_modes_below_it() {
     };
     assert!(rel(lowest_hz.unwrap(), f[0]) < 1e-8, "{e}");
 }
+
+/// The full model built here, independently of `ConstrainedModel`: the
+/// nodes of the face `fixed` removed (an RBE2 clamp fixes them), the nodes
+/// of `tip` replaced by the rigid motion of the 6-DOF master at the face
+/// centre (`u = t + θ × (x − x_m)`), dense `Tᵀ K T`; its static tip
+/// compliance against Guyan's `Φ_tip K_ff⁻¹ Φ_tipᵀ`, for unit forces and
+/// moments.
+#[test]
+fn guyan_tip_compliance_equals_an_independent_full_model() {
+    let (l, w, h) = (0.4, 0.1, 0.1);
+    let mesh = beam_hex20([l, w, h], [8, 2, 2], 0.0);
+    let asm = assemble(&mesh);
+    let n = mesh.nodes.len();
+    let fixed = &mesh.group("fixed").unwrap().nodes;
+    let tip = &mesh.group("tip").unwrap().nodes;
+    // Coordinates: the DOFs of the other nodes, then the six master DOFs.
+    let mut index = vec![usize::MAX; 3 * n];
+    let mut nc = 0;
+    for a in 0..n {
+        if !fixed.contains(&a) && !tip.contains(&a) {
+            for c in 0..3 {
+                index[3 * a + c] = nc;
+                nc += 1;
+            }
+        }
+    }
+    let master = [l, w / 2.0, h / 2.0];
+    let nz = nc + 6;
+    let t = Mat::from_fn(3 * n, nz, |row, col| {
+        let (a, c) = (row / 3, row % 3);
+        if fixed.contains(&a) {
+            0.0
+        } else if tip.contains(&a) {
+            let r = [0, 1, 2].map(|k| mesh.nodes[a][k] - master[k]);
+            match col.checked_sub(nc) {
+                Some(d) if d < 3 => f64::from(u8::from(d == c)),
+                // (θ × r)_c for unit θ along d - 3
+                Some(d) => {
+                    let mut th = [0.0; 3];
+                    th[d - 3] = 1.0;
+                    [
+                        th[1] * r[2] - th[2] * r[1],
+                        th[2] * r[0] - th[0] * r[2],
+                        th[0] * r[1] - th[1] * r[0],
+                    ][c]
+                }
+                None => 0.0,
+            }
+        } else {
+            f64::from(u8::from(index[row] == col))
+        }
+    });
+    let kt = &asm.stiffness * &t;
+    let kz = t.transpose() * kt;
+    let unit = Mat::from_fn(nz, 6, |r, c| f64::from(u8::from(r == nc + c)));
+    let u = kz.partial_piv_lu().solve(&unit);
+    let full = Mat::from_fn(6, 6, |r, c| u[(nc + r, c)]);
+
+    let config = ReductionConfig {
+        method: Method::Guyan,
+        ..clamped_tip(Coupling::Rbe2)
+    };
+    let b = reduce::reduce(&mesh, &asm, &config, &mut quiet).unwrap();
+    let s = &b.interfaces[1];
+    assert!((0..3).all(|k| (s.position[k] - (master[k] - b.frame.origin[k])).abs() < 1e-15));
+    let phi = Mat::from_fn(6, 6, |r, c| {
+        if r < 3 {
+            s.translation[(r, c)]
+        } else {
+            s.rotation[(r - 3, c)]
+        }
+    });
+    let kinv = b
+        .stiffness
+        .llt(Side::Lower)
+        .unwrap()
+        .solve(Mat::<f64>::identity(6, 6));
+    let guyan = &phi * &kinv * phi.transpose();
+    // Force along z (tip deflection), moment about y, and every other load.
+    let mut worst = 0.0f64;
+    for load in 0..6 {
+        let scale = (0..6).map(|d| full[(d, load)].abs()).fold(0.0, f64::max);
+        for d in 0..6 {
+            let e = (guyan[(d, load)] - full[(d, load)]).abs() / scale;
+            assert!(e < 1e-10, "load {load}, response {d}: {e:e}");
+            worst = worst.max(e);
+        }
+    }
+    eprintln!("Guyan vs independent full model: largest relative difference {worst:e}");
+    // Not vacuous: the tip deflection under F_z is the beam's, roughly
+    // (Timoshenko cantilever, L/h = 4, within 10 %).
+    let mat = ffr_reduce::fem::Material::STEEL;
+    let (e, g) = (
+        mat.youngs_modulus,
+        mat.youngs_modulus / (2.0 * (1.0 + mat.poisson_ratio)),
+    );
+    let i = w * h.powi(3) / 12.0;
+    let beam = l.powi(3) / (3.0 * e * i) + l / (5.0 / 6.0 * g * w * h);
+    assert!(rel(full[(2, 2)], beam) < 0.1, "{} vs {beam}", full[(2, 2)]);
+}
