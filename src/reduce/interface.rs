@@ -32,6 +32,7 @@ use super::spec::InterfaceSpec;
 use super::{Coupling, ReduceError};
 use crate::mesh::Mesh;
 use nalgebra::{Matrix3, Matrix6, SymmetricEigen, Vector3};
+use std::collections::BTreeMap;
 
 /// Geometry of one interface.
 #[derive(Clone, Debug)]
@@ -243,4 +244,142 @@ pub fn rbe3_matrix(
         }
     }
     Ok(cols)
+}
+
+/// A linear expression `Σ c_j y_j` of extended DOFs, as `(j, c_j)` sorted by `j`.
+pub(crate) type Expr = Vec<(usize, f64)>;
+
+/// Eliminates six DOFs of RBE3 group `g` (step 2 of [`super::model`]):
+/// with `q̄_m = Ḡ u_group` ([`rbe3_matrix`]) written over the independent
+/// DOFs `v` (DOFs already dependent are substituted), `C v = q̄_m`, six
+/// columns `d` are chosen by complete pivoting among the DOFs that are
+/// neither dependent nor `reserved` (three-point nodes), and
+/// `v_d = C_d⁻¹ (q̄_m − C_r v_r)`; earlier expressions that use a new
+/// dependent DOF are rewritten. `first` is the index of the master's first
+/// DOF in `y`.
+pub(crate) fn rbe3_eliminate(
+    mesh: &Mesh,
+    g: &InterfaceGeometry,
+    axes: &[[f64; 3]; 3],
+    first: usize,
+    reserved: &[bool],
+    dependent: &mut [Option<Expr>],
+) -> Result<(), ReduceError> {
+    let gbar = rbe3_matrix(mesh, g, axes)?;
+    // C v = q̄_m over the independent DOFs v (after substitution).
+    let mut c: BTreeMap<usize, [f64; 6]> = BTreeMap::new();
+    for (col, (a, comp)) in gbar
+        .iter()
+        .zip(g.nodes.iter().flat_map(|&a| (0..3).map(move |c| (a, c))))
+    {
+        let y = 3 * a + comp;
+        let terms: Expr = match &dependent[y] {
+            Some(e) => e.clone(),
+            None => vec![(y, 1.0)],
+        };
+        for (v, t) in terms {
+            let entry = c.entry(v).or_insert([0.0; 6]);
+            for r in 0..6 {
+                entry[r] += t * col[r];
+            }
+        }
+    }
+    let cols: Vec<(usize, [f64; 6])> = c.into_iter().collect();
+    let eligible: Vec<usize> = (0..cols.len())
+        .filter(|&j| {
+            let v = cols[j].0;
+            v < reserved.len() * 3 && !reserved[v / 3] && dependent[v].is_none()
+        })
+        .collect();
+    // Complete pivoting on the eligible columns.
+    let mut work: Vec<[f64; 6]> = eligible.iter().map(|&j| cols[j].1).collect();
+    let scale = work
+        .iter()
+        .flat_map(|c| c.iter())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut row_done = [false; 6];
+    let mut chosen: Vec<usize> = Vec::with_capacity(6);
+    for _ in 0..6 {
+        let mut best = (0.0f64, usize::MAX, usize::MAX);
+        for (jj, col) in work.iter().enumerate() {
+            if chosen.contains(&jj) {
+                continue;
+            }
+            for r in 0..6 {
+                if !row_done[r] && col[r].abs() > best.0 {
+                    best = (col[r].abs(), jj, r);
+                }
+            }
+        }
+        if !(best.0 > 1e-10 * scale) {
+            return Err(ReduceError::Interface {
+                name: g.name.clone(),
+                message: "too few independent group DOFs to make the RBE3 master independent (group shared with other interfaces or three-point nodes?)".into(),
+            });
+        }
+        let (jj, r) = (best.1, best.2);
+        let pivot = work[jj];
+        for (kk, col) in work.iter_mut().enumerate() {
+            if kk != jj {
+                let f = col[r] / pivot[r];
+                for q in 0..6 {
+                    if !row_done[q] {
+                        col[q] -= f * pivot[q];
+                    }
+                }
+                col[r] = 0.0;
+            }
+        }
+        row_done[r] = true;
+        chosen.push(jj);
+    }
+    let d_idx: Vec<usize> = chosen.iter().map(|&jj| eligible[jj]).collect();
+    let mut cd = nalgebra::Matrix6::<f64>::zeros();
+    for (k, &j) in d_idx.iter().enumerate() {
+        for r in 0..6 {
+            cd[(r, k)] = cols[j].1[r];
+        }
+    }
+    let cdinv = cd.try_inverse().ok_or_else(|| ReduceError::Interface {
+        name: g.name.clone(),
+        message: "singular RBE3 pivot block".into(),
+    })?;
+    // v_d = C_d⁻¹ (q̄_m − Σ_{l ∉ d} c_l v_l)
+    let mut new_rows: Vec<(usize, Expr)> = Vec::with_capacity(6);
+    for k in 0..6 {
+        let mut e: Expr = (0..6).map(|r| (first + r, cdinv[(k, r)])).collect();
+        for (j, (v, col)) in cols.iter().enumerate() {
+            if d_idx.contains(&j) {
+                continue;
+            }
+            let coef: f64 = (0..6).map(|r| cdinv[(k, r)] * col[r]).sum();
+            if coef != 0.0 {
+                e.push((*v, -coef));
+            }
+        }
+        e.sort_unstable_by_key(|x| x.0);
+        new_rows.push((cols[d_idx[k]].0, e));
+    }
+    // Substitute the new dependents into earlier expressions.
+    let subst: BTreeMap<usize, Expr> = new_rows.iter().cloned().collect();
+    for row in dependent.iter_mut().flatten() {
+        if row.iter().any(|(v, _)| subst.contains_key(v)) {
+            let mut acc: BTreeMap<usize, f64> = BTreeMap::new();
+            for &(v, t) in row.iter() {
+                match subst.get(&v) {
+                    Some(e) => {
+                        for &(w, s) in e {
+                            *acc.entry(w).or_insert(0.0) += t * s;
+                        }
+                    }
+                    None => *acc.entry(v).or_insert(0.0) += t,
+                }
+            }
+            *row = acc.into_iter().filter(|&(_, x)| x != 0.0).collect();
+        }
+    }
+    for (y, e) in new_rows {
+        dependent[y] = Some(e);
+    }
+    Ok(())
 }
