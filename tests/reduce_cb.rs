@@ -534,3 +534,62 @@ fn guyan_tip_compliance_equals_an_independent_full_model() {
     let beam = l.powi(3) / (3.0 * e * i) + l / (5.0 / 6.0 * g * w * h);
     assert!(rel(full[(2, 2)], beam) < 0.1, "{} vs {beam}", full[(2, 2)]);
 }
+
+/// The reduced matrices of every Craig–Bampton variant are `Φᵀ K Φ`,
+/// `Φᵀ M Φ` of the full assembled `K`, `M` and the expanded nodal shapes;
+/// orthonormalised, they are `I` and `diag(ω²)` with the reported
+/// frequencies.
+#[test]
+fn craig_bampton_reduced_matrices_are_projections_of_the_full_ones() {
+    let mesh = beam_hex20([1.0, 0.1, 0.05], [8, 2, 2], 0.0);
+    let asm = assemble(&mesh);
+    let (k, m) = (asm.stiffness.clone(), asm.mass());
+    let free = ReductionConfig {
+        interfaces: vec![iface("fixed", Coupling::Rbe2), iface("tip", Coupling::Rbe3)],
+        ..Default::default()
+    };
+    for (name, base) in [("clamped", clamped_tip(Coupling::Rbe3)), ("free", free)] {
+        for orthonormalize in [true, false] {
+            if name == "free" && !orthonormalize {
+                continue; // rejected by validate
+            }
+            let config = ReductionConfig {
+                method: Method::CraigBampton,
+                modes: Some(5),
+                orthonormalize,
+                ..base.clone()
+            };
+            let b = reduce::reduce(&mesh, &asm, &config, &mut quiet).unwrap();
+            let (kp, mp) = (project(&k, &b.modes), project(&m, &b.modes));
+            let nv = b.modes.ncols();
+            let kscale = (0..nv).map(|i| kp[(i, i)].abs()).fold(0.0, f64::max);
+            let mscale = (0..nv).map(|i| mp[(i, i)].abs()).fold(0.0, f64::max);
+            for i in 0..nv {
+                for j in 0..nv {
+                    let what = format!("{name} orthonormalize {orthonormalize} ({i}, {j})");
+                    assert!(
+                        (b.stiffness[(i, j)] - kp[(i, j)]).abs() < 1e-9 * kscale,
+                        "K {what}"
+                    );
+                    assert!(
+                        (b.mass[(i, j)] - mp[(i, j)]).abs() < 1e-10 * mscale,
+                        "M {what}"
+                    );
+                    if orthonormalize {
+                        let id = f64::from(u8::from(i == j));
+                        assert!((mp[(i, j)] - id).abs() < 1e-10, "M = I {what}");
+                        if i != j {
+                            assert!(kp[(i, j)].abs() < 1e-9 * kscale, "K diagonal {what}");
+                        }
+                    }
+                }
+                if orthonormalize {
+                    let w = 2.0 * std::f64::consts::PI * b.mode_info[i].frequency_hz;
+                    assert!(rel(w * w, kp[(i, i)]) < 1e-8, "{name} mode {i}");
+                }
+            }
+            let expected = if name == "free" { 6 + 6 + 5 - 6 } else { 6 + 5 };
+            assert_eq!(nv, expected, "{name}");
+        }
+    }
+}
