@@ -593,3 +593,27 @@ fn craig_bampton_reduced_matrices_are_projections_of_the_full_ones() {
         }
     }
 }
+
+#[test]
+fn reductions_are_deterministic() {
+    let mesh = beam_hex20([1.0, 0.1, 0.05], [8, 2, 2], 0.0);
+    let asm = assemble(&mesh);
+    let config = ReductionConfig {
+        interfaces: vec![iface("fixed", Coupling::Rbe2), iface("tip", Coupling::Rbe3)],
+        method: Method::CraigBampton,
+        modes: Some(6),
+        ..Default::default()
+    };
+    let a = reduce::reduce(&mesh, &asm, &config, &mut quiet).unwrap();
+    let b = reduce::reduce(&mesh, &asm, &config, &mut quiet).unwrap();
+    let same = |x: &Mat<f64>, y: &Mat<f64>| {
+        x.nrows() == y.nrows()
+            && x.ncols() == y.ncols()
+            && (0..x.nrows())
+                .all(|i| (0..x.ncols()).all(|j| x[(i, j)].to_bits() == y[(i, j)].to_bits()))
+    };
+    assert!(same(&a.modes, &b.modes) && same(&a.stiffness, &b.stiffness) && same(&a.mass, &b.mass));
+    for (p, q) in a.interfaces.iter().zip(&b.interfaces) {
+        assert!(same(&p.translation, &q.translation) && same(&p.rotation, &q.rotation));
+    }
+}
