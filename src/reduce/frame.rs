@@ -124,6 +124,16 @@ pub fn three_point_frame(
             names[0], names[1]
         )));
     }
+    for (k, d) in [(0usize, ac), (1, vc - vb)] {
+        if !(d.norm() > 1e-9 * size) {
+            return Err(ReduceError::Reference(format!(
+                "three-point: points {} '{}' and C '{}' coincide; A, B and C must be distinct points",
+                ["A", "B"][k],
+                names[k],
+                names[2]
+            )));
+        }
+    }
     let x = ab / ab.norm();
     let n = x.cross(&ac);
     if !(n.norm() > 1e-6 * ac.norm()) || ac.norm() == 0.0 {
@@ -182,6 +192,13 @@ mod tests {
         let f = three_point_frame([0.0; 3], [2.0, 0.0, 0.0], [0.0, 0.0, 1.0], &names).unwrap();
         assert_eq!(f.axes, [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]);
         assert!(three_point_frame([0.0; 3], [1.0, 0.0, 0.0], [3.0, 0.0, 0.0], &names).is_err());
-        assert!(three_point_frame([0.0; 3], [0.0; 3], [3.0, 0.0, 0.0], &names).is_err());
+        let e = three_point_frame([0.0; 3], [0.0; 3], [3.0, 0.0, 0.0], &names).unwrap_err();
+        assert!(e.to_string().contains("A 'A' and B 'B' coincide"), "{e}");
+        let e = three_point_frame([0.0; 3], [1.0, 0.0, 0.0], [0.0; 3], &names).unwrap_err();
+        assert!(e.to_string().contains("A 'A' and C 'C' coincide"), "{e}");
+        let e = three_point_frame([0.0; 3], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0], &names).unwrap_err();
+        assert!(e.to_string().contains("B 'B' and C 'C' coincide"), "{e}");
+        let e = three_point_frame([0.0; 3], [1.0, 0.0, 0.0], [3.0, 0.0, 0.0], &names).unwrap_err();
+        assert!(e.to_string().contains("C 'C' lies on the line"), "{e}");
     }
 }

@@ -313,9 +313,9 @@ BAD_CONFIGS = {
     "three-point coincident A B": ('[interfaces.fixed]\ncoupling = "rbe3"\n[reference]\ncondition = "three-point"\n'
                                    'points = ["corner", "corner2", "far"]\n',
                                    ["`reference.points`", "'corner' and B 'corner2' coincide", "distinct"]),
-    "three-point C on AB": ('[interfaces.fixed]\ncoupling = "rbe3"\n[reference]\ncondition = "three-point"\n'
-                            'points = ["corner", "far", "corner2"]\n',
-                            ["`reference.points`", "C 'corner2' lies on the line through A 'corner' and B 'far'"]),
+    "three-point coincident A C": ('[interfaces.fixed]\ncoupling = "rbe3"\n[reference]\ncondition = "three-point"\n'
+                                   'points = ["corner", "far", "corner2"]\n',
+                                   ["`reference.points`", "A 'corner' and C 'corner2' coincide", "distinct"]),
     "three-point unknown point": ('[interfaces.fixed]\ncoupling = "rbe3"\n[reference]\ncondition = "three-point"\n'
                                   'points = ["fixed", "far", "nowhere"]\n',
                                   ["`reference.points`", "'nowhere'", "point groups: corner, corner2, far"]),
