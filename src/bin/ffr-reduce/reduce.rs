@@ -230,7 +230,11 @@ pub fn prepare_with(a: &ReduceArgs, config: Config) -> Result<(Mesh, Config, Ass
     };
     let result = reduce::run(&mesh, &asm, &config.reduction(), &mut on_progress);
     spinner.finish();
-    let mut reduction = result?;
+    // Errors about a configured item name the file (or command line) and key.
+    let mut reduction = result.map_err(|e| match config.locate(&e) {
+        Some(located) => anyhow::Error::new(located),
+        None => anyhow::Error::new(e),
+    })?;
     reduction.report.timings.insert(0, ("assemble", t_assemble));
     reduction.report.timings.insert(0, ("read", t_read));
     Ok((mesh, config, asm, reduction))
