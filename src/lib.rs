@@ -7,9 +7,18 @@
 //! mesh.msh ──▶ mesh ──▶ fem ──▶ eigen ──▶ reduce ──▶ body ──▶ runtime
 //! ```
 //!
-//! This release provides the first two stages: [`mesh`] reads gmsh files and
-//! [`fem`] assembles the linear elastic stiffness `K`, the consistent mass
-//! `M = M_s ⊗ I3` and the scalar mass `M_s`.
+//! - [`mesh`] reads gmsh MSH 2.2 / 4.1 files (ASCII and binary, physical groups);
+//! - [`fem`] assembles the linear elastic stiffness `K`, the consistent mass
+//!   `M = M_s ⊗ I3` and the scalar mass `M_s`;
+//! - [`eigen`] computes the lowest modes by shift-invert block Lanczos on
+//!   faer's sparse factorisations, with a Sturm-sequence check;
+//! - [`reduce`] applies the reference condition (TR05 eq. 27's `B_r`) and the
+//!   RBE2 / RBE3 interfaces and builds a modal, Craig–Bampton or Guyan basis,
+//!   configured by [`config`];
+//! - [`body`] computes the inertia invariants and reads / writes the `.ffrb`
+//!   body file ([`body::Body::load`], [`body::Body::save`]) and its exports;
+//! - [`runtime`] simulates systems of such bodies (it reads body files only,
+//!   never meshes); [`io`] holds the atomic file writing shared by all.
 
 pub mod body;
 pub mod config;
