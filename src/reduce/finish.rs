@@ -17,10 +17,10 @@
 
 use super::basis::{InterfaceShapes, ModeKind, ReducedBasis};
 use super::model::ConstrainedModel;
+use super::sparse::spmm;
 use super::{Basis, MeanAxisCheck};
 use crate::mesh::Mesh;
-use faer::sparse::linalg::matmul::sparse_dense_matmul;
-use faer::{Accum, Mat, Par};
+use faer::Mat;
 
 /// Relative tolerance of the sign convention's tie-break.
 pub const SIGN_TIE: f64 = 1e-6;
@@ -112,7 +112,8 @@ pub(crate) fn finish(
 /// ε_t = |∫ρ u dV| / √(m ∫ρ|u|² dV),   ε_r = |∫ρ x̄ × u dV| / √(∫ρ|x̄|² dV ∫ρ|u|² dV),
 /// ```
 ///
-/// both ≤ 1 by Cauchy–Schwarz, computed exactly through `M_s`
+/// both ≤ 1 by Cauchy–Schwarz, computed exactly through `M_s` (symmetric,
+/// both triangles stored)
 /// (`∫ρ x̄ × u dV = Σ_a x̄_a × (M_s U)_a`). Returns the largest over the modes.
 pub fn mean_axis_check(
     ms: faer::sparse::SparseColMatRef<'_, usize, f64>,
@@ -128,46 +129,14 @@ pub fn mean_axis_check(
     let comps: Vec<Mat<f64>> = (0..3)
         .map(|k| Mat::from_fn(n, m, |a, j| modes[(3 * a + k, j)]))
         .collect();
-    let mut w = Vec::with_capacity(3);
-    for u in &comps {
-        let mut y = Mat::zeros(n, m);
-        sparse_dense_matmul(
-            y.as_mut(),
-            Accum::Replace,
-            ms,
-            u.as_ref(),
-            1.0,
-            Par::rayon(0),
-        );
-        w.push(y);
-    }
-    let ones = Mat::<f64>::from_fn(n, 1, |_, _| 1.0);
-    let mut m1 = Mat::zeros(n, 1);
-    sparse_dense_matmul(
-        m1.as_mut(),
-        Accum::Replace,
-        ms,
-        ones.as_ref(),
-        1.0,
-        Par::rayon(0),
-    );
-    let total_mass: f64 = (0..n).map(|a| m1[(a, 0)]).sum();
-    let xs: Vec<Mat<f64>> = (0..3)
-        .map(|k| Mat::from_fn(n, 1, |a, _| nodes[a][k]))
-        .collect();
-    let mut polar = 0.0;
-    for x in &xs {
-        let mut y = Mat::zeros(n, 1);
-        sparse_dense_matmul(
-            y.as_mut(),
-            Accum::Replace,
-            ms,
-            x.as_ref(),
-            1.0,
-            Par::rayon(0),
-        );
-        polar += (0..n).map(|a| x[(a, 0)] * y[(a, 0)]).sum::<f64>();
-    }
+    let w: Vec<Mat<f64>> = comps.iter().map(|u| spmm(ms, u.as_ref())).collect();
+    // M_s [1 x̄ ȳ z̄] in one product.
+    let ones_x = Mat::<f64>::from_fn(n, 4, |a, c| if c == 0 { 1.0 } else { nodes[a][c - 1] });
+    let mx = spmm(ms, ones_x.as_ref());
+    let total_mass: f64 = (0..n).map(|a| mx[(a, 0)]).sum();
+    let polar: f64 = (1..4)
+        .map(|c| (0..n).map(|a| ones_x[(a, c)] * mx[(a, c)]).sum::<f64>())
+        .sum();
     for j in 0..m {
         let mut lin = [0.0; 3];
         let mut ang = [0.0; 3];

@@ -18,7 +18,9 @@
 //! with `q_f = z`, the deformation coordinates that the interfaces and the
 //! reference condition leave (the master rows give the interface shapes).
 //!
-//! Then `K_z = Tᵀ K T`, `M_z = Tᵀ M T` ([`super::sparse::congruence`]). A
+//! Then `K_z = Tᵀ K T`, `M_z = Tᵀ M T` ([`super::sparse::congruence`]);
+//! when `T = I` (free reference, no interfaces) `K` and `M` are taken as
+//! they are. A
 //! master node carries no mass or stiffness of its own: `M = M_s ⊗ I₃` and
 //! `K` act on the nodal rows of `T` only.
 
@@ -183,8 +185,16 @@ impl ConstrainedModel {
         rows.truncate(3 * n);
         let t_nodal = RowMap::from_rows(nz, &rows);
         drop(rows);
-        let stiffness = congruence(assembly.stiffness.as_ref(), &t_nodal);
-        let mass = congruence(assembly.mass().as_ref(), &t_nodal);
+        let (stiffness, mass) = if t_nodal.is_identity() {
+            // Free body without interfaces: T = I, so K_z = K and M_z = M
+            // (the congruence would reproduce them entry by entry).
+            (assembly.stiffness.clone(), assembly.mass())
+        } else {
+            (
+                congruence(assembly.stiffness.as_ref(), &t_nodal),
+                congruence(assembly.mass().as_ref(), &t_nodal),
+            )
+        };
         let model = ConstrainedModel {
             frame,
             mass_properties,

@@ -9,7 +9,6 @@
 //! accumulators, in parallel, without forming `A T`.
 
 use faer::linalg::matmul::matmul;
-use faer::sparse::linalg::matmul::sparse_dense_matmul;
 use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat};
 use faer::{Accum, Mat, MatRef, Par};
 use rayon::prelude::*;
@@ -77,6 +76,15 @@ impl RowMap {
             col,
             val,
         }
+    }
+
+    /// Whether the map is the identity (square, one unit entry per row on
+    /// the diagonal).
+    pub fn is_identity(&self) -> bool {
+        self.n_out == self.n_in
+            && self.col.len() == self.n_out
+            && (0..self.n_out)
+                .all(|i| self.row_ptr[i] == i && self.col[i] == i && self.val[i] == 1.0)
     }
 
     /// `Y = T Z` (dense), parallel over the columns of `Z`.
@@ -258,11 +266,44 @@ pub(crate) fn submatrix(
     SparseColMat::new(symbolic, val)
 }
 
-/// `A X` (sparse × dense), parallel.
+/// Rows of `A X` per parallel task in [`spmm`].
+const SPMM_ROWS: usize = 256;
+
+/// `Y = A X` for a symmetric sparse `A` with both triangles stored, parallel.
+///
+/// By symmetry row `i` of `Y` is column `i` of `A` applied to `X`,
+/// `Y_ik = Σ_r A_ri X_rk`: a gather over the rows of `X` held row-major, so
+/// `A` is read once for all columns of `X` (a column-by-column product reads
+/// it once per column). Each entry is summed in storage order by one task:
+/// the result does not depend on the thread count.
 pub(crate) fn spmm(a: SparseColMatRef<'_, usize, f64>, x: MatRef<'_, f64>) -> Mat<f64> {
-    let mut y = Mat::zeros(a.nrows(), x.ncols());
-    sparse_dense_matmul(y.as_mut(), Accum::Replace, a, x, 1.0, Par::rayon(0));
-    y
+    let n = a.ncols();
+    let m = x.ncols();
+    debug_assert_eq!(a.nrows(), n);
+    debug_assert_eq!(x.nrows(), n);
+    if m == 0 || n == 0 {
+        return Mat::zeros(n, m);
+    }
+    let mut xt = vec![0.0f64; n * m];
+    for k in 0..m {
+        for (r, &v) in x.col(k).iter().enumerate() {
+            xt[r * m + k] = v;
+        }
+    }
+    let mut yt = vec![0.0f64; n * m];
+    yt.par_chunks_mut(SPMM_ROWS * m)
+        .enumerate()
+        .for_each(|(b, block)| {
+            for (d, y) in block.chunks_mut(m).enumerate() {
+                let i = b * SPMM_ROWS + d;
+                for (&r, &v) in a.row_idx_of_col_raw(i).iter().zip(a.val_of_col(i)) {
+                    for (yk, &xk) in y.iter_mut().zip(&xt[r * m..(r + 1) * m]) {
+                        *yk += v * xk;
+                    }
+                }
+            }
+        });
+    Mat::from_fn(n, m, |i, k| yt[i * m + k])
 }
 
 /// `Aᵀ B` (dense), parallel.
@@ -336,5 +377,33 @@ mod tests {
         }
         let y = tm.apply(Mat::<f64>::identity(5, 5).as_ref());
         assert!((&y - &td).norm_max() == 0.0);
+        // A X by the symmetric gather against the dense product.
+        let x = Mat::from_fn(n, 3, |i, j| (i as f64 + 1.0).sin() * (j as f64 + 0.5));
+        let ax = spmm(a.as_ref(), x.as_ref());
+        let ref_ax = a.to_dense() * &x;
+        assert!((&ax - &ref_ax).norm_max() < 1e-13);
+    }
+
+    #[test]
+    fn spmm_spans_several_row_blocks() {
+        // Symmetric, irregular pattern, more rows than one parallel task holds.
+        let n = 3 * SPMM_ROWS + 17;
+        let mut t = Vec::new();
+        for i in 0..n {
+            t.push(Triplet::new(i, i, 2.0 + (i % 5) as f64));
+            for d in [1usize, 7, 300] {
+                if i + d < n && (i + d) % 3 != 0 {
+                    let v = -1.0 / (1.0 + ((i * d) % 11) as f64);
+                    t.push(Triplet::new(i, i + d, v));
+                    t.push(Triplet::new(i + d, i, v));
+                }
+            }
+        }
+        let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &t).unwrap();
+        let x = Mat::from_fn(n, 5, |i, j| ((i * 31 + j * 7) % 13) as f64 - 6.0);
+        let ax = spmm(a.as_ref(), x.as_ref());
+        let ref_ax = a.to_dense() * &x;
+        assert!((&ax - &ref_ax).norm_max() < 1e-12);
+        assert_eq!(spmm(a.as_ref(), x.as_ref().subcols(0, 0)).ncols(), 0);
     }
 }
