@@ -5,6 +5,7 @@
 //! ```text
 //! cargo run --release --example reduce_bench -- MESH.msh [--modes 20]
 //!     [--interfaces fixed,tip] [--coupling rbe2|rbe3] [--repeat R] [--threads N]
+//!     [--method craig-bampton|modal]
 //! ```
 //!
 //! The plain solve is `eigen::solve(K, M)` with the default options and
@@ -16,6 +17,9 @@
 //! modes, the fixed-interface eigen solve, the reduced eigenproblem and the
 //! expansion. The fixed-interface solve runs without the Sturm check (the
 //! reduction's default for Craig–Bampton; `--sturm-check true` to run it).
+//! `--method modal`: the free-body modal reduction with no interfaces (the
+//! main command's default) against the plain solve of the same problem
+//! (`exclude_rigid`, N elastic modes, Sturm check on).
 //! With `--repeat R` each is run R times alternately and the best times are
 //! compared. Prints both times and their ratio.
 
@@ -38,6 +42,7 @@ fn main() {
     let mut coupling = Coupling::Rbe2;
     let mut repeat = 1usize;
     let mut sturm_check = None;
+    let mut method = Method::CraigBampton;
     let mut i = 0;
     while i < args.len() {
         let next = |i: &mut usize| {
@@ -57,6 +62,13 @@ fn main() {
                 }
             }
             "--repeat" => repeat = next(&mut i).parse().expect("--repeat R"),
+            "--method" => {
+                method = match next(&mut i).as_str() {
+                    "modal" => Method::Modal,
+                    "craig-bampton" => Method::CraigBampton,
+                    other => panic!("--method modal|craig-bampton, got {other}"),
+                }
+            }
             "--sturm-check" => sturm_check = Some(next(&mut i) == "true"),
             "--threads" => {
                 let t: usize = next(&mut i).parse().expect("--threads N");
@@ -80,6 +92,10 @@ fn main() {
         asm.dof_count(),
         rayon::current_num_threads()
     );
+    let modal = method == Method::Modal;
+    if modal {
+        names.clear();
+    }
     let config = ReductionConfig {
         interfaces: names
             .iter()
@@ -90,7 +106,7 @@ fn main() {
             })
             .collect(),
         reference: Reference::Free,
-        method: Method::CraigBampton,
+        method,
         modes: Some(modes),
         fmax: None,
         orthonormalize: true,
@@ -104,6 +120,7 @@ fn main() {
             m.as_ref(),
             &EigenOptions {
                 count: modes,
+                exclude_rigid: modal,
                 ..Default::default()
             },
             &mut |_| {},
@@ -130,14 +147,33 @@ fn main() {
                     .iter()
                     .map(|(s, v)| format!("{s} {v:.3}"))
                     .collect();
-                println!("[{round}] craig-bampton: {} vectors ({} boundary DOF, {} normal modes) in {tc:.3} s: {}", r.basis.modes.ncols(), r.report.boundary_dofs, r.report.normal_mode_hz.len(), stages.join(", "));
+                println!(
+                    "[{round}] {}: {} vectors ({} boundary DOF, {} normal modes) in {tc:.3} s: {}",
+                    method.name(),
+                    r.basis.modes.ncols(),
+                    r.report.boundary_dofs,
+                    r.report.normal_mode_hz.len(),
+                    stages.join(", ")
+                );
                 for e in &r.report.eigen {
                     println!("      {}: {}", e.stage, stats(&e.stats));
                 }
             }
-            Err(e) => println!("[{round}] craig-bampton failed after {tc:.3} s: {e}"),
+            Err(e) => println!("[{round}] {} failed after {tc:.3} s: {e}", method.name()),
         }
         best_cb = best_cb.min(tc);
     }
-    println!("plain {modes}-mode eigen solve {best_eigen:.3} s; craig-bampton (2 interfaces, {modes} normal modes) {best_cb:.3} s; ratio {:.3}", best_cb / best_eigen);
+    let what = if modal {
+        format!("modal (free, no interfaces, {modes} elastic modes)")
+    } else {
+        format!(
+            "craig-bampton ({} interfaces, {modes} normal modes)",
+            config.interfaces.len()
+        )
+    };
+    println!(
+        "plain {modes}-mode eigen solve{} {best_eigen:.3} s; {what} {best_cb:.3} s; ratio {:.3}",
+        if modal { " (rigid excluded)" } else { "" },
+        best_cb / best_eigen
+    );
 }
