@@ -97,24 +97,25 @@ pub(crate) fn basis(
     progress(ReduceProgress::Stage {
         stage: "constraint modes",
     });
+    let t = Instant::now();
     let (constraint, normal) = std::thread::scope(|scope| {
-        let worker = scope.spawn(|| {
-            let t = Instant::now();
-            let r = constraint_modes(model, &boundary, &k_ii, &m_ii, &k_ib);
-            (r, t.elapsed().as_secs_f64())
-        });
+        let worker = scope.spawn(|| constraint_modes(model, &boundary, &k_ii, &m_ii, &k_ib));
         let normal = normal_modes(config, &k_ii, &m_ii, report, progress);
         let constraint = worker
             .join()
             .unwrap_or_else(|e| std::panic::resume_unwind(e));
         (constraint, normal)
     });
-    let (psi, schur) = constraint.0?;
+    let both = t.elapsed().as_secs_f64();
+    let (psi, schur) = constraint?;
     drop(k_ib);
-    report.timing("constraint modes", constraint.1);
     let (lambda_n, phi_n, normal_seconds) = normal?;
-    if let Some(seconds) = normal_seconds {
-        report.timing("fixed-interface modes", seconds);
+    // Wall-clock stages add up: the constraint modes are charged the time
+    // they add beyond the concurrent fixed-interface solve.
+    let normal_seconds = normal_seconds.unwrap_or(0.0).min(both);
+    report.timing("constraint modes", both - normal_seconds);
+    if !lambda_n.is_empty() {
+        report.timing("fixed-interface modes", normal_seconds);
     }
     report.normal_mode_hz = lambda_n.iter().map(|&l| frequency_hz(l)).collect();
     let nn = lambda_n.len();
