@@ -18,11 +18,7 @@
 //!   reproduces the full model's static stiffness at the interfaces to the
 //!   accuracy the full model itself is determined with. (One step of
 //!   iterative refinement of `Ψ` was measured to change nothing and is not
-//!   done.) This runs on a second thread during the fixed-interface solve,
-//!   whose Lanczos iteration leaves a core idle much of the time; the two
-//!   results are each deterministic. (The solver factorises `K_ii − σM_ii`
-//!   itself, so `K_ii` is factorised twice: sharing one `LLᵀ` at `σ = 0`
-//!   needs an eigen entry point that accepts a factorisation.)
+//!   done.)
 //! * `Φ_n`: the lowest `n` (or all below `f_max`) modes of
 //!   `(K_ii, M_ii)` by the Lanczos solver (a cutoff below the first of them
 //!   is an error, not a silent Guyan basis). Guyan: `n = 0`. The solver's
@@ -51,7 +47,6 @@ use crate::eigen::factor::{FactorKind, Pencil};
 use crate::eigen::{self, eigenvalue_of_hz, frequency_hz, EigenOptions};
 use crate::mesh::Mesh;
 use faer::sparse::linalg::matmul::sparse_dense_matmul;
-use faer::sparse::SparseColMat;
 use faer::{Accum, Mat, Par};
 use std::time::Instant;
 
@@ -91,32 +86,95 @@ pub(crate) fn basis(
     let m_ii = submatrix(model.mass.as_ref(), &new_index, ni, &interior);
     let k_ib = submatrix(model.stiffness.as_ref(), &new_index, ni, &boundary);
 
-    // Static constraint modes Ψ_i = −K_ii⁻¹ K_ib on a second thread while
-    // this one solves for the fixed-interface normal modes (the two share
-    // no data but K_ii, M_ii; each is deterministic on its own).
+    // Static constraint modes Ψ_i = −K_ii⁻¹ K_ib.
     progress(ReduceProgress::Stage {
         stage: "constraint modes",
     });
     let t = Instant::now();
-    let (constraint, normal) = std::thread::scope(|scope| {
-        let worker = scope.spawn(|| constraint_modes(model, &boundary, &k_ii, &m_ii, &k_ib));
-        let normal = normal_modes(config, &k_ii, &m_ii, report, progress);
-        let constraint = worker
-            .join()
-            .unwrap_or_else(|e| std::panic::resume_unwind(e));
-        (constraint, normal)
-    });
-    let both = t.elapsed().as_secs_f64();
-    let (psi, schur) = constraint?;
-    drop(k_ib);
-    let (lambda_n, phi_n, normal_seconds) = normal?;
-    // Wall-clock stages add up: the constraint modes are charged the time
-    // they add beyond the concurrent fixed-interface solve.
-    let normal_seconds = normal_seconds.unwrap_or(0.0).min(both);
-    report.timing("constraint modes", both - normal_seconds);
-    if !lambda_n.is_empty() {
-        report.timing("fixed-interface modes", normal_seconds);
+    let pencil =
+        Pencil::new(k_ii.as_ref(), m_ii.as_ref()).map_err(|source| ReduceError::Eigen {
+            stage: "constraint modes",
+            source,
+        })?;
+    let par = Par::rayon(0);
+    let factor = pencil.factor(0.0, FactorKind::Llt, par).map_err(|_| {
+        ReduceError::Factorisation(
+            "K_ii is not positive definite: the part is not fully restrained when all interface masters are fixed".into(),
+        )
+    })?;
+    // Ψ_i = −K_ii⁻¹ K_ib, all boundary columns in one blocked solve.
+    let mut psi = Mat::<f64>::zeros(ni, nb);
+    for c in 0..nb {
+        for (&r, &v) in k_ib
+            .as_ref()
+            .row_idx_of_col_raw(c)
+            .iter()
+            .zip(k_ib.as_ref().val_of_col(c))
+        {
+            psi[(r, c)] -= v;
+        }
     }
+    factor.solve_in_place(psi.as_mut(), par);
+    drop(factor);
+    drop(pencil);
+    // Reduced stiffness of the constraint modes, one-sided (no Ψᵀ K_ii Ψ):
+    // K_bb + K_bi Ψ_i, the Schur complement.
+    let k_bb = Mat::from_fn(nb, nb, |r, c| entry(model, boundary[r], boundary[c]));
+    let mut schur = k_bb;
+    sparse_dense_matmul(
+        schur.as_mut(),
+        Accum::Add,
+        k_ib.as_ref().transpose(),
+        psi.as_ref(),
+        1.0,
+        par,
+    );
+    let schur = symmetrize(&schur);
+    drop(k_ib);
+    report.timing("constraint modes", t.elapsed().as_secs_f64());
+
+    // Fixed-interface normal modes.
+    let count = config.mode_count();
+    let (lambda_n, phi_n) =
+        if config.method == Method::Guyan || (count == 0 && config.fmax.is_none()) {
+            (Vec::new(), Mat::zeros(ni, 0))
+        } else {
+            let stage = "fixed-interface modes";
+            progress(ReduceProgress::Stage { stage });
+            let t = Instant::now();
+            if count > ni {
+                return Err(ReduceError::Invalid(format!(
+                    "{count} normal modes requested but the interior has {ni} DOFs"
+                )));
+            }
+            let options = EigenOptions {
+                count,
+                max_eigenvalue: config.fmax.map(eigenvalue_of_hz),
+                sturm_check: config.sturm_check(),
+                ..Default::default()
+            };
+            let sol = eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &options, &mut |p| {
+                progress(ReduceProgress::Eigen { stage, progress: p })
+            })
+            .map_err(|source| ReduceError::Eigen { stage, source })?;
+            report.record_eigen(stage, &sol);
+            report.timing(stage, t.elapsed().as_secs_f64());
+            if sol.eigenvalues.is_empty() {
+                // A cutoff below the first normal mode: say so rather than
+                // return a Guyan basis that was not asked for.
+                return Err(match config.fmax {
+                    Some(fmax) => ReduceError::BelowCutoff {
+                        what: "fixed-interface normal mode",
+                        fmax,
+                        lowest_hz: lowest_hz(k_ii.as_ref(), m_ii.as_ref(), false),
+                    },
+                    None => ReduceError::Numerical(
+                        "the eigen solver returned no fixed-interface mode".into(),
+                    ),
+                });
+            }
+            (sol.eigenvalues.clone(), sol.modes)
+        };
     report.normal_mode_hz = lambda_n.iter().map(|&l| frequency_hz(l)).collect();
     let nn = lambda_n.len();
     // K_r = [[K_bb + K_bi Ψ, 0], [0, Φ_nᵀ K_ii Φ_n]]: the coupling Ψᵀ K Φ_n =
@@ -228,106 +286,6 @@ pub(crate) fn basis(
         stiffness: k_ff,
         mass: m_ff,
     })
-}
-
-/// `Ψ_i = −K_ii⁻¹ K_ib` (one `LLᵀ` of `K_ii`, all boundary columns in one
-/// blocked solve) and the reduced stiffness of the constraint modes,
-/// one-sided (no `Ψᵀ K_ii Ψ`): the Schur complement `K_bb + K_bi Ψ_i`.
-fn constraint_modes(
-    model: &ConstrainedModel,
-    boundary: &[usize],
-    k_ii: &SparseColMat<usize, f64>,
-    m_ii: &SparseColMat<usize, f64>,
-    k_ib: &SparseColMat<usize, f64>,
-) -> Result<(Mat<f64>, Mat<f64>), ReduceError> {
-    let (ni, nb) = (k_ii.nrows(), boundary.len());
-    let pencil =
-        Pencil::new(k_ii.as_ref(), m_ii.as_ref()).map_err(|source| ReduceError::Eigen {
-            stage: "constraint modes",
-            source,
-        })?;
-    let par = Par::rayon(0);
-    let factor = pencil.factor(0.0, FactorKind::Llt, par).map_err(|_| {
-        ReduceError::Factorisation(
-            "K_ii is not positive definite: the part is not fully restrained when all interface masters are fixed".into(),
-        )
-    })?;
-    let mut psi = Mat::<f64>::zeros(ni, nb);
-    for c in 0..nb {
-        for (&r, &v) in k_ib
-            .as_ref()
-            .row_idx_of_col_raw(c)
-            .iter()
-            .zip(k_ib.as_ref().val_of_col(c))
-        {
-            psi[(r, c)] -= v;
-        }
-    }
-    factor.solve_in_place(psi.as_mut(), par);
-    drop(factor);
-    drop(pencil);
-    let mut schur = Mat::from_fn(nb, nb, |r, c| entry(model, boundary[r], boundary[c]));
-    sparse_dense_matmul(
-        schur.as_mut(),
-        Accum::Add,
-        k_ib.as_ref().transpose(),
-        psi.as_ref(),
-        1.0,
-        par,
-    );
-    Ok((psi, symmetrize(&schur)))
-}
-
-/// The fixed-interface normal modes `K_ii Φ_n = M_ii Φ_n Λ_n` (none for
-/// Guyan) and the seconds the solve took (`None`: no solve).
-#[allow(clippy::type_complexity)]
-fn normal_modes(
-    config: &ReductionConfig,
-    k_ii: &SparseColMat<usize, f64>,
-    m_ii: &SparseColMat<usize, f64>,
-    report: &mut ReductionReport,
-    progress: &mut dyn FnMut(ReduceProgress),
-) -> Result<(Vec<f64>, Mat<f64>, Option<f64>), ReduceError> {
-    let ni = k_ii.nrows();
-    let count = config.mode_count();
-    if config.method == Method::Guyan || (count == 0 && config.fmax.is_none()) {
-        return Ok((Vec::new(), Mat::zeros(ni, 0), None));
-    }
-    let stage = "fixed-interface modes";
-    progress(ReduceProgress::Stage { stage });
-    let t = Instant::now();
-    if count > ni {
-        return Err(ReduceError::Invalid(format!(
-            "{count} normal modes requested but the interior has {ni} DOFs"
-        )));
-    }
-    let options = EigenOptions {
-        count,
-        max_eigenvalue: config.fmax.map(eigenvalue_of_hz),
-        sturm_check: config.sturm_check(),
-        ..Default::default()
-    };
-    let sol = eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &options, &mut |p| {
-        progress(ReduceProgress::Eigen { stage, progress: p })
-    })
-    .map_err(|source| ReduceError::Eigen { stage, source })?;
-    report.record_eigen(stage, &sol);
-    let seconds = t.elapsed().as_secs_f64();
-    if sol.eigenvalues.is_empty() {
-        // A cutoff below the first normal mode: say so rather than
-        // return a Guyan basis that was not asked for.
-        return Err(match config.fmax {
-            Some(fmax) => ReduceError::BelowCutoff {
-                what: "fixed-interface normal mode",
-                fmax,
-                lowest_hz: lowest_hz(k_ii.as_ref(), m_ii.as_ref(), false),
-            },
-            None => {
-                ReduceError::Numerical("the eigen solver returned no fixed-interface mode".into())
-            }
-        });
-    }
-    Ok((sol.eigenvalues, sol.modes, Some(seconds)))
 }
 
 /// `K_z[i, j]` (summing duplicates).

@@ -117,9 +117,7 @@ pub struct ReductionReport {
     pub dropped_rigid_hz: Vec<f64>,
     /// Mean-axis residuals of the final basis.
     pub mean_axis: MeanAxisCheck,
-    /// Wall-clock seconds per stage; they add up to the whole. Stages that
-    /// run concurrently (Craig–Bampton's constraint modes during the
-    /// fixed-interface solve) are charged only the time they add.
+    /// Wall-clock seconds per stage.
     pub timings: Vec<(&'static str, f64)>,
     /// Non-fatal remarks.
     pub warnings: Vec<String>,
