@@ -503,6 +503,9 @@ fn larger_problem_with_restarts_is_deterministic() {
         count: 20,
         exclude_rigid: true,
         block_size: 4,
+        // The minimum basis, 2 nev: restarts (the default basis, 5 nev,
+        // converges without one).
+        max_basis: Some(52),
         ..Default::default()
     };
     let a = solve(&k, &m, &o);

@@ -4,8 +4,7 @@
 
 use super::factor::Factor;
 use super::lanczos::{sym_eig, Config, Counters, PURIFY_RATIO};
-use super::ops::{gram, mul, sub_mul, sym_spmm, SplitMix64};
-use super::residual::diag_dots;
+use super::ops::{col_norms, gram, mul, sub_mul, sym_spmm, SplitMix64};
 use super::{classify_rigid, EigenError};
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, MatRef, Par};
@@ -31,13 +30,9 @@ pub(super) struct State<'a> {
     pub(super) c: Counters,
 }
 
-/// Classical Gram–Schmidt is done twice for every block ("twice is
-/// enough"): once on the raw block `W = T V_j` with a fresh `M W`, and once on
-/// the normalised block `U` with the fresh `M U` that is needed anyway for the
-/// next right-hand side. A third pass (before normalising, on a fresh `M W`)
-/// is added when the first cancelled so much (`‖W_after‖ < REORTH_RATIO
-/// ‖W_raw‖`) that its own rounding, `≈ ε ‖W_raw‖`, is no longer small
-/// relative to what is left.
+/// A third Gram–Schmidt pass is made when the two passes cancelled so much
+/// (`‖W_after‖ < REORTH_RATIO ‖W_raw‖`) that their own rounding,
+/// `≈ ε ‖W_raw‖`, is no longer small relative to what is left.
 const REORTH_RATIO: f64 = 1e-6;
 
 impl State<'_> {
@@ -60,18 +55,15 @@ impl State<'_> {
         self.c.solve_seconds += t.elapsed().as_secs_f64();
     }
 
-    /// One classical Gram–Schmidt pass of `(w, z = M w)` against
-    /// `V[:, 0..q]` in the M-inner product: `C = Vᵀz`, `w −= V C`,
-    /// `z −= (MV) C`. `z` must be accurate (a fresh product) on entry for `C`
-    /// to be; on exit it carries rounding of order `ε ‖z_entry‖`.
-    fn cgs_pass(&mut self, w: &mut Mat<f64>, z: &mut Mat<f64>, q: usize) -> Mat<f64> {
+    /// One classical Gram–Schmidt pass of `w` against `V[:, 0..q]` in the
+    /// M-inner product, with the stored `M V` (no sparse product):
+    /// `C = (MV)ᵀ w = Vᵀ M w`, `w ← w − V C`.
+    fn cgs_pass(&mut self, w: &mut Mat<f64>, q: usize) -> Mat<f64> {
         let t = Instant::now();
-        let vq = self.v.as_ref().subcols(0, q);
-        let c = gram(vq, z.as_ref());
-        sub_mul(w.as_mut(), vq, c.as_ref(), self.cfg.par);
+        let c = gram(self.mv.as_ref().subcols(0, q), w.as_ref());
         sub_mul(
-            z.as_mut(),
-            self.mv.as_ref().subcols(0, q),
+            w.as_mut(),
+            self.v.as_ref().subcols(0, q),
             c.as_ref(),
             self.cfg.par,
         );
@@ -80,106 +72,93 @@ impl State<'_> {
         c
     }
 
-    /// First Gram–Schmidt pass of `w` against `V[:, 0..q]` (plus an extra
-    /// one on a fresh `M w` after a catastrophic cancellation). Returns the
-    /// coefficients, `z ≈ M w` after the passes and the largest M-norm of
-    /// the columns before them.
-    pub(super) fn orthogonalise(
-        &mut self,
-        w: &mut Mat<f64>,
-        q: usize,
-    ) -> (Mat<f64>, Mat<f64>, f64) {
-        let mut z = self.spmm_m(w.as_ref());
-        let before = m_norms(w.as_ref(), z.as_ref());
-        let raw = before.iter().cloned().fold(0.0, f64::max);
+    /// Block classical Gram–Schmidt of `w` against `V[:, 0..q]`, done twice
+    /// ("twice is enough", Giraud–Langou–Rozložník): `C = C₁ + C₂` with
+    /// `C_k = Vᵀ M w` before pass k. Returns `C` (q × b, zero rows for q = 0).
+    pub(super) fn orthogonalise(&mut self, w: &mut Mat<f64>, q: usize) -> Mat<f64> {
         if q == 0 {
-            return (Mat::zeros(0, w.ncols()), z, raw);
+            return Mat::zeros(0, w.ncols());
         }
-        let mut coef = self.cgs_pass(w, &mut z, q);
-        let after = m_norms(w.as_ref(), z.as_ref());
-        if after
-            .iter()
-            .zip(&before)
-            .any(|(&a, &b)| a < REORTH_RATIO * b)
-        {
-            self.c.second_passes += 1;
-            z = self.spmm_m(w.as_ref());
-            coef += self.cgs_pass(w, &mut z, q);
-        }
-        (coef, z, raw)
+        let mut coef = self.cgs_pass(w, q);
+        coef += self.cgs_pass(w, q);
+        coef
     }
 
-    /// M-orthonormalises the block `w` (orthogonalised once against
-    /// `V[:, 0..q]`), with `z ≈ M w`. Returns `(V_new, M V_new, B = V_newᵀ M w)`.
+    /// M-orthonormalises the block `w` (orthogonalised against `V[:, 0..q]`
+    /// with coefficients `coef`, updated if a third pass is made; `raw` is
+    /// the largest Euclidean column norm before orthogonalisation). Returns
+    /// `(V_new, M V_new, B = V_newᵀ M w)`.
     ///
-    /// `U = w Q Λ^{-1/2}` from the eigen-decomposition `wᵀMw = Q Λ Qᵀ`;
-    /// directions with `Λ_i ≤ (1e-10 ‖w_raw‖)²` (an invariant subspace was
-    /// reached) are replaced by random vectors. Then `M U` is computed, the
-    /// second Gram–Schmidt pass is made on `(U, M U)`, and the Gram matrix of
-    /// `U` is used once more to make the block orthonormal to rounding in the
-    /// true M-inner product.
+    /// Two symmetric (Löwdin) normalisations, one sparse product:
+    /// `wᵀw = Q₁Λ₁Q₁ᵀ`, `U₁ = w Q₁Λ₁^{-1/2}` (Euclidean-orthonormal, so its
+    /// M-Gram matrix has the condition of `M` on the block at most), then the
+    /// fresh `M U₁`, `U₁ᵀMU₁ = Q₂Λ₂Q₂ᵀ`, `U = U₁Q₂Λ₂^{-1/2}` and
+    /// `M U = (M U₁) Q₂Λ₂^{-1/2}`: `M U` is a fresh product up to a
+    /// well-conditioned combination, so the stored `M V` stays accurate.
+    /// Directions with `Λ₁ ≤ (1e-10 raw)²` (an invariant subspace was
+    /// reached) are replaced by seeded random vectors, orthogonalised twice.
     pub(super) fn normalise(
         &mut self,
-        w: &Mat<f64>,
-        z: &Mat<f64>,
+        w: &mut Mat<f64>,
+        coef: &mut Mat<f64>,
         q: usize,
         raw: f64,
     ) -> Result<NewBlock, EigenError> {
         let b = w.ncols();
+        let par = self.cfg.par;
         let t = Instant::now();
-        let (evec, eval) = sym_eig(gram(w.as_ref(), z.as_ref()))?;
+        let mut e = gram(w.as_ref(), w.as_ref());
+        if q > 0 && (0..b).any(|j| e[(j, j)].sqrt() < REORTH_RATIO * raw) {
+            self.c.second_passes += 1;
+            *coef += self.cgs_pass(w, q);
+            e = gram(w.as_ref(), w.as_ref());
+        }
+        let (evec, eval) = sym_eig(e)?;
         let scale = raw.max(f64::MIN_POSITIVE);
         let good: Vec<usize> = (0..b)
             .filter(|&i| eval[i] > (1e-10 * scale).powi(2))
             .collect();
-        let mut tmat = Mat::zeros(b, good.len());
-        for (c, &i) in good.iter().enumerate() {
-            let s = eval[i].sqrt().recip();
-            for r in 0..b {
-                tmat[(r, c)] = evec[(r, i)] * s;
-            }
-        }
         let mut u = Mat::zeros(self.n, b);
         u.as_mut().subcols_mut(0, good.len()).copy_from(mul(
             w.as_ref(),
-            tmat.as_ref(),
-            self.cfg.par,
+            lowdin(&evec, &eval, &good).as_ref(),
+            par,
         ));
         self.c.ortho_seconds += t.elapsed().as_secs_f64();
-        let deflated = good.len() < b;
-        if deflated {
+        if good.len() < b {
             // Invariant subspace reached: continue with random directions.
             self.c.deflations += 1;
             let d = b - good.len();
             let mut r = Mat::zeros(self.n, d);
             self.rng.fill(r.as_mut());
             u.as_mut().subcols_mut(good.len(), d).copy_from(&r);
-        }
-        let mut mu = self.spmm_m(u.as_ref());
-        if q > 0 {
-            self.cgs_pass(&mut u, &mut mu, q);
-            if deflated {
-                mu = self.spmm_m(u.as_ref());
-                self.cgs_pass(&mut u, &mut mu, q);
+            if q > 0 {
+                self.orthogonalise(&mut u, q);
             }
+            let t = Instant::now();
+            let (evec, eval) = sym_eig(gram(u.as_ref(), u.as_ref()))?;
+            if eval[0] <= 1e-14 * eval[b - 1].max(f64::MIN_POSITIVE) {
+                return Err(EigenError::Breakdown(
+                    "the Lanczos block lost rank twice".into(),
+                ));
+            }
+            let all: Vec<usize> = (0..b).collect();
+            u = mul(u.as_ref(), lowdin(&evec, &eval, &all).as_ref(), par);
+            self.c.ortho_seconds += t.elapsed().as_secs_f64();
         }
+        let mu = self.spmm_m(u.as_ref());
         let t = Instant::now();
         let (evec, eval) = sym_eig(gram(u.as_ref(), mu.as_ref()))?;
         if eval[0] <= 1e-14 * eval[b - 1].max(f64::MIN_POSITIVE) {
             return Err(EigenError::Breakdown(
-                "the Lanczos block lost rank twice".into(),
+                "the Lanczos block is not M-independent".into(),
             ));
         }
-        let mut tm = evec;
-        for c in 0..b {
-            let s = eval[c].sqrt().recip();
-            for r in 0..b {
-                tm[(r, c)] *= s;
-            }
-        }
-        let u = mul(u.as_ref(), tm.as_ref(), self.cfg.par);
-        let mu = mul(mu.as_ref(), tm.as_ref(), self.cfg.par);
-        let bmat = gram(u.as_ref(), z.as_ref());
+        let all: Vec<usize> = (0..b).collect();
+        let tm = lowdin(&evec, &eval, &all);
+        let u = mul(u.as_ref(), tm.as_ref(), par);
+        let mu = mul(mu.as_ref(), tm.as_ref(), par);
+        let bmat = gram(mu.as_ref(), w.as_ref());
         self.c.ortho_seconds += t.elapsed().as_secs_f64();
         Ok((u, mu, bmat))
     }
@@ -190,7 +169,9 @@ impl State<'_> {
         let mut w = self.mv.as_ref().subcols(p, b).to_owned();
         self.solve(w.as_mut());
         let q = p + b;
-        let (coef, z, raw) = self.orthogonalise(&mut w, q);
+        let raw = max_norm(w.as_ref());
+        let mut coef = self.orthogonalise(&mut w, q);
+        let (vn, mvn, bmat) = self.normalise(&mut w, &mut coef, q, raw)?;
         // Locked vectors are eigenvectors: their coefficients are zero in
         // exact arithmetic (deflation); what was computed is removed from W
         // but not entered in H.
@@ -208,7 +189,6 @@ impl State<'_> {
                 self.h[(p + j, p + i)] = s;
             }
         }
-        let (vn, mvn, bmat) = self.normalise(&w, &z, q, raw)?;
         self.v.as_mut().subcols_mut(q, b).copy_from(&vn);
         self.mv.as_mut().subcols_mut(q, b).copy_from(&mvn);
         for j in 0..b {
@@ -265,13 +245,13 @@ impl State<'_> {
         // Fresh start block T X, X ⊥_M rigid, orthogonalised again after T.
         let mut x = Mat::zeros(self.n, b);
         self.rng.fill(x.as_mut());
-        let (_, z, raw) = self.orthogonalise(&mut x, r);
-        let (x, mx, _) = self.normalise(&x, &z, r, raw)?;
-        let mut w = mx;
+        let raw = max_norm(x.as_ref());
+        let mut coef = self.orthogonalise(&mut x, r);
+        let (_, mut w, _) = self.normalise(&mut x, &mut coef, r, raw)?;
         self.solve(w.as_mut());
-        let _ = x;
-        let (_, z, raw) = self.orthogonalise(&mut w, r);
-        let (vn, mvn, _) = self.normalise(&w, &z, r, raw)?;
+        let raw = max_norm(w.as_ref());
+        let mut coef = self.orthogonalise(&mut w, r);
+        let (vn, mvn, _) = self.normalise(&mut w, &mut coef, r, raw)?;
         self.v.as_mut().subcols_mut(r, b).copy_from(&vn);
         self.mv.as_mut().subcols_mut(r, b).copy_from(&mvn);
         Ok(Some(r))
@@ -294,10 +274,21 @@ impl State<'_> {
     }
 }
 
-/// M-norms of the columns of `w` given `z = M w`.
-fn m_norms(w: MatRef<'_, f64>, z: MatRef<'_, f64>) -> Vec<f64> {
-    diag_dots(w, z)
-        .into_iter()
-        .map(|d| d.max(0.0).sqrt())
-        .collect()
+/// Largest Euclidean column norm.
+pub(super) fn max_norm(w: MatRef<'_, f64>) -> f64 {
+    col_norms(w).into_iter().fold(0.0, f64::max)
+}
+
+/// `Q Λ^{-1/2}` restricted to the columns `which` of the eigen-decomposition
+/// `(Q, Λ)` of a Gram matrix.
+fn lowdin(evec: &Mat<f64>, eval: &[f64], which: &[usize]) -> Mat<f64> {
+    let b = evec.nrows();
+    let mut t = Mat::zeros(b, which.len());
+    for (c, &i) in which.iter().enumerate() {
+        let s = eval[i].sqrt().recip();
+        for r in 0..b {
+            t[(r, c)] = evec[(r, i)] * s;
+        }
+    }
+    t
 }

@@ -65,5 +65,6 @@ pub(crate) fn dense_solve(
         res,
         vectors: x,
         next,
+        warning: None,
     })
 }

@@ -217,6 +217,7 @@ pub(crate) fn solve(
         block: b,
         tolerance: options.tolerance,
         max_cycles: options.max_iterations,
+        max_basis: options.max_basis,
         seed: options.seed,
         order: Order::Largest,
         par,
@@ -277,6 +278,9 @@ pub(crate) fn solve(
             )?
         };
 
+        if let Some(w) = &output.warning {
+            stats.warnings.push(w.clone());
+        }
         // Sort ascending, classify, select.
         let mut idx: Vec<usize> = (0..output.res.lambda.len()).collect();
         idx.sort_by(|&a, &c| output.res.lambda[a].total_cmp(&output.res.lambda[c]));

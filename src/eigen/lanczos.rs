@@ -21,41 +21,51 @@
 //! next block. `M V` is stored beside `V` and updated by the same linear
 //! combinations. Each expansion step solves `b` right-hand sides at once,
 //! `W = A⁻¹(M V_j)`, and orthogonalises `W` against the whole basis by
-//! classical Gram–Schmidt in the M-inner product, BLAS-3 `C = VᵀMW`,
-//! `W ← W − V C`, done twice ("twice is enough", Giraud–Langou–Rozložník):
-//! on `W` with a fresh `M W`, and on the normalised block `U` with the fresh
-//! `M U` (needed anyway as the next right-hand side). The block is
-//! M-orthonormalised through the eigen-decomposition of its Gram matrix;
-//! rank deficiency (an invariant subspace was reached) is repaired by seeded
-//! random directions.
+//! block classical Gram–Schmidt in the M-inner product, done twice ("twice
+//! is enough", Giraud–Langou–Rozložník): `C_k = (MV)ᵀW`, `W ← W − V C_k`,
+//! BLAS-3 products with the stored `M V`, so the passes need no sparse
+//! product; `H` receives `C₁ + C₂`. The block is then normalised by two
+//! symmetric (Löwdin) steps: Euclidean (`WᵀW`), then in the M-inner product
+//! with the one fresh sparse product `M U` of the step, which is stored as
+//! the next right-hand side (`block.rs`). Rank deficiency (an invariant
+//! subspace was reached) is repaired by seeded random directions.
 //!
 //! # Rayleigh–Ritz, residuals, locking
 //!
-//! `H = Y Θ Yᵀ` (faer dense self-adjoint eigensolver). The Ritz vector
+//! Once the basis holds `nev + b` columns, `H = Y Θ Yᵀ` (dense
+//! self-adjoint QR) is solved after every expansion. The Ritz vector
 //! `x = V y` satisfies `T x − θ x = V_next B y`, so `‖B y‖₂ / |θ|` is its
 //! relative residual in `T` (M-norm), the *estimate*. Pairs are accepted only
 //! on the *true* residual of the pencil, from explicit sparse products:
 //!
 //! ```text
-//! λ = xᵀKx / xᵀMx,    ρ = ‖Kx − λMx‖₂ / max(‖Kx‖₂, λ_e ‖Mx‖₂),
+//! λ = xᵀKx / xᵀMx,    ρ = ‖Kx − λMx‖₂ / max(‖Kx‖₂, λ_e ‖Mx‖₂) ≤ tol,
 //! ```
 //!
 //! where `λ_e` is the first elastic eigenvalue (rigid modes, `Kx ≈ 0`, are
-//! measured on the scale of the elastic spectrum); the pair passes when
-//! `ρ ≤ max(tol, 10 ρ_floor)` with `ρ_floor = ε ‖|K||x| + |λ||M||x|‖ / (same
-//! denominator)`, the rounding level of ρ itself. True residuals are
-//! computed when the estimates predict success (the ratio true / estimate is
-//! learnt at each failed check). Pairs whose estimate reaches
-//! [`LOCK_TOLERANCE`] are locked at the next restart: they stay in the basis
-//! (everything is orthogonalised against them) but leave `H`, which keeps
-//! their θ — huge for rigid modes — out of the dense eigensolver.
+//! measured on the scale of the elastic spectrum). Where the rounding of a
+//! plain evaluation, `ρ_floor = ε ‖|K||x| + |λ||M||x|‖ / (same denominator)`,
+//! is not small against `tol`, `λ` and `ρ` are evaluated with compensated
+//! arithmetic (`residual.rs`). True residuals are computed when the
+//! estimates predict success (the ratio true / estimate, ≈ 30–500, is learnt
+//! at each failed check). Failing pairs whose estimate is at rounding level
+//! ([`LOCK_TOLERANCE`]) can no longer be improved by the iteration: they get
+//! one residual correction `x ← x − A⁻¹(Kx − λMx)` with the compensated
+//! residual; a pair still above `tol` after it but below `ρ_floor` (the
+//! residual of rounding `x` to double precision) is accepted with a warning.
+//! Pairs whose estimate reaches [`LOCK_TOLERANCE`] are locked at a restart:
+//! they stay in the basis (everything is orthogonalised against them) but
+//! leave `H`, which keeps their θ — huge for rigid modes — out of the dense
+//! eigensolver.
 //!
 //! # Thick restart
 //!
-//! When the basis reaches `p_max ≈ 2 nev` columns, the `k` most wanted Ritz
-//! pairs are kept (`k ≈ nev + (p_max − nev)/2`): `V ← V Y_k`, `H ← diag(θ_k)`,
-//! the coupling becomes `B Y_k`, and the expansion continues from `V_next`
-//! (Wu & Simon's thick-restart Lanczos, the symmetric Krylov–Schur method).
+//! The basis holds up to `p_max ≈ 5 nev` columns ([`preferred_basis`]),
+//! enough for a few tens of modes to converge without a restart. When it is
+//! full, the `k` most wanted Ritz pairs are kept
+//! (`k ≈ nev + (p_max − nev)/2`): `V ← V Y_k`, `H ← diag(θ_k)`, the coupling
+//! becomes `B Y_k`, and the expansion continues from `V_next` (Wu & Simon's
+//! thick-restart Lanczos, the symmetric Krylov–Schur method).
 
 use super::block::State;
 use super::factor::Factor;
@@ -78,7 +88,11 @@ pub(super) const PURIFY_RATIO: f64 = 1e-2;
 /// Ritz pairs whose estimated relative residual in `T` is below this are
 /// locked at the next restart.
 const LOCK_TOLERANCE: f64 = 1e-14;
-/// Cycles between true-residual checks at most, once checks have started.
+/// Memory for the basis `V` and `M V` (bytes) above which the preferred
+/// basis is shortened (see [`preferred_basis`]).
+const BASIS_BYTES: usize = 4 << 30;
+/// Rayleigh–Ritz steps between true-residual checks at most, once checks
+/// have started.
 const CHECK_EVERY: usize = 3;
 
 /// Which Ritz values are wanted first.
@@ -104,6 +118,8 @@ pub(crate) struct Config {
     pub block: usize,
     pub tolerance: f64,
     pub max_cycles: usize,
+    /// See [`super::EigenOptions::max_basis`].
+    pub max_basis: Option<usize>,
     pub seed: u64,
     pub order: Order,
     pub par: Par,
@@ -138,6 +154,9 @@ pub(crate) struct Output {
     /// Ritz value following the wanted ones (in preference order) and its
     /// estimated residual in T, when available.
     pub next: Option<(f64, f64)>,
+    /// Set when pairs were accepted at the rounding level above the
+    /// tolerance.
+    pub warning: Option<String>,
 }
 
 /// Symmetric eigen-decomposition (ascending), symmetrising the input:
@@ -182,6 +201,20 @@ pub(crate) fn basis_size(nev: usize, b: usize) -> usize {
     (2 * nev).max(nev + 3 * b).div_ceil(b) * b
 }
 
+/// Columns of the basis before a thick restart, for `n` rows: `≈ 5 nev`,
+/// at least `nev + 10 b`, so that a few tens of wanted pairs usually converge
+/// without any restart (20 modes to 1e-8 at b = 8 took 96 columns on the
+/// 122k-DOF beam; a restart discards Krylov information, costs two n × p × k
+/// products, and was paid four times with a `2 nev` basis). Bounded by
+/// [`BASIS_BYTES`] for `V` and `M V` together, and by `n − b`; never below
+/// [`basis_size`]. `cap` (the option `max_basis`) replaces `5 nev`.
+pub(crate) fn preferred_basis(nev: usize, b: usize, n: usize, cap: Option<usize>) -> usize {
+    let want = cap.unwrap_or((5 * nev).max(nev + 10 * b)).div_ceil(b) * b;
+    let memory = (BASIS_BYTES / (16 * n.max(1))).saturating_sub(b) / b * b;
+    let fit = n.saturating_sub(b) / b * b;
+    want.min(memory).min(fit).max(basis_size(nev, b))
+}
+
 /// Runs the iteration until the wanted pairs have true residuals ≤ tolerance.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn run(
@@ -207,7 +240,7 @@ pub(crate) fn run(
         want.min(target.cap).min(n)
     };
     let mut nev = nev_of(initial_rigid);
-    let mut p_max = basis_size(nev, b);
+    let mut p_max = preferred_basis(nev, b, n, cfg.max_basis);
     if p_max + b > n {
         return Err(EigenError::Capacity);
     }
@@ -229,8 +262,9 @@ pub(crate) fn run(
     st.rng.fill(x0.as_mut());
     let mut w = st.spmm_m(x0.as_ref());
     st.solve(w.as_mut());
-    let (_, z, raw) = st.orthogonalise(&mut w, 0);
-    let (v0, mv0, _) = st.normalise(&w, &z, 0, raw)?;
+    let raw = super::block::max_norm(w.as_ref());
+    let mut coef = st.orthogonalise(&mut w, 0);
+    let (v0, mv0, _) = st.normalise(&mut w, &mut coef, 0, raw)?;
     st.v.as_mut().subcols_mut(0, b).copy_from(&v0);
     st.mv.as_mut().subcols_mut(0, b).copy_from(&mv0);
 
@@ -239,8 +273,14 @@ pub(crate) fn run(
     let mut last_check = 0usize;
     let mut probed = false;
     let mut predicted = false;
+    let mut rr = 0usize;
+    // (accepted, worst true residual) of the last check.
+    let mut last_true: Option<(usize, f64)> = None;
+    st.c.cycles += 1;
     'cycles: loop {
-        while p + b <= p_max {
+        // Expand until the basis can hold the wanted pairs plus one block
+        // (then Rayleigh–Ritz after every block) or is full.
+        loop {
             st.expand(p)?;
             p += b;
             if !probed && p >= (2 * b).min(p_max) {
@@ -250,8 +290,11 @@ pub(crate) fn run(
                     continue 'cycles;
                 }
             }
+            if p + b > p_max || p >= nev + b {
+                break;
+            }
         }
-        st.c.cycles += 1;
+        rr += 1;
         let t = Instant::now();
         // Rayleigh–Ritz.
         // Locked pairs are exact eigenpairs of H (decoupled): only the
@@ -284,12 +327,12 @@ pub(crate) fn run(
         let (rigid, _) = classify_rigid(&lam, cfg.lambda_diag, cfg.rigid_tolerance);
         let n_rigid = rigid.iter().filter(|&&r| r).count();
         nev = nev_of(n_rigid).max(nev);
-        let new_p_max = basis_size(nev, b);
+        let new_p_max = preferred_basis(nev, b, n, cfg.max_basis);
         st.c.ritz_seconds += t.elapsed().as_secs_f64();
         let estimated = est[..nev].iter().filter(|&&e| e <= cfg.tolerance).count();
         let worst = est[..nev].iter().cloned().fold(0.0, f64::max);
         progress(Progress::Iteration {
-            cycle: st.c.cycles,
+            cycle: rr,
             basis: p,
             wanted: nev,
             converged: estimated,
@@ -312,7 +355,7 @@ pub(crate) fn run(
         // tolerance, and at least every CHECK_EVERY cycles after a check.
         let due = match ratio {
             None => worst * PRIOR_RATIO <= cfg.tolerance,
-            Some(r) => worst * r <= cfg.tolerance || st.c.cycles >= last_check + CHECK_EVERY,
+            Some(r) => worst * r <= cfg.tolerance || rr >= last_check + CHECK_EVERY,
         };
         if due {
             // Verify on the true residuals of the pencil.
@@ -325,12 +368,12 @@ pub(crate) fn run(
             let res = true_residuals(k, m, x.as_ref(), cfg, &mut st.c);
             st.c.ritz_seconds += t.elapsed().as_secs_f64();
             let stalled_est = |i: usize| est[i] <= LOCK_TOLERANCE;
-            let accepted = (0..nev)
-                .filter(|&i| res.accepted(i, cfg.tolerance, stalled_est(i)))
-                .count();
+            let tol = cfg.tolerance;
+            let accepted = (0..nev).filter(|&i| res.accepted(i, tol)).count();
             let worst_true = res.residuals.iter().cloned().fold(0.0, f64::max);
+            last_true = Some((accepted, worst_true));
             progress(Progress::Verified {
-                cycle: st.c.cycles,
+                cycle: rr,
                 accepted,
                 wanted: nev,
                 worst_residual: worst_true,
@@ -342,54 +385,58 @@ pub(crate) fn run(
                     res,
                     vectors: x,
                     next,
+                    warning: None,
                 });
             }
             // Failing pairs that the iteration can no longer improve
-            // (locked, or estimate at its floor): residual correction.
-            let stalled: Vec<usize> = (0..nev)
-                .filter(|&i| !res.accepted(i, cfg.tolerance, stalled_est(i)))
-                .collect();
-            if stalled.iter().all(|&i| stalled_est(i)) {
+            // (estimate at rounding level): residual correction.
+            let failing: Vec<usize> = (0..nev).filter(|&i| !res.accepted(i, tol)).collect();
+            if failing.iter().all(|&i| stalled_est(i)) {
                 st.c.refinements += 1;
-                let (x, res) = refine(k, m, factor, &x, &res, &stalled, cfg, &mut st.c)?;
-                let accepted = (0..nev)
-                    .filter(|&i| res.accepted(i, cfg.tolerance, true))
-                    .count();
+                let (x, res) = refine(k, m, factor, &x, &res, &failing, cfg, &mut st.c)?;
+                let accepted = (0..nev).filter(|&i| res.accepted(i, tol)).count();
+                let worst_true = res.residuals.iter().cloned().fold(0.0, f64::max);
+                last_true = Some((accepted, worst_true));
                 progress(Progress::Verified {
-                    cycle: st.c.cycles,
+                    cycle: rr,
                     accepted,
                     wanted: nev,
-                    worst_residual: res.residuals.iter().cloned().fold(0.0, f64::max),
+                    worst_residual: worst_true,
                 });
-                if accepted == nev {
+                // A pair still above the tolerance after the correction whose
+                // (compensated) residual is below ρ_floor, the residual of the
+                // rounding of x to double precision, cannot be improved in
+                // double precision: accepted, with a warning.
+                let limited: Vec<usize> = (0..nev)
+                    .filter(|&i| !res.accepted(i, tol) && res.residuals[i] <= res.floors[i])
+                    .collect();
+                if accepted + limited.len() == nev {
                     let (res, x) = reorder(res, x, cfg.order, sigma);
+                    let warning = (!limited.is_empty()).then(|| {
+                        format!(
+                            "{} mode(s) have a residual above the tolerance {tol:e} (worst \
+                             {worst_true:.2e}) but below the double-precision rounding level \
+                             of their vectors",
+                            limited.len()
+                        )
+                    });
                     *counters = st.c;
                     return Ok(Output {
                         res,
                         vectors: x,
                         next,
+                        warning,
                     });
                 }
             }
-            let failing = (0..nev)
-                .filter(|&i| !res.accepted(i, cfg.tolerance, stalled_est(i)))
-                .map(|i| res.residuals[i])
+            let failing = failing
+                .iter()
+                .map(|&i| res.residuals[i])
                 .fold(0.0, f64::max);
             let observed = (failing / worst.max(1e-300)).clamp(1.0, 1e8);
-            last_check = st.c.cycles;
+            last_check = rr;
             ratio = Some(observed);
         }
-        if st.c.cycles >= cfg.max_cycles {
-            let converged = est[..nev].iter().filter(|&&e| e <= cfg.tolerance).count();
-            *counters = st.c;
-            return Err(EigenError::NoConvergence {
-                cycles: cfg.max_cycles,
-                converged,
-                wanted: nev,
-                worst_residual: worst,
-            });
-        }
-        // Thick restart.
         if new_p_max > p_max {
             if new_p_max + b > n {
                 *counters = st.c;
@@ -398,6 +445,36 @@ pub(crate) fn run(
             p_max = new_p_max;
             st.grow(p_max + b);
         }
+        if p + b <= p_max {
+            // Room left: expand further, no restart.
+            continue 'cycles;
+        }
+        if st.c.cycles >= cfg.max_cycles {
+            // Report the true residuals of the current Ritz vectors (the
+            // estimates can be orders of magnitude off, see PRIOR_RATIO).
+            let (converged, worst_residual) = match last_true.filter(|_| last_check == rr) {
+                Some(v) => v,
+                None => {
+                    let mut yw = Mat::zeros(p, nev);
+                    for (c, &i) in order[..nev].iter().enumerate() {
+                        yw.col_mut(c).copy_from(y.col(i));
+                    }
+                    let x = mul(st.v.as_ref().subcols(0, p), yw.as_ref(), cfg.par);
+                    let res = true_residuals(k, m, x.as_ref(), cfg, &mut st.c);
+                    let ok = (0..nev).filter(|&i| res.accepted(i, cfg.tolerance)).count();
+                    (ok, res.residuals.iter().cloned().fold(0.0, f64::max))
+                }
+            };
+            *counters = st.c;
+            return Err(EigenError::NoConvergence {
+                cycles: cfg.max_cycles,
+                converged,
+                wanted: nev,
+                worst_residual,
+            });
+        }
+        // Thick restart.
+        st.c.cycles += 1;
         let t = Instant::now();
         let keep = restart_size(nev, p_max, b);
         // Kept pairs in preference order (all locked ones included), the

@@ -26,15 +26,19 @@
 //! 3. **Lanczos.** `T = A⁻¹M`, block size `b` (default
 //!    [`DEFAULT_BLOCK_SIZE`], enlarged to `6 ×` the number of connected parts
 //!    up to [`MAX_RIGID_BLOCK`]), M-inner product, full reorthogonalisation
-//!    (classical Gram–Schmidt twice), thick restart with a basis of
-//!    `≈ 2 nev` columns, locking of converged pairs, Rayleigh–Ritz with a
-//!    dense self-adjoint QR eigensolver (`lanczos.rs`).
+//!    (block classical Gram–Schmidt twice against the stored `M V`, one
+//!    sparse product with `M` per block), a basis of up to `≈ 5 nev` columns
+//!    with Rayleigh–Ritz after every block once it holds `nev + b`, thick
+//!    restart and locking when it is full, dense self-adjoint QR for the
+//!    projected matrix (`lanczos.rs`, `block.rs`).
 //! 4. **Acceptance** on the true residual of each pair,
-//!    `ρ = ‖Kφ − λMφ‖₂ / max(‖Kφ‖₂, λ_e‖Mφ‖₂) ≤ max(tol, 10 ρ_floor)`
-//!    (100 ρ_floor for pairs the iteration no longer improves),
-//!    `ρ_floor` the rounding level of ρ itself (reported in
-//!    [`EigenSolution::residual_floors`]); locked pairs that stall above it get
-//!    one residual correction `φ ← φ − A⁻¹(Kφ − λMφ)` (`residual.rs`).
+//!    `ρ = ‖Kφ − λMφ‖₂ / max(‖Kφ‖₂, λ_e‖Mφ‖₂) ≤ tol`, evaluated with
+//!    compensated arithmetic where the plain evaluation's rounding level
+//!    `ρ_floor` (reported in [`EigenSolution::residual_floors`]) is not small
+//!    against `tol`; pairs the iteration no longer improves get one residual
+//!    correction `φ ← φ − A⁻¹(Kφ − λMφ)` (`residual.rs`). A pair left above
+//!    `tol` but below `ρ_floor` (the residual of rounding φ to double
+//!    precision) is accepted with a warning in [`EigenStats::warnings`].
 //!    Eigenvalues are the Rayleigh quotients `φᵀKφ / φᵀMφ`.
 //! 5. **Rigid modes** are those with `|λ| ≤ max(τ_abs λ_d, τ_rel λ_e)`
 //!    ([`classify_rigid`]).
@@ -118,8 +122,12 @@ pub struct EigenOptions {
     pub tolerance: f64,
     /// Block size `b` (default [`DEFAULT_BLOCK_SIZE`]).
     pub block_size: usize,
-    /// Maximum number of Lanczos cycles (Rayleigh–Ritz + restart).
+    /// Maximum number of Lanczos cycles (thick restarts + 1).
     pub max_iterations: usize,
+    /// Columns of the Lanczos basis before a thick restart. `None`:
+    /// automatic, `≈ 5 ×` the wanted pairs (see `lanczos::preferred_basis`);
+    /// never below `max(2 nev, nev + 3 b)`.
+    pub max_basis: Option<usize>,
     /// Run the Sturm check (on by default).
     pub sturm_check: bool,
     /// `τ_rel`: rigid if `|λ| ≤ τ_rel λ_e` (default 1e-6).
@@ -138,6 +146,7 @@ impl Default for EigenOptions {
             tolerance: 1e-8,
             block_size: DEFAULT_BLOCK_SIZE,
             max_iterations: 100,
+            max_basis: None,
             sturm_check: true,
             rigid_tolerance: 1e-6,
             seed: 0x5EED_F00D,
@@ -278,7 +287,7 @@ pub enum EigenError {
     NotPositiveDefinite { shift: f64 },
     #[error("factorisation of K − σM failed at σ = {shift:e}: {message}")]
     Factorisation { shift: f64, message: String },
-    #[error("no convergence after {cycles} Lanczos cycles: {converged} of {wanted} modes converged, worst residual estimate {worst_residual:e}; increase max_iterations or the block size")]
+    #[error("no convergence after {cycles} Lanczos cycles: {converged} of {wanted} modes converged, worst true residual {worst_residual:e}; increase max_iterations or the block size")]
     NoConvergence {
         cycles: usize,
         converged: usize,

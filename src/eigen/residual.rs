@@ -9,12 +9,17 @@
 //!
 //! `λ_e` is the first elastic eigenvalue among the candidates, so rigid modes
 //! (`Kx ≈ 0`) are measured against the scale of the elastic spectrum.
-//! `ρ_floor` bounds the rounding error of computing `Kx − λMx` itself
-//! (`|K||x|` is accumulated in the same pass as `Kx`): for the lowest modes of
-//! a fine mesh of a slender part it is `≈ ε λ_d / λ ~ 1e-8`, and no vector
-//! can have a smaller computed residual. A pair is accepted when
-//! `ρ ≤ max(tol, 10 ρ_floor)` (100 ρ_floor once the iteration no longer
-//! improves the pair).
+//! `ρ_floor` is the rounding level of evaluating `Kx − λMx` in plain double
+//! precision (`|K||x|` is accumulated in the same pass as `Kx`): for the
+//! lowest modes of a fine mesh of a slender part it is `≈ ε λ_d / λ`, up to
+//! `3e-8` for the first mode of the 122k-DOF beam, so a plain evaluation
+//! cannot show `ρ ≤ 1e-8` there whatever the vector. For every pair whose
+//! floor exceeds [`ACCURATE_FLOOR`]` · tol` the residual and the Rayleigh
+//! quotient are therefore evaluated again with compensated arithmetic
+//! (error-free products and sums, Ogita–Rump–Oishi "Dot2": as accurate as a
+//! double-double evaluation, then rounded), `λ = λ₀ + xᵀr₀ / xᵀMx`,
+//! `r = r₀ − (λ − λ₀) Mx` with `r₀ = Kx − λ₀Mx`. A pair is accepted when
+//! this `ρ ≤ tol`.
 
 use super::classify_rigid;
 use super::factor::Factor;
@@ -25,7 +30,14 @@ use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_upper_triangular_in_place,
 };
 use faer::sparse::SparseColMatRef;
-use faer::{Mat, MatRef, Par, Side};
+use faer::{Col, ColRef, Mat, MatRef, Par, Side};
+use rayon::prelude::*;
+
+/// Pairs with `ρ_floor > ACCURATE_FLOOR · tol` get the compensated
+/// evaluation (elsewhere the plain one is accurate to 1 % of `tol`).
+const ACCURATE_FLOOR: f64 = 1e-2;
+/// Rows per task of the compensated residual.
+const ROWS: usize = 4096;
 
 /// True residuals of candidate modes.
 pub(crate) struct Residuals {
@@ -40,15 +52,9 @@ pub(crate) struct Residuals {
 }
 
 impl Residuals {
-    /// Whether mode `i` is accepted: `ρ ≤ max(tol, 10 ρ_floor)`, or
-    /// `ρ ≤ 100 ρ_floor` for a pair that the iteration no longer improves
-    /// (`stalled`: its estimate is at rounding level). The vector itself
-    /// carries the rounding of the solves that made it, a small multiple of
-    /// `ρ_floor` (the backward error of the sparse Cholesky solve grows with
-    /// the column counts of `L`).
-    pub(crate) fn accepted(&self, i: usize, tol: f64, stalled: bool) -> bool {
-        let factor = if stalled { 100.0 } else { 10.0 };
-        self.residuals[i] <= tol.max(factor * self.floors[i])
+    /// Whether mode `i` is accepted: `ρ ≤ tol`.
+    pub(crate) fn accepted(&self, i: usize, tol: f64) -> bool {
+        self.residuals[i] <= tol
     }
 }
 
@@ -90,10 +96,115 @@ pub(crate) fn true_residuals(
     let denom: Vec<f64> = (0..cols)
         .map(|j| kn[j].max(lambda_e * mn[j]).max(f64::MIN_POSITIVE))
         .collect();
-    Residuals {
+    let mut res = Residuals {
         lambda,
         residuals: (0..cols).map(|j| rn[j] / denom[j]).collect(),
         floors: (0..cols).map(|j| f64::EPSILON * an[j] / denom[j]).collect(),
+    };
+    for j in 0..cols {
+        if res.floors[j] > ACCURATE_FLOOR * cfg.tolerance {
+            let (l, r) = accurate_residual(k, m, x.col(j), res.lambda[j], mx.col(j), xmx[j]);
+            res.lambda[j] = l;
+            res.residuals[j] = r.norm_l2() / denom[j];
+            c.spmm_columns += 2;
+        }
+    }
+    res
+}
+
+/// `(λ, r = Kx − λMx)` with compensated arithmetic, from `λ₀` and `Mx`
+/// (see the module documentation).
+fn accurate_residual(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    x: ColRef<'_, f64>,
+    lambda0: f64,
+    mx: ColRef<'_, f64>,
+    xmx: f64,
+) -> (f64, Col<f64>) {
+    let n = x.nrows();
+    let xs: Vec<f64> = (0..n).map(|i| x[i]).collect();
+    let mut r0 = vec![0.0f64; n];
+    r0.par_chunks_mut(ROWS).enumerate().for_each(|(t, out)| {
+        compensated_rows(k, m, &xs, lambda0, t * ROWS, out);
+    });
+    let xr: f64 = (0..n).map(|i| xs[i] * r0[i]).sum();
+    let d = xr / xmx;
+    let r = Col::from_fn(n, |i| r0[i] - d * mx[i]);
+    (lambda0 + d, r)
+}
+
+/// `out[j − r0] = (Kx − λMx)_j` for rows `r0..r0 + out.len()`, each row one
+/// compensated dot product (symmetric storage: row j = column j).
+fn compensated_rows(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    x: &[f64],
+    lambda: f64,
+    r0: usize,
+    out: &mut [f64],
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports FMA (checked above).
+            unsafe { compensated_rows_fma(k, m, x, lambda, r0, out) };
+            return;
+        }
+    }
+    compensated_rows_impl(k, m, x, lambda, r0, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+unsafe fn compensated_rows_fma(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    x: &[f64],
+    lambda: f64,
+    r0: usize,
+    out: &mut [f64],
+) {
+    compensated_rows_impl(k, m, x, lambda, r0, out);
+}
+
+#[inline(always)]
+fn compensated_rows_impl(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    x: &[f64],
+    lambda: f64,
+    r0: usize,
+    out: &mut [f64],
+) {
+    // TwoSum (Knuth): s + e = a + b exactly.
+    #[inline(always)]
+    fn two_sum(a: f64, b: f64) -> (f64, f64) {
+        let s = a + b;
+        let bb = s - a;
+        (s, (a - (s - bb)) + (b - bb))
+    }
+    for (off, o) in out.iter_mut().enumerate() {
+        let j = r0 + off;
+        let (mut s, mut e) = (0.0f64, 0.0f64);
+        for (&i, &v) in k.row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)) {
+            let p = v * x[i];
+            let pe = v.mul_add(x[i], -p);
+            let (s2, se) = two_sum(s, p);
+            s = s2;
+            e += se + pe;
+        }
+        for (&i, &v) in m.row_idx_of_col_raw(j).iter().zip(m.val_of_col(j)) {
+            // (−λ v) x_i with the rounding of −λ v carried along.
+            let lv = -lambda * v;
+            let lve = (-lambda).mul_add(v, -lv);
+            let p = lv * x[i];
+            let pe = lv.mul_add(x[i], -p) + lve * x[i];
+            let (s2, se) = two_sum(s, p);
+            s = s2;
+            e += se + pe;
+        }
+        *o = s + e;
     }
 }
 
@@ -139,18 +250,16 @@ pub(crate) fn refine(
     for (col, &i) in which.iter().enumerate() {
         xs.col_mut(col).copy_from(x.col(i));
     }
+    // r = Kx − λMx, compensated (a plain evaluation would put its own
+    // rounding, ~ρ_floor, into the correction).
     let mut r = Mat::zeros(n, q);
     let mut mx = Mat::zeros(n, q);
-    sym_spmm(k, xs.as_ref(), r.as_mut());
     sym_spmm(m, xs.as_ref(), mx.as_mut());
-    c.spmm_columns += 2 * q;
+    c.spmm_columns += 3 * q;
     for (col, &i) in which.iter().enumerate() {
-        let l = res.lambda[i];
-        let mut rc = r.as_mut().col_mut(col);
-        let mc = mx.col(col);
-        for row in 0..n {
-            rc[row] -= l * mc[row];
-        }
+        let xmx = diag_dots(xs.as_ref().subcols(col, 1), mx.as_ref().subcols(col, 1))[0];
+        let (_, rc) = accurate_residual(k, m, xs.col(col), res.lambda[i], mx.col(col), xmx);
+        r.col_mut(col).copy_from(&rc);
     }
     factor.solve_in_place(r.as_mut(), cfg.par);
     c.block_solves += 1;
