@@ -98,9 +98,9 @@ def load_average() -> str:
 
 # --- 1. ours ----------------------------------------------------------------
 
-def ours(mesh: Path, modes: int, repeat: int = 1):
+def ours(mesh: Path, modes: int, repeat: int = 1, extra=()):
     """Best (by eigen phase) of `repeat` runs; peak RSS is the largest seen."""
-    cmd = [binary(), "modes", str(mesh), "--clamp", "fixed", "-n", str(modes), "--json", "-v", "-q"]
+    cmd = [binary(), "modes", str(mesh), "--clamp", "fixed", "-n", str(modes), "--json", "-v", "-q", *extra]
     best, rss_max = None, 0.0
     for _ in range(repeat):
         wall, rss, out, _ = run_measured(cmd)
@@ -257,7 +257,7 @@ def openblas_dir():
 def scipy_eigsh(mesh: Path, mtx: Path, modes: int, tol: float, repeat: int = 1):
     solver = "cholmod" if ensure_sksparse() else "splu"
     env = dict(os.environ)
-    ob = openblas_dir() if solver == "cholmod" else None
+    ob = openblas_dir() if solver == "cholmod" and not args.reference_blas else None
     if ob:
         env["LD_LIBRARY_PATH"] = ob + (":" + env["LD_LIBRARY_PATH"] if env.get("LD_LIBRARY_PATH") else "")
     env["OPENBLAS_NUM_THREADS"] = "1"  # raised for CHOLMOD's factorisation only (set_blas_threads)
@@ -320,6 +320,9 @@ def main():
     ap.add_argument("--no-scipy", action="store_true", help="skip scipy eigsh")
     ap.add_argument("--no-ccx", action="store_true", help="skip CalculiX")
     ap.add_argument("--no-build", action="store_true", help="do not run cargo build --release first")
+    ap.add_argument("--reference-blas", action="store_true",
+                    help="leave CHOLMOD on the system's default BLAS (Debian: reference BLAS), "
+                         "the configuration of the issue's reference figures")
     ap.add_argument("--cache", type=Path, default=None, help="mesh cache directory (default: target/bench-meshes)")
     # internal: the scipy child process
     ap.add_argument("--scipy-worker", action="store_true", help=argparse.SUPPRESS)
@@ -348,7 +351,9 @@ def main():
     res_max = max(m["residual"] for m in j["modes"])
     st = j.get("sturm")
     print(f"ours: {len(lam_o)} modes, f = {hz(lam_o)[0]:.6g} .. {hz(lam_o)[-1]:.6g} Hz, max residual {res_max:.1e}, "
-          f"Sturm {'passed' if st and st['passed'] else st}; shift {j['shift']:.3e}")
+          f"Sturm {'passed' if st and st['passed'] else st}; shift {j['shift']:.3e}; "
+          f"{ph.get('block_solves', '?')} block solves ({ph.get('rhs_solved', '?')} columns), "
+          f"{ph.get('cycles', '?')} cycle(s)")
 
     rows = []  # (method, seconds, reference key for the ratio)
     rows.append(("ours: ffr-reduce modes, whole command (wall)", o["wall"], "wall"))
@@ -356,7 +361,10 @@ def main():
     rows.append(("ours:   eigen phase", tm["eigen"], "eigen"))
     for k in ("symbolic", "factor", "solve", "orthogonalisation", "rayleigh_ritz", "sturm"):
         rows.append((f"ours:     {k}{' (faer LLT, numeric)' if k == 'factor' else ''}", ph[k], "eigen"))
-    rows.append(("ours:   eigen without Sturm check", tm["eigen"] - ph["sturm"], "eigen"))
+    o_ns = ours(mesh, args.modes, args.repeat, extra=("--no-sturm",))
+    tm_ns, ph_ns = o_ns["json"]["timings"], o_ns["json"]["timings"]["eigen_phases"]
+    rows.append(("ours:   eigen phase, run with --no-sturm", tm_ns["eigen"], "eigen"))
+    rows.append(("ours:     its factor (faer LLT, numeric)", ph_ns["factor"], "eigen"))
     mem = [("ours", o["rss"])]
 
     sc = cc = None
@@ -390,8 +398,13 @@ def main():
     for name, t, key in rows:
         print(f"{name:<66} {t:>9.3f} {t / ref[key]:>7.2f}x")
     print("  ratio: to our whole command for end-to-end rows, to our eigen phase otherwise")
-    print(f"ours: eigen / factor = {tm['eigen'] / ph['factor']:.1f} numeric factorisations' worth "
-          f"(factor {ph['factor']:.3f} s; includes any reshift)")
+    print(f"ours: eigen / factor = {tm['eigen'] / ph['factor']:.2f} numeric factorisations' worth "
+          f"(factor {ph['factor']:.3f} s; includes any reshift); without the Sturm check "
+          f"{tm_ns['eigen'] / ph_ns['factor']:.2f}")
+    if sc:
+        ref_sc = sc["symbolic"] + sc["factor"] + sc["arpack"]
+        print(f"ours / (CHOLMOD + ARPACK): eigen phase {tm['eigen'] / ref_sc:.2f}, "
+              f"without the Sturm check {tm_ns['eigen'] / ref_sc:.2f}")
     if sc:
         print(f"numeric factorisation: faer {ph['factor']:.3f} s vs {sc['solver']} {sc['factor']:.3f} s "
               f"(ratio {sc['factor'] / ph['factor']:.2f}); factor nnz {sc['factor_nnz']:,} ({sc['ordering']}); "

@@ -253,6 +253,18 @@ fn print_table(
             st.symbolic_seconds, st.factor_seconds, st.solve_seconds, st.ortho_seconds, st.ritz_seconds, st.sturm_seconds,
             st.shift, st.block_size, st.cycles, st.factorisations
         );
+        println!(
+            "lanczos     {} block solves ({} columns, {:.3} s per column), {} M/K column products ({:.3} s), Gram-Schmidt {:.3} s ({} extra passes), restarts {:.3} s, {} refinements",
+            st.block_solves,
+            st.rhs_solved,
+            st.solve_seconds / st.rhs_solved.max(1) as f64,
+            st.spmm_columns,
+            st.spmm_seconds,
+            st.gs_seconds,
+            st.second_passes,
+            st.restart_seconds,
+            st.refinements
+        );
     }
 }
 
@@ -286,7 +298,8 @@ fn print_json(
     time.insert(
         "eigen_phases".into(),
         json!({"symbolic": st.symbolic_seconds, "factor": st.factor_seconds, "solve": st.solve_seconds,
-               "orthogonalisation": st.ortho_seconds, "rayleigh_ritz": st.ritz_seconds, "sturm": st.sturm_seconds}),
+               "orthogonalisation": st.ortho_seconds, "rayleigh_ritz": st.ritz_seconds, "sturm": st.sturm_seconds,
+               "block_solves": st.block_solves, "rhs_solved": st.rhs_solved, "cycles": st.cycles}),
     );
     let out = json!({
         "file": a.mesh.mesh.display().to_string(),
