@@ -254,10 +254,10 @@ def openblas_dir():
     return None
 
 
-def scipy_eigsh(mesh: Path, mtx: Path, modes: int, tol: float, repeat: int = 1):
+def scipy_eigsh(mesh: Path, mtx: Path, modes: int, tol: float, repeat: int = 1, reference_blas: bool = False):
     solver = "cholmod" if ensure_sksparse() else "splu"
     env = dict(os.environ)
-    ob = openblas_dir() if solver == "cholmod" and not args.reference_blas else None
+    ob = openblas_dir() if solver == "cholmod" and not reference_blas else None
     if ob:
         env["LD_LIBRARY_PATH"] = ob + (":" + env["LD_LIBRARY_PATH"] if env.get("LD_LIBRARY_PATH") else "")
     env["OPENBLAS_NUM_THREADS"] = "1"  # raised for CHOLMOD's factorisation only (set_blas_threads)
@@ -373,7 +373,7 @@ def main():
         with tempfile.TemporaryDirectory(prefix="ffr-bench-") as d:
             t_exp = export_matrices(mesh, Path(d))
             print(f"  assemble --export-mtx {t_exp:.1f} s; reading + eigsh in a child process ...", flush=True)
-            sc = scipy_eigsh(mesh, Path(d), args.modes, args.eigsh_tol, args.repeat)
+            sc = scipy_eigsh(mesh, Path(d), args.modes, args.eigsh_tol, args.repeat, args.reference_blas)
         lab = "CHOLMOD" if sc["solver"] == "cholmod" else "SuperLU (FALLBACK: no scikit-sparse)"
         rows.append((f"scipy eigsh + {lab}: symbolic", sc["symbolic"], "eigen"))
         rows.append((f"scipy eigsh + {lab}: numeric factor ({sc.get('factor_threads', 1)} threads)",
