@@ -211,12 +211,17 @@ pub struct EigenSolution {
     pub eigenvalues: Vec<f64>,
     /// `Φ` (n × m), `ΦᵀMΦ = I`; each column's largest entry is positive.
     pub modes: Mat<f64>,
-    /// `‖Kφ − λMφ‖₂ / max(‖Kφ‖₂, λ_e‖Mφ‖₂)` per mode.
+    /// `‖Kφ − λMφ‖₂ / max(‖Kφ‖₂, λ_e‖Mφ‖₂)` per mode (compensated
+    /// evaluation where `floor > 1e-2 · tolerance`); `≤ tolerance` unless
+    /// [`EigenStats::warnings`] says otherwise.
     pub residuals: Vec<f64>,
-    /// Rounding level of each residual, `ε ‖|K||φ| + |λ||M||φ|‖₂ / (same
-    /// denominator)`: a mode is accepted when `ρ ≤ max(tolerance, 10·floor)`.
-    /// The floor is `≈ ε λ_d / λ` and exceeds 1e-8 for the lowest modes of
-    /// fine meshes of slender parts.
+    /// Rounding level of a plain double-precision evaluation of each
+    /// residual, `ε ‖|K||φ| + |λ||M||φ|‖₂ / (same denominator)`, `≈ ε λ_d / λ`:
+    /// it exceeds 1e-8 for the lowest modes of fine meshes of slender parts,
+    /// where the residual is therefore evaluated with compensated
+    /// arithmetic. A mode left above the tolerance but below its floor (the
+    /// residual of rounding φ to double precision) is accepted with a
+    /// warning.
     pub residual_floors: Vec<f64>,
     /// Rigid-body flags (`|λ| ≤ max(τ_abs λ_d, τ_rel λ_e)`).
     pub rigid: Vec<bool>,

@@ -296,3 +296,58 @@ pub(crate) fn refine(
     let res = true_residuals(k, m, x.as_ref(), cfg, c);
     Ok((x, res))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::{SparseColMat, Triplet};
+
+    /// The compensated `Kx − λMx` against exact integer arithmetic: integer
+    /// `K`, `M`, `x = X·2⁻⁵²`, `λ = 3·2⁻⁴`, so `2⁵⁶ r = 16 K X − 3 M X` in i128.
+    #[test]
+    fn compensated_residual_is_exact_to_rounding() {
+        let n = 3000;
+        let (mut tk, mut tm) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            tk.push(Triplet::new(i, i, 2.0 * 1048576.0));
+            tm.push(Triplet::new(i, i, 4.0));
+            if i + 1 < n {
+                for (a, b) in [(i, i + 1), (i + 1, i)] {
+                    tk.push(Triplet::new(a, b, -1048576.0));
+                    tm.push(Triplet::new(a, b, 1.0));
+                }
+            }
+        }
+        let k = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &tk).unwrap();
+        let m = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &tm).unwrap();
+        let xi: Vec<i128> = (0..n)
+            .map(|j| {
+                let s = (std::f64::consts::PI * (j as f64 + 0.5) / n as f64).sin();
+                (s * (1u64 << 52) as f64).round() as i128
+            })
+            .collect();
+        let x: Vec<f64> = xi.iter().map(|&v| v as f64 / (1u64 << 52) as f64).collect();
+        let lambda = 0.1875;
+        let mut r = vec![0.0; n];
+        compensated_rows(k.as_ref(), m.as_ref(), &x, lambda, 0, &mut r);
+        let mut worst = 0.0f64;
+        for j in 0..n {
+            let mut acc: i128 = 0;
+            for (&i, &v) in k.row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)) {
+                acc += 16 * (v as i128) * xi[i];
+            }
+            for (&i, &v) in m.row_idx_of_col_raw(j).iter().zip(m.val_of_col(j)) {
+                acc -= 3 * (v as i128) * xi[i];
+            }
+            let exact = acc as f64 / 2f64.powi(56);
+            let err = (r[j] - exact).abs();
+            assert!(
+                err <= 2.0 * f64::EPSILON * exact.abs() + 1e-300,
+                "row {j}: {} vs exact {exact}",
+                r[j]
+            );
+            worst = worst.max(err / exact.abs().max(1e-300));
+        }
+        assert!(worst <= 2.0 * f64::EPSILON, "{worst:e}");
+    }
+}
