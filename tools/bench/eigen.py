@@ -361,10 +361,12 @@ def main():
     rows.append(("ours:   eigen phase", tm["eigen"], "eigen"))
     for k in ("symbolic", "factor", "solve", "orthogonalisation", "rayleigh_ritz", "sturm"):
         rows.append((f"ours:     {k}{' (faer LLT, numeric)' if k == 'factor' else ''}", ph[k], "eigen"))
-    o_ns = ours(mesh, args.modes, args.repeat, extra=("--no-sturm",))
+    # A second run without the Sturm check (not for --big: too long).
+    o_ns = o if args.big else ours(mesh, args.modes, args.repeat, extra=("--no-sturm",))
     tm_ns, ph_ns = o_ns["json"]["timings"], o_ns["json"]["timings"]["eigen_phases"]
-    rows.append(("ours:   eigen phase, run with --no-sturm", tm_ns["eigen"], "eigen"))
-    rows.append(("ours:     its factor (faer LLT, numeric)", ph_ns["factor"], "eigen"))
+    if not args.big:
+        rows.append(("ours:   eigen phase, run with --no-sturm", tm_ns["eigen"], "eigen"))
+        rows.append(("ours:     its factor (faer LLT, numeric)", ph_ns["factor"], "eigen"))
     mem = [("ours", o["rss"])]
 
     sc = cc = None
