@@ -5,6 +5,7 @@
 mod common;
 
 use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
+use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef, Side};
 use ffr_reduce::eigen::{self, EigenError, EigenOptions, EigenSolution};
 use ffr_reduce::fem::{self, MaterialAssignment};
@@ -704,4 +705,93 @@ fn slender_free_part() {
     assert_eq!(sol.rigid_count(), 6);
     check_against(&sol, &k, &m, &exact, 0);
     assert!(sol.sturm.as_ref().unwrap().passed);
+}
+
+#[test]
+fn solve_with_rhs_solves_k_with_the_shift_invert_factor() {
+    let mesh = common::box_hex8([1.0, 0.15, 0.1], [10, 2, 2], [0.0; 3]);
+    let (k, m) = assemble(&mesh);
+    let keep = clamp_x0(&mesh);
+    let kr = eigen::restrict(k.as_ref(), &keep).unwrap();
+    let mr = eigen::restrict(m.as_ref(), &keep).unwrap();
+    let n = kr.nrows();
+    let exact = dense_eigenvalues(kr.as_ref(), mr.as_ref());
+    let b = Mat::from_fn(n, 3, |i, j| ((7 * i + 3 * j) % 11) as f64 - 5.0);
+    let options = EigenOptions {
+        count: 8,
+        shift: Some(0.0),
+        ..Default::default()
+    };
+    let mut x = b.clone();
+    let (sol, solved) =
+        eigen::solve_with_rhs(kr.as_ref(), mr.as_ref(), &options, x.as_mut(), &mut |_| {}).unwrap();
+    assert!(
+        solved,
+        "a sparse LLᵀ of K was made, so the RHS must be solved"
+    );
+    assert_eq!(sol.eigenvalues.len(), 8);
+    check_against(&sol, &kr, &mr, &exact, 0);
+    // K X = B, against the dense solve.
+    let kx = spmm(kr.as_ref(), x.as_ref());
+    let reference = kr.to_dense().llt(Side::Lower).unwrap().solve(&b);
+    for j in 0..3 {
+        let (mut e, mut r, mut nb, mut nx) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for i in 0..n {
+            e += (kx[(i, j)] - b[(i, j)]).powi(2);
+            r += (x[(i, j)] - reference[(i, j)]).powi(2);
+            nb += b[(i, j)].powi(2);
+            nx += reference[(i, j)].powi(2);
+        }
+        assert!(
+            (e / nb).sqrt() < 1e-12,
+            "residual of column {j}: {}",
+            (e / nb).sqrt()
+        );
+        assert!(
+            (r / nx).sqrt() < 1e-10,
+            "column {j} vs dense: {}",
+            (r / nx).sqrt()
+        );
+    }
+    // The same modes as the plain solve at the same shift.
+    let plain = solve(&kr, &mr, &options);
+    assert_eq!(plain.eigenvalues, sol.eigenvalues);
+
+    // Any other shift is refused; a problem small enough for the dense path
+    // leaves the RHS untouched and says so.
+    let err = eigen::solve_with_rhs(
+        kr.as_ref(),
+        mr.as_ref(),
+        &EigenOptions {
+            count: 8,
+            ..Default::default()
+        },
+        b.clone().as_mut(),
+        &mut |_| {},
+    )
+    .unwrap_err();
+    assert!(matches!(err, EigenError::InvalidOption(_)), "{err}");
+    let small = common::box_hex8([1.0, 1.0, 1.0], [1, 1, 1], [0.0; 3]);
+    let (k, m) = assemble(&small);
+    let keep = clamp_x0(&small);
+    let (ks, ms) = (
+        eigen::restrict(k.as_ref(), &keep).unwrap(),
+        eigen::restrict(m.as_ref(), &keep).unwrap(),
+    );
+    let b = Mat::from_fn(ks.nrows(), 2, |i, j| (i + j) as f64);
+    let mut x = b.clone();
+    let (_, solved) = eigen::solve_with_rhs(
+        ks.as_ref(),
+        ms.as_ref(),
+        &EigenOptions {
+            count: 3,
+            shift: Some(0.0),
+            ..Default::default()
+        },
+        x.as_mut(),
+        &mut |_| {},
+    )
+    .unwrap();
+    assert!(!solved);
+    assert_eq!(x, b);
 }

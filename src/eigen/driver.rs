@@ -10,7 +10,7 @@ use super::{
     AUTO_SHIFT_FRACTION, DENSE_LIMIT, MAX_RIGID_BLOCK,
 };
 use faer::sparse::SparseColMatRef;
-use faer::{Mat, Par};
+use faer::{Mat, MatMut, Par};
 use std::time::Instant;
 
 pub(crate) fn validate(
@@ -133,6 +133,7 @@ pub(crate) fn solve(
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
     options: &EigenOptions,
+    mut rhs: Option<ExtraRhs<'_>>,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<EigenSolution, EigenError> {
     let start = Instant::now();
@@ -275,6 +276,7 @@ pub(crate) fn solve(
                 &mut stats,
                 progress,
                 &mut predict,
+                rhs.as_mut(),
             )?
         };
 
@@ -412,6 +414,10 @@ pub(crate) fn solve(
     })
 }
 
+/// Extra right-hand sides solved with the shift-invert factor, and whether
+/// they were (see [`super::solve_with_rhs`]).
+pub(crate) type ExtraRhs<'a> = (MatMut<'a, f64>, &'a mut bool);
+
 /// Whether a second factor fits comfortably in memory (twice its size below
 /// half of `MemAvailable`), for the concurrent Sturm factorisation.
 fn room_for_second_factor(pencil: &Pencil) -> bool {
@@ -443,6 +449,7 @@ fn lanczos_with_shift(
     stats: &mut EigenStats,
     progress: &mut dyn FnMut(Progress),
     predict: &mut dyn FnMut(f64),
+    rhs: Option<&mut ExtraRhs<'_>>,
 ) -> Result<lanczos::Output, EigenError> {
     let par = cfg.par;
     let mut auto_attempts = 0;
@@ -498,6 +505,15 @@ fn lanczos_with_shift(
         }
     };
     stats.shift = sigma;
+    if let Some((b, solved)) = rhs {
+        // `K⁻¹ B` with the same factor (σ = 0, LLᵀ only: see `solve_with_rhs`).
+        if sigma == 0.0 && factor.kind == FactorKind::Llt {
+            let t = Instant::now();
+            factor.solve_in_place(b.as_mut(), par);
+            stats.solve_seconds += t.elapsed().as_secs_f64();
+            **solved = true;
+        }
+    }
     let mut counters = Counters::default();
     let result = lanczos::run(
         k,

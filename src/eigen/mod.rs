@@ -89,7 +89,7 @@ pub use sturm::{count_below, sturm_check, SturmCheck};
 
 pub(crate) use driver::{diag, validate};
 use faer::sparse::SparseColMatRef;
-use faer::Mat;
+use faer::{Mat, MatMut};
 
 /// Default block size (see the module documentation).
 pub const DEFAULT_BLOCK_SIZE: usize = 8;
@@ -356,5 +356,40 @@ pub fn solve(
     options: &EigenOptions,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<EigenSolution, EigenError> {
-    driver::solve(k, m, options, progress)
+    driver::solve(k, m, options, None, progress)
+}
+
+/// [`solve`], and with the same factorisation also `K⁻¹ B` for a block of
+/// right-hand sides `B` (overwritten in place), so that a caller that needs
+/// both the modes and static solutions of `K` (Craig–Bampton's constraint
+/// modes `Ψ = −K_ii⁻¹ K_ib` beside the fixed-interface modes of `K_ii`)
+/// factorises once.
+///
+/// The shift must be given as `Some(0.0)` (σ = 0, so that `K − σM = K`), and
+/// `K` must be positive definite. Returns `true` in the flag when `rhs` was
+/// solved; `false` (rhs untouched) when no sparse factorisation of `K` was
+/// made: the dense solver path of small problems, or an `LDLᵀ` because `K`
+/// is not positive definite. The caller then solves by other means.
+pub fn solve_with_rhs(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    options: &EigenOptions,
+    rhs: MatMut<'_, f64>,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<(EigenSolution, bool), EigenError> {
+    if options.shift != Some(0.0) {
+        return Err(EigenError::InvalidOption(
+            "solve_with_rhs needs the shift σ = 0 (options.shift = Some(0.0))".into(),
+        ));
+    }
+    if rhs.nrows() != k.nrows() {
+        return Err(EigenError::InvalidOption(format!(
+            "solve_with_rhs: the right-hand sides have {} rows, K has {}",
+            rhs.nrows(),
+            k.nrows()
+        )));
+    }
+    let mut solved = false;
+    let sol = driver::solve(k, m, options, Some((rhs, &mut solved)), progress)?;
+    Ok((sol, solved))
 }

@@ -9,9 +9,10 @@
 //!     [ I    0   ]      K_ii Φ_n = M_ii Φ_n Λ_n (fixed-interface normal modes)
 //! ```
 //!
-//! * `K_ii` is factorised once (supernodal `LLᵀ`, the eigen stage's
-//!   `Pencil` with its compressed AMD ordering) and solved for all boundary
-//!   columns at once, in parallel. The reduced stiffness of the constraint
+//! * `K_ii` is factorised once (supernodal `LLᵀ`): the fixed-interface
+//!   Lanczos solve runs at σ = 0 and solves all boundary columns of Ψ with
+//!   its factor ([`eigen::solve_with_rhs`]); only Guyan (no normal modes) and
+//!   the dense path of tiny interiors factorise on their own. The reduced stiffness of the constraint
 //!   modes is the Schur complement `K_bb + K_bi Ψ_i`, formed one-sided (the
 //!   two-sided `Vᵀ K V` adds `Ψᵀ(K_ib + K_ii Ψ)`, zero in exact arithmetic
 //!   but a sum of rounding noise over the interior); so Guyan condensation
@@ -86,23 +87,8 @@ pub(crate) fn basis(
     let m_ii = submatrix(model.mass.as_ref(), &new_index, ni, &interior);
     let k_ib = submatrix(model.stiffness.as_ref(), &new_index, ni, &boundary);
 
-    // Static constraint modes Ψ_i = −K_ii⁻¹ K_ib.
-    progress(ReduceProgress::Stage {
-        stage: "constraint modes",
-    });
-    let t = Instant::now();
-    let pencil =
-        Pencil::new(k_ii.as_ref(), m_ii.as_ref()).map_err(|source| ReduceError::Eigen {
-            stage: "constraint modes",
-            source,
-        })?;
+    // Right-hand sides of the static constraint modes, Ψ_i = −K_ii⁻¹ K_ib.
     let par = Par::rayon(0);
-    let factor = pencil.factor(0.0, FactorKind::Llt, par).map_err(|_| {
-        ReduceError::Factorisation(
-            "K_ii is not positive definite: the part is not fully restrained when all interface masters are fixed".into(),
-        )
-    })?;
-    // Ψ_i = −K_ii⁻¹ K_ib, all boundary columns in one blocked solve.
     let mut psi = Mat::<f64>::zeros(ni, nb);
     for c in 0..nb {
         for (&r, &v) in k_ib
@@ -114,27 +100,10 @@ pub(crate) fn basis(
             psi[(r, c)] -= v;
         }
     }
-    factor.solve_in_place(psi.as_mut(), par);
-    drop(factor);
-    drop(pencil);
-    // Reduced stiffness of the constraint modes, one-sided (no Ψᵀ K_ii Ψ):
-    // K_bb + K_bi Ψ_i, the Schur complement.
-    let k_bb = Mat::from_fn(nb, nb, |r, c| entry(model, boundary[r], boundary[c]));
-    let mut schur = k_bb;
-    sparse_dense_matmul(
-        schur.as_mut(),
-        Accum::Add,
-        k_ib.as_ref().transpose(),
-        psi.as_ref(),
-        1.0,
-        par,
-    );
-    let schur = symmetrize(&schur);
-    drop(k_ib);
-    report.timing("constraint modes", t.elapsed().as_secs_f64());
 
-    // Fixed-interface normal modes.
+    // Fixed-interface normal modes at σ = 0; the same LLᵀ of K_ii solves Ψ.
     let count = config.mode_count();
+    let mut psi_solved = false;
     let (lambda_n, phi_n) =
         if config.method == Method::Guyan || (count == 0 && config.fmax.is_none()) {
             (Vec::new(), Mat::zeros(ni, 0))
@@ -150,13 +119,23 @@ pub(crate) fn basis(
             let options = EigenOptions {
                 count,
                 max_eigenvalue: config.fmax.map(eigenvalue_of_hz),
+                shift: Some(0.0),
                 sturm_check: config.sturm_check(),
                 ..Default::default()
             };
-            let sol = eigen::solve(k_ii.as_ref(), m_ii.as_ref(), &options, &mut |p| {
-                progress(ReduceProgress::Eigen { stage, progress: p })
-            })
-            .map_err(|source| ReduceError::Eigen { stage, source })?;
+            let (sol, solved) = eigen::solve_with_rhs(
+                k_ii.as_ref(),
+                m_ii.as_ref(),
+                &options,
+                psi.as_mut(),
+                &mut |p| progress(ReduceProgress::Eigen { stage, progress: p }),
+            )
+            .map_err(|source| match source {
+                eigen::EigenError::NotPositiveDefinite { .. }
+                | eigen::EigenError::Factorisation { .. } => not_restrained(),
+                source => ReduceError::Eigen { stage, source },
+            })?;
+            psi_solved = solved;
             report.record_eigen(stage, &sol);
             report.timing(stage, t.elapsed().as_secs_f64());
             if sol.eigenvalues.is_empty() {
@@ -175,6 +154,40 @@ pub(crate) fn basis(
             }
             (sol.eigenvalues.clone(), sol.modes)
         };
+
+    // Static constraint modes: own factorisation only when the eigen solve
+    // made none (Guyan, or the dense path of a small interior).
+    progress(ReduceProgress::Stage {
+        stage: "constraint modes",
+    });
+    let t = Instant::now();
+    if !psi_solved {
+        let pencil =
+            Pencil::new(k_ii.as_ref(), m_ii.as_ref()).map_err(|source| ReduceError::Eigen {
+                stage: "constraint modes",
+                source,
+            })?;
+        let factor = pencil
+            .factor(0.0, FactorKind::Llt, par)
+            .map_err(|_| not_restrained())?;
+        factor.solve_in_place(psi.as_mut(), par);
+    }
+    // Reduced stiffness of the constraint modes, one-sided (no Ψᵀ K_ii Ψ):
+    // K_bb + K_bi Ψ_i, the Schur complement.
+    let k_bb = Mat::from_fn(nb, nb, |r, c| entry(model, boundary[r], boundary[c]));
+    let mut schur = k_bb;
+    sparse_dense_matmul(
+        schur.as_mut(),
+        Accum::Add,
+        k_ib.as_ref().transpose(),
+        psi.as_ref(),
+        1.0,
+        par,
+    );
+    let schur = symmetrize(&schur);
+    drop(k_ib);
+    report.timing("constraint modes", t.elapsed().as_secs_f64());
+
     report.normal_mode_hz = lambda_n.iter().map(|&l| frequency_hz(l)).collect();
     let nn = lambda_n.len();
     // K_r = [[K_bb + K_bi Ψ, 0], [0, Φ_nᵀ K_ii Φ_n]]: the coupling Ψᵀ K Φ_n =
@@ -289,6 +302,13 @@ pub(crate) fn basis(
 }
 
 /// `K_z[i, j]` (summing duplicates).
+/// `K_ii` singular or indefinite: the interfaces do not hold the part.
+fn not_restrained() -> ReduceError {
+    ReduceError::Factorisation(
+        "K_ii is not positive definite: the part is not fully restrained when all interface masters are fixed".into(),
+    )
+}
+
 fn entry(model: &ConstrainedModel, i: usize, j: usize) -> f64 {
     let k = model.stiffness.as_ref();
     k.row_idx_of_col_raw(j)
