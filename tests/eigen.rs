@@ -4,8 +4,8 @@
 
 mod common;
 
-use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 use faer::linalg::solvers::Solve;
+use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 use faer::{Mat, MatRef, Side};
 use ffr_reduce::eigen::{self, EigenError, EigenOptions, EigenSolution};
 use ffr_reduce::fem::{self, MaterialAssignment};
