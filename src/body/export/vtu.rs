@@ -3,11 +3,12 @@
 //! types [`crate::fem::element::vtk_cell_type`]), one 3-component point array
 //! `mode_j` per mode (frequencies in the `mode_frequencies_hz` field
 //! array), plus `gmsh_node_tag` point data and `gmsh_element_tag` cell
-//! data.
+//! data. The file layout is [`crate::io::vtu`]'s.
 
 use super::super::types::Body;
 use super::{FrameMap, OutputFrame};
 use crate::fem::element::{gmsh_to_vtk, vtk_cell_type};
+use crate::io::vtu::{self, CellBlock, Field, Grid};
 use std::io::{self, Write};
 
 /// Writes the grid and mode arrays (full modes required).
@@ -18,116 +19,35 @@ pub fn write(body: &Body, frame: OutputFrame, w: &mut dyn Write) -> io::Result<(
         .ok_or_else(|| io::Error::other("no full modes"))?;
     let map = FrameMap::new(body, frame);
     let n = f.node_count();
-    let cells: usize = f.elements.iter().map(|s| s.len()).sum();
-    writeln!(w, "<?xml version=\"1.0\"?>")?;
-    writeln!(
-        w,
-        "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">"
-    )?;
-    writeln!(w, "  <UnstructuredGrid>")?;
-    writeln!(w, "    <FieldData>")?;
-    let m = body.mode_count();
-    writeln!(
-        w,
-        "      <DataArray type=\"Float64\" Name=\"mode_frequencies_hz\" NumberOfTuples=\"{m}\" format=\"ascii\">"
-    )?;
-    for mode in &body.metadata.modes {
-        writeln!(w, "        {:e}", mode.frequency_hz)?;
-    }
-    writeln!(w, "      </DataArray>")?;
-    writeln!(w, "    </FieldData>")?;
-    writeln!(
-        w,
-        "    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{cells}\">"
-    )?;
-    writeln!(
-        w,
-        "      <PointData{}>",
-        if m > 0 { " Vectors=\"mode_1\"" } else { "" }
-    )?;
-    for j in 0..m {
-        writeln!(
-            w,
-            "        <DataArray type=\"Float64\" Name=\"mode_{}\" NumberOfComponents=\"3\" format=\"ascii\">",
-            j + 1
-        )?;
-        for i in 0..n {
-            let d = map.vector(f.displacement(i, j));
-            writeln!(w, "          {:e} {:e} {:e}", d[0], d[1], d[2])?;
-        }
-        writeln!(w, "        </DataArray>")?;
-    }
-    writeln!(
-        w,
-        "        <DataArray type=\"Int64\" Name=\"gmsh_node_tag\" format=\"ascii\">"
-    )?;
-    for tag in &f.node_tags {
-        writeln!(w, "          {tag}")?;
-    }
-    writeln!(w, "        </DataArray>")?;
-    writeln!(w, "      </PointData>")?;
-    writeln!(w, "      <CellData>")?;
-    writeln!(
-        w,
-        "        <DataArray type=\"Int64\" Name=\"gmsh_element_tag\" format=\"ascii\">"
-    )?;
-    for s in &f.elements {
-        for tag in &s.tags {
-            writeln!(w, "          {tag}")?;
-        }
-    }
-    writeln!(w, "        </DataArray>")?;
-    writeln!(w, "      </CellData>")?;
-    writeln!(w, "      <Points>")?;
-    writeln!(
-        w,
-        "        <DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">"
-    )?;
-    for p in &f.positions {
-        let x = map.point(*p);
-        writeln!(w, "          {:e} {:e} {:e}", x[0], x[1], x[2])?;
-    }
-    writeln!(w, "        </DataArray>")?;
-    writeln!(w, "      </Points>")?;
-    writeln!(w, "      <Cells>")?;
-    writeln!(
-        w,
-        "        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">"
-    )?;
-    for s in &f.elements {
-        let perm = gmsh_to_vtk(s.kind);
-        for e in 0..s.len() {
-            let conn = s.element(e);
-            let line: Vec<String> = perm.iter().map(|&p| conn[p].to_string()).collect();
-            writeln!(w, "          {}", line.join(" "))?;
-        }
-    }
-    writeln!(w, "        </DataArray>")?;
-    writeln!(
-        w,
-        "        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">"
-    )?;
-    let mut offset = 0usize;
-    for s in &f.elements {
-        for _ in 0..s.len() {
-            offset += s.kind.node_count();
-            writeln!(w, "          {offset}")?;
-        }
-    }
-    writeln!(w, "        </DataArray>")?;
-    writeln!(
-        w,
-        "        <DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">"
-    )?;
-    for s in &f.elements {
-        let t = vtk_cell_type(s.kind);
-        for _ in 0..s.len() {
-            writeln!(w, "          {t}")?;
-        }
-    }
-    writeln!(w, "        </DataArray>")?;
-    writeln!(w, "      </Cells>")?;
-    writeln!(w, "    </Piece>")?;
-    writeln!(w, "  </UnstructuredGrid>")?;
-    writeln!(w, "</VTKFile>")
+    let freqs: Vec<f64> = body.metadata.modes.iter().map(|m| m.frequency_hz).collect();
+    let names: Vec<String> = (1..=body.mode_count())
+        .map(|j| format!("mode_{j}"))
+        .collect();
+    let modes: Vec<Vec<[f64; 3]>> = (0..body.mode_count())
+        .map(|j| (0..n).map(|i| map.vector(f.displacement(i, j))).collect())
+        .collect();
+    let vectors: Vec<(&str, &[[f64; 3]])> = names
+        .iter()
+        .zip(&modes)
+        .map(|(name, m)| (name.as_str(), m.as_slice()))
+        .collect();
+    let points: Vec<[f64; 3]> = f.positions.iter().map(|p| map.point(*p)).collect();
+    let cells: Vec<CellBlock> = f
+        .elements
+        .iter()
+        .map(|s| CellBlock {
+            vtk_type: vtk_cell_type(s.kind),
+            perm: gmsh_to_vtk(s.kind),
+            connectivity: &s.connectivity,
+            tags: &s.tags,
+        })
+        .collect();
+    let grid = Grid {
+        points: &points,
+        cells: &cells,
+        vectors: &vectors,
+        node_tags: &f.node_tags,
+        element_tags: true,
+    };
+    vtu::write(w, Field::Values("mode_frequencies_hz", &freqs), &grid)
 }

@@ -9,11 +9,12 @@
 //! Cells are the body file's volume elements, reordered from gmsh to VTK
 //! node order by [`gmsh_to_vtk`] (the same tables as the body file's own VTU
 //! export, keyed here by the gmsh type number so that the runtime needs no
-//! FE code).
+//! FE code). The file layout is [`crate::io::vtu`]'s.
 
 use super::super::bodies::SimBody;
 use super::super::kinematics::V3;
 use super::nodal_positions;
+use crate::io::vtu::{self, CellBlock, Field, Grid};
 use crate::io::write_atomic;
 use std::io;
 use std::path::{Path, PathBuf};
@@ -107,87 +108,35 @@ impl VtuAnimation {
         let f = b.full_modes.as_ref().expect("checked at creation");
         let r = nodal_positions(b, q, self.scale);
         let name = format!("{}_{:05}.vtu", self.stem, self.frames.len());
-        let n = r.len();
-        let cells: usize = f.elements.iter().map(|s| s.len()).sum();
+        let points: Vec<[f64; 3]> = r.iter().map(|x| (*x).into()).collect();
+        let d: Vec<[f64; 3]> = r
+            .iter()
+            .zip(&self.base)
+            .map(|(x, x0)| (x - x0).into())
+            .collect();
+        let cells: Vec<CellBlock> = f
+            .elements
+            .iter()
+            .map(|s| {
+                let (vtk_type, perm) =
+                    gmsh_to_vtk(s.kind.gmsh_type()).expect("checked at creation");
+                CellBlock {
+                    vtk_type,
+                    perm,
+                    connectivity: &s.connectivity,
+                    tags: &s.tags,
+                }
+            })
+            .collect();
+        let grid = Grid {
+            points: &points,
+            cells: &cells,
+            vectors: &[("displacement", &d)],
+            node_tags: &f.node_tags,
+            element_tags: false,
+        };
         write_atomic(&self.dir.join(&name), |w| {
-            writeln!(w, "<?xml version=\"1.0\"?>")?;
-            writeln!(w, "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">")?;
-            writeln!(w, "  <UnstructuredGrid>")?;
-            writeln!(w, "    <FieldData>")?;
-            writeln!(w, "      <DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">{t:e}</DataArray>")?;
-            writeln!(w, "    </FieldData>")?;
-            writeln!(
-                w,
-                "    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{cells}\">"
-            )?;
-            writeln!(w, "      <PointData Vectors=\"displacement\">")?;
-            writeln!(w, "        <DataArray type=\"Float64\" Name=\"displacement\" NumberOfComponents=\"3\" format=\"ascii\">")?;
-            for (x, x0) in r.iter().zip(&self.base) {
-                let d: V3 = x - x0;
-                writeln!(w, "          {:e} {:e} {:e}", d.x, d.y, d.z)?;
-            }
-            writeln!(w, "        </DataArray>")?;
-            writeln!(
-                w,
-                "        <DataArray type=\"Int64\" Name=\"gmsh_node_tag\" format=\"ascii\">"
-            )?;
-            for tag in &f.node_tags {
-                writeln!(w, "          {tag}")?;
-            }
-            writeln!(w, "        </DataArray>")?;
-            writeln!(w, "      </PointData>")?;
-            writeln!(w, "      <Points>")?;
-            writeln!(
-                w,
-                "        <DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">"
-            )?;
-            for x in &r {
-                writeln!(w, "          {:e} {:e} {:e}", x.x, x.y, x.z)?;
-            }
-            writeln!(w, "        </DataArray>")?;
-            writeln!(w, "      </Points>")?;
-            writeln!(w, "      <Cells>")?;
-            writeln!(
-                w,
-                "        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">"
-            )?;
-            for s in &f.elements {
-                let (_, perm) = gmsh_to_vtk(s.kind.gmsh_type()).expect("checked at creation");
-                for e in 0..s.len() {
-                    let conn = s.element(e);
-                    let line: Vec<String> = perm.iter().map(|&p| conn[p].to_string()).collect();
-                    writeln!(w, "          {}", line.join(" "))?;
-                }
-            }
-            writeln!(w, "        </DataArray>")?;
-            writeln!(
-                w,
-                "        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">"
-            )?;
-            let mut offset = 0usize;
-            for s in &f.elements {
-                let k = s.kind.node_count();
-                for _ in 0..s.len() {
-                    offset += k;
-                    writeln!(w, "          {offset}")?;
-                }
-            }
-            writeln!(w, "        </DataArray>")?;
-            writeln!(
-                w,
-                "        <DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">"
-            )?;
-            for s in &f.elements {
-                let (t, _) = gmsh_to_vtk(s.kind.gmsh_type()).expect("checked at creation");
-                for _ in 0..s.len() {
-                    writeln!(w, "          {t}")?;
-                }
-            }
-            writeln!(w, "        </DataArray>")?;
-            writeln!(w, "      </Cells>")?;
-            writeln!(w, "    </Piece>")?;
-            writeln!(w, "  </UnstructuredGrid>")?;
-            writeln!(w, "</VTKFile>")
+            vtu::write(w, Field::Value("TimeValue", t), &grid)
         })?;
         self.frames.push((t, name));
         Ok(())
