@@ -20,6 +20,10 @@
 //! - [`runtime`] simulates systems of such bodies (it reads body files only,
 //!   never meshes); [`io`] holds the atomic file writing shared by all.
 
+// `!(x > 0.0)` is how input checks here reject NaN together with the
+// out-of-range values; it is deliberate, not a readability slip.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod body;
 pub mod config;
 pub mod eigen;
