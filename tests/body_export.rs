@@ -7,7 +7,7 @@ mod common;
 use ffr_reduce::body::export::{self, ExportFormat, ExportOptions, OutputFrame};
 use ffr_reduce::body::{Body, BodySource, Damping, ElementSet};
 use ffr_reduce::fem::MaterialAssignment;
-use ffr_reduce::mesh::{Mesh, PhysicalGroup};
+use ffr_reduce::mesh::Mesh;
 use std::collections::HashMap;
 use std::path::PathBuf;
 
@@ -16,17 +16,7 @@ const M: usize = 4;
 fn mesh() -> Mesh {
     let mut mesh = common::box_hex8([0.4, 0.1, 0.06], [6, 2, 2], [0.2, 0.0, -0.1]);
     for (tag, name, x) in [(2, "root", 0.2), (3, "tip", 0.6)] {
-        let nodes: Vec<usize> = (0..mesh.nodes.len())
-            .filter(|&i| (mesh.nodes[i][0] - x).abs() < 1e-12)
-            .collect();
-        mesh.groups.push(PhysicalGroup {
-            dim: 2,
-            tag,
-            name: name.into(),
-            entities: vec![],
-            element_count: 0,
-            nodes,
-        });
+        common::add_x_face_group(&mut mesh, tag, name, x);
     }
     mesh
 }

@@ -7,7 +7,7 @@ mod common;
 
 use ffr_reduce::body::{Body, BodyError, BodySource, Damping, ElementSet};
 use ffr_reduce::fem::MaterialAssignment;
-use ffr_reduce::mesh::{Mesh, PhysicalGroup};
+use ffr_reduce::mesh::Mesh;
 use serde_json::{Map, Value};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -15,17 +15,7 @@ use std::time::Instant;
 fn mesh() -> Mesh {
     let mut mesh = common::box_hex8([0.5, 0.1, 0.08], [6, 2, 2], [0.0, 0.0, 0.0]);
     for (tag, name, x) in [(2, "root", 0.0), (3, "tip", 0.5)] {
-        let nodes: Vec<usize> = (0..mesh.nodes.len())
-            .filter(|&i| (mesh.nodes[i][0] - x).abs() < 1e-12)
-            .collect();
-        mesh.groups.push(PhysicalGroup {
-            dim: 2,
-            tag,
-            name: name.into(),
-            entities: vec![],
-            element_count: 0,
-            nodes,
-        });
+        common::add_x_face_group(&mut mesh, tag, name, x);
     }
     mesh
 }

@@ -9,7 +9,7 @@ use body_common::Frame;
 use faer::Mat;
 use ffr_reduce::body::{Body, BodySource, Damping, ElementSet, Invariants};
 use ffr_reduce::fem::{Material, MaterialAssignment};
-use ffr_reduce::mesh::{Mesh, PhysicalGroup};
+use ffr_reduce::mesh::Mesh;
 
 const L: [f64; 3] = [0.6, 0.2, 0.1];
 const ORIGIN: [f64; 3] = [0.3, -0.1, 0.7];
@@ -27,17 +27,7 @@ fn material() -> MaterialAssignment {
 fn box_mesh(n: [usize; 3]) -> Mesh {
     let mut mesh = common::box_hex8(L, n, ORIGIN);
     for (tag, name, x) in [(2, "left", ORIGIN[0]), (3, "right", ORIGIN[0] + L[0])] {
-        let nodes: Vec<usize> = (0..mesh.nodes.len())
-            .filter(|&i| (mesh.nodes[i][0] - x).abs() < 1e-12)
-            .collect();
-        mesh.groups.push(PhysicalGroup {
-            dim: 2,
-            tag,
-            name: name.into(),
-            entities: vec![],
-            element_count: 0,
-            nodes,
-        });
+        common::add_x_face_group(&mut mesh, tag, name, x);
     }
     mesh
 }

@@ -8,31 +8,9 @@ mod runtime_support;
 
 use ffr_reduce::runtime::kinematics::{frame_from_axis, from_axis_angle, M3, V3};
 use ffr_reduce::runtime::{
-    BodyInit, Integrator, Joint, JointKind, Marker, Options, SimBody, State, System,
+    BodyInit, Integrator, Joint, JointKind, Marker, Options, SimBody, System,
 };
-use runtime_support::{beam_model, diag, random_model, Rng};
-
-fn state_of(sys: &System, inits: &[BodyInit]) -> State {
-    let n = sys.nq();
-    let mut q = vec![0.0; n];
-    let mut v = vec![0.0; n];
-    for (i, init) in inits.iter().enumerate() {
-        sys.set_initial(i, init, &mut q, &mut v).unwrap();
-    }
-    State {
-        t: 0.0,
-        q,
-        v,
-        qdd: vec![],
-        lambda: vec![],
-    }
-}
-
-fn max_violation(it: &mut Integrator) -> f64 {
-    let (t, q) = (it.state.t, it.state.q.clone());
-    let (j, b) = it.sys.violations(t, &q);
-    j.iter().chain(&b).fold(0.0f64, |m, x| m.max(*x))
-}
+use runtime_support::{beam_model, diag, max_violation, random_model, state_of, Rng};
 
 /// Rigid pendulum: energy and constraint checks, as a smoke test of the
 /// integrator.

@@ -12,26 +12,10 @@ mod runtime_support;
 
 use ffr_reduce::runtime::kinematics::{frame_from_axis, M3, V3};
 use ffr_reduce::runtime::{
-    BodyInit, GenAlpha, Integrator, Joint, JointKind, Marker, Options, SimBody, SimError, State,
-    System,
+    BodyInit, GenAlpha, Integrator, Joint, JointKind, Marker, Options, SimBody, SimError, System,
 };
-use runtime_support::{beam_model, diag};
+use runtime_support::{beam_model, diag, state_of};
 use std::f64::consts::PI;
-
-fn state_of(sys: &System, inits: &[BodyInit]) -> State {
-    let n = sys.nq();
-    let (mut q, mut v) = (vec![0.0; n], vec![0.0; n]);
-    for (i, init) in inits.iter().enumerate() {
-        sys.set_initial(i, init, &mut q, &mut v).unwrap();
-    }
-    State {
-        t: 0.0,
-        q,
-        v,
-        qdd: vec![],
-        lambda: vec![],
-    }
-}
 
 /// A one-mode body clamped to the ground at its frame, `q̈_f + ω² q_f = 0`,
 /// started at `q_f = q0`.

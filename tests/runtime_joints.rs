@@ -9,31 +9,10 @@ mod runtime_support;
 use faer::Mat;
 use ffr_reduce::runtime::kinematics::{frame_from_axis, from_axis_angle, rotation, Quat, M3, V3};
 use ffr_reduce::runtime::{
-    BodyInit, Force, Integrator, Joint, JointKind, Marker, Options, SimBody, SimError, State,
-    System, TimeFn, VecFn,
+    BodyInit, Force, Integrator, Joint, JointKind, Marker, Options, SimBody, SimError, System,
+    TimeFn, VecFn,
 };
-use runtime_support::{beam_model, diag, Rng};
-
-fn state_of(sys: &System, inits: &[BodyInit]) -> State {
-    let n = sys.nq();
-    let (mut q, mut v) = (vec![0.0; n], vec![0.0; n]);
-    for (i, init) in inits.iter().enumerate() {
-        sys.set_initial(i, init, &mut q, &mut v).unwrap();
-    }
-    State {
-        t: 0.0,
-        q,
-        v,
-        qdd: vec![],
-        lambda: vec![],
-    }
-}
-
-fn max_violation(it: &mut Integrator) -> f64 {
-    let (t, q) = (it.state.t, it.state.q.clone());
-    let (j, b) = it.sys.violations(t, &q);
-    j.iter().chain(&b).fold(0.0f64, |m, x| m.max(*x))
-}
+use runtime_support::{beam_model, diag, max_violation, state_of, Rng};
 
 /// A flexible beam (4 modes, clamped at x = 0) with interfaces "root"
 /// (x = 0, zero shapes) and "tip" (a tip node, made-up rotation shapes).

@@ -66,3 +66,19 @@ pub fn box_hex8(l: [f64; 3], n: [usize; 3], origin: [f64; 3]) -> Mesh {
         warnings: vec![],
     }
 }
+
+/// Adds a surface group (dim 2) `name` with tag `tag` holding the nodes on
+/// the plane `x = x`.
+pub fn add_x_face_group(mesh: &mut Mesh, tag: i32, name: &str, x: f64) {
+    let nodes: Vec<usize> = (0..mesh.nodes.len())
+        .filter(|&i| (mesh.nodes[i][0] - x).abs() < 1e-12)
+        .collect();
+    mesh.groups.push(PhysicalGroup {
+        dim: 2,
+        tag,
+        name: name.into(),
+        entities: vec![],
+        element_count: 0,
+        nodes,
+    });
+}

@@ -7,6 +7,7 @@
 use faer::Mat;
 use ffr_reduce::body::{Interface, Invariants};
 use ffr_reduce::reduce::Coupling;
+use ffr_reduce::runtime::{BodyInit, Integrator, State, System};
 
 /// Deterministic pseudo-random numbers in [-1, 1).
 pub struct Rng(u64);
@@ -349,4 +350,27 @@ pub fn synthetic_body(
         interfaces,
         full_modes,
     }
+}
+
+/// The initial state of `sys` for the per-body initial conditions `inits`.
+pub fn state_of(sys: &System, inits: &[BodyInit]) -> State {
+    let n = sys.nq();
+    let (mut q, mut v) = (vec![0.0; n], vec![0.0; n]);
+    for (i, init) in inits.iter().enumerate() {
+        sys.set_initial(i, init, &mut q, &mut v).unwrap();
+    }
+    State {
+        t: 0.0,
+        q,
+        v,
+        qdd: vec![],
+        lambda: vec![],
+    }
+}
+
+/// Largest joint or Euler-parameter constraint violation at the current step.
+pub fn max_violation(it: &mut Integrator) -> f64 {
+    let (t, q) = (it.state.t, it.state.q.clone());
+    let (j, b) = it.sys.violations(t, &q);
+    j.iter().chain(&b).fold(0.0f64, |m, x| m.max(*x))
 }
