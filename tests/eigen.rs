@@ -549,50 +549,44 @@ fn bad_inputs_are_errors() {
         ),
         Err(EigenError::CountTooLarge { .. })
     ));
-    assert!(matches!(
-        run(
-            &k,
-            &m,
-            &EigenOptions {
+    let invalid = [
+        (
+            "count 0",
+            EigenOptions {
                 count: 0,
                 ..Default::default()
-            }
+            },
         ),
-        Err(EigenError::InvalidOption(_))
-    ));
-    assert!(matches!(
-        run(
-            &k,
-            &m,
-            &EigenOptions {
+        (
+            "tolerance 0",
+            EigenOptions {
                 tolerance: 0.0,
                 ..opts.clone()
-            }
+            },
         ),
-        Err(EigenError::InvalidOption(_))
-    ));
-    assert!(matches!(
-        run(
-            &k,
-            &m,
-            &EigenOptions {
+        (
+            "block size 0",
+            EigenOptions {
                 block_size: 0,
                 ..opts.clone()
-            }
+            },
         ),
-        Err(EigenError::InvalidOption(_))
-    ));
-    assert!(matches!(
-        run(
-            &k,
-            &m,
-            &EigenOptions {
+        (
+            "NaN shift",
+            EigenOptions {
                 shift: Some(f64::NAN),
                 ..opts.clone()
-            }
+            },
         ),
-        Err(EigenError::InvalidOption(_))
-    ));
+    ];
+    for (what, o) in &invalid {
+        let r = run(&k, &m, o);
+        assert!(
+            matches!(r, Err(EigenError::InvalidOption(_))),
+            "{what}: {:?}",
+            r.err()
+        );
+    }
 
     let mut kn = k.clone();
     kn.val_mut()[5] = f64::NAN;
@@ -708,7 +702,7 @@ fn slender_free_part() {
 }
 
 #[test]
-fn solve_with_rhs_solves_k_with_the_shift_invert_factor() {
+fn solve_with_rhs_and_solve_static_solve_k() {
     let mesh = common::box_hex8([1.0, 0.15, 0.1], [10, 2, 2], [0.0; 3]);
     let (k, m) = assemble(&mesh);
     let keep = clamp_x0(&mesh);
@@ -753,6 +747,26 @@ fn solve_with_rhs_solves_k_with_the_shift_invert_factor() {
             (r / nx).sqrt()
         );
     }
+    // The static solve alone gives the same X; an indefinite K is refused.
+    let mut y = b.clone();
+    eigen::solve_static(kr.as_ref(), y.as_mut()).unwrap();
+    let diff = (0..n)
+        .flat_map(|i| (0..3).map(move |j| (i, j)))
+        .map(|(i, j)| (y[(i, j)] - x[(i, j)]).abs())
+        .fold(0.0f64, f64::max);
+    let scale = x.norm_max();
+    assert!(
+        diff <= 1e-12 * scale,
+        "solve_static vs solve_with_rhs: {diff:e}"
+    );
+    let mut kneg = kr.clone();
+    for v in kneg.val_mut() {
+        *v = -*v;
+    }
+    assert!(matches!(
+        eigen::solve_static(kneg.as_ref(), b.clone().as_mut()),
+        Err(EigenError::NotPositiveDefinite { .. })
+    ));
     // The same modes as the plain solve at the same shift.
     let plain = solve(&kr, &mr, &options);
     assert_eq!(plain.eigenvalues, sol.eigenvalues);

@@ -359,6 +359,33 @@ pub fn solve(
     driver::solve(k, m, options, None, progress)
 }
 
+/// `X = K⁻¹ B` in place (`B` overwritten), with the solver's own symbolic
+/// analysis and supernodal `LLᵀ` of `K` (pattern and ordering as in
+/// [`solve`]): for static solutions where no eigen solve is run. `K` must be
+/// positive definite, else [`EigenError::NotPositiveDefinite`] at σ = 0.
+pub fn solve_static(
+    k: SparseColMatRef<'_, usize, f64>,
+    rhs: MatMut<'_, f64>,
+) -> Result<(), EigenError> {
+    if rhs.nrows() != k.nrows() || k.nrows() != k.ncols() {
+        return Err(EigenError::Dimension(format!(
+            "solve_static: K is {} × {}, the right-hand sides have {} rows",
+            k.nrows(),
+            k.ncols(),
+            rhs.nrows()
+        )));
+    }
+    let par = faer::Par::rayon(0);
+    // The pencil K − σ·K at σ = 0 is K itself (the second matrix only adds
+    // its pattern, which is K's).
+    let pencil = factor::Pencil::new(k, k)?;
+    let f = pencil
+        .factor(0.0, factor::FactorKind::Llt, par)
+        .map_err(|_| EigenError::NotPositiveDefinite { shift: 0.0 })?;
+    f.solve_in_place(rhs, par);
+    Ok(())
+}
+
 /// [`solve`], and with the same factorisation also `K⁻¹ B` for a block of
 /// right-hand sides `B` (overwritten in place), so that a caller that needs
 /// both the modes and static solutions of `K` (Craig–Bampton's constraint

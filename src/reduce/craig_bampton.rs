@@ -44,7 +44,6 @@ use super::model::{ConstrainedModel, DofKind};
 use super::sparse::{project, submatrix, symmetrize};
 use super::spec::{Method, ReductionConfig, Reference};
 use super::{Basis, ModeInfo, ModeKind, ReduceError, ReduceProgress, ReductionReport};
-use crate::eigen::factor::{FactorKind, Pencil};
 use crate::eigen::{self, eigenvalue_of_hz, frequency_hz, EigenOptions};
 use crate::mesh::Mesh;
 use faer::sparse::linalg::matmul::sparse_dense_matmul;
@@ -162,15 +161,13 @@ pub(crate) fn basis(
     });
     let t = Instant::now();
     if !psi_solved {
-        let pencil =
-            Pencil::new(k_ii.as_ref(), m_ii.as_ref()).map_err(|source| ReduceError::Eigen {
+        eigen::solve_static(k_ii.as_ref(), psi.as_mut()).map_err(|source| match source {
+            eigen::EigenError::NotPositiveDefinite { .. } => not_restrained(),
+            source => ReduceError::Eigen {
                 stage: "constraint modes",
                 source,
-            })?;
-        let factor = pencil
-            .factor(0.0, FactorKind::Llt, par)
-            .map_err(|_| not_restrained())?;
-        factor.solve_in_place(psi.as_mut(), par);
+            },
+        })?;
     }
     // Reduced stiffness of the constraint modes, one-sided (no Ψᵀ K_ii Ψ):
     // K_bb + K_bi Ψ_i, the Schur complement.
