@@ -35,7 +35,10 @@
 //! Once the basis holds `nev + b` columns, `H = Y Θ Yᵀ` (dense
 //! self-adjoint QR) is solved after every expansion. The Ritz vector
 //! `x = V y` satisfies `T x − θ x = V_next B y`, so `‖B y‖₂ / |θ|` is its
-//! relative residual in `T` (M-norm), the *estimate*. Pairs are accepted only
+//! relative residual in `T` (M-norm), the *estimate*. Candidates are the
+//! purified Ritz vectors `x̂ = T x / θ = x + V_next B y / θ`, free from the
+//! stored basis ([`purified_ritz`]); their pencil residual carries `M`
+//! instead of `K − σM` and is close to the estimate. Pairs are accepted only
 //! on the *true* residual of the pencil, from explicit sparse products:
 //!
 //! ```text
@@ -47,12 +50,16 @@
 //! plain evaluation, `ρ_floor = ε ‖|K||x| + |λ||M||x|‖ / (same denominator)`,
 //! is not small against `tol`, `λ` and `ρ` are evaluated with compensated
 //! arithmetic (`residual.rs`). True residuals are computed when the
-//! estimates predict success (the ratio true / estimate, ≈ 30–500, is learnt
-//! at each failed check). Failing pairs whose estimate is at rounding level
-//! ([`LOCK_TOLERANCE`]) can no longer be improved by the iteration: they get
-//! one residual correction `x ← x − A⁻¹(Kx − λMx)` with the compensated
-//! residual; a pair still above `tol` after it but below `ρ_floor` (the
-//! residual of rounding `x` to double precision) is accepted with a warning.
+//! estimates predict success (the ratio true / estimate, ≈ 1 for purified
+//! vectors, is learnt at each failed check). Failing pairs that are
+//! converged in the Krylov space (estimate at rounding level,
+//! [`LOCK_TOLERANCE`], or below [`NOISE_RATIO`] times the true residual) can
+//! no longer be improved by the iteration: what limits them is the rounding
+//! of the solves and of the basis (for the lowest modes of a fine mesh,
+//! `≈ ε λ_max / λ`). They get one residual correction
+//! `x ← x − A⁻¹(Kx − λMx)` with the compensated residual; a pair still above
+//! `tol` after it but below `ρ_floor` (the residual of rounding `x` to double
+//! precision) is accepted with a warning.
 //! Pairs whose estimate reaches [`LOCK_TOLERANCE`] are locked at a restart:
 //! they stay in the basis (everything is orthogonalised against them) but
 //! leave `H`, which keeps their θ — huge for rigid modes — out of the dense
@@ -76,11 +83,15 @@ use faer::sparse::SparseColMatRef;
 use faer::{Mat, Par};
 use std::time::Instant;
 
-/// Prior for the ratio true residual / estimate before the first check. The
-/// residual direction `V_next` carries the higher modes of the Krylov space,
-/// so `‖(K − σM) V_next c‖` exceeds `λ ‖M V_next c‖`: the ratio is ≳ 10
-/// (10–1000 observed); 30 avoids most failed first checks.
-const PRIOR_RATIO: f64 = 30.0;
+/// Prior for the ratio true residual / estimate before the first check. With
+/// the purified Ritz vectors ([`purified_ritz`]) the residual of a pair that
+/// is still converging equals its estimate to a few per cent (0.97–1.0
+/// observed on the benchmark beam; 30–500 for plain Ritz vectors).
+const PRIOR_RATIO: f64 = 1.5;
+/// A failing pair whose estimate is below this fraction of its true residual
+/// is converged in the Krylov space: what is left is rounding, which the
+/// residual correction ([`refine`]) removes and further expansion does not.
+const NOISE_RATIO: f64 = 1e-2;
 /// The Sturm shift is predicted when all wanted estimates are below this.
 const PREDICT_ESTIMATE: f64 = 1e-2;
 /// Rigid purification is done when `|σ| < PURIFY_RATIO · λ_e`.
@@ -360,14 +371,14 @@ pub(crate) fn run(
         if due {
             // Verify on the true residuals of the pencil.
             let t = Instant::now();
-            let mut yw = Mat::zeros(p, nev);
-            for (c, &i) in order[..nev].iter().enumerate() {
-                yw.col_mut(c).copy_from(y.col(i));
-            }
-            let x = mul(st.v.as_ref().subcols(0, p), yw.as_ref(), cfg.par);
+            let x = purified_ritz(&st, p, &y, &by, &theta, &order[..nev]);
             let res = true_residuals(k, m, x.as_ref(), cfg, &mut st.c);
             st.c.ritz_seconds += t.elapsed().as_secs_f64();
-            let stalled_est = |i: usize| est[i] <= LOCK_TOLERANCE;
+            // Krylov-converged pairs: the estimate is at rounding level or
+            // far below the true residual, which is then the rounding of
+            // the basis and of the solves, not a missing Krylov direction.
+            let stalled_est =
+                |i: usize| est[i] <= LOCK_TOLERANCE || est[i] <= NOISE_RATIO * res.residuals[i];
             let tol = cfg.tolerance;
             let accepted = (0..nev).filter(|&i| res.accepted(i, tol)).count();
             let worst_true = res.residuals.iter().cloned().fold(0.0, f64::max);
@@ -455,11 +466,7 @@ pub(crate) fn run(
             let (converged, worst_residual) = match last_true.filter(|_| last_check == rr) {
                 Some(v) => v,
                 None => {
-                    let mut yw = Mat::zeros(p, nev);
-                    for (c, &i) in order[..nev].iter().enumerate() {
-                        yw.col_mut(c).copy_from(y.col(i));
-                    }
-                    let x = mul(st.v.as_ref().subcols(0, p), yw.as_ref(), cfg.par);
+                    let x = purified_ritz(&st, p, &y, &by, &theta, &order[..nev]);
                     let res = true_residuals(k, m, x.as_ref(), cfg, &mut st.c);
                     let ok = (0..nev).filter(|&i| res.accepted(i, cfg.tolerance)).count();
                     (ok, res.residuals.iter().cloned().fold(0.0, f64::max))
@@ -515,6 +522,47 @@ pub(crate) fn run(
     }
 }
 
+/// Purified Ritz vectors `x̂ = T x / θ = V y + V_next B y / θ`, M-normalised.
+///
+/// From `T V = V H + V_next B Eᵀ`, one application of `T` to the Ritz vector
+/// `x = V y` costs nothing: `T x = θ x + V_next B y` (Ericsson & Ruhe 1980;
+/// Nour-Omid, Parlett, Ericsson & Jensen 1987). With `A x̂ = M x / θ` the
+/// pencil residual becomes
+///
+/// ```text
+/// K x̂ − λ M x̂ = −M V_next B y / θ²,
+/// ```
+///
+/// carrying `M` instead of `A = K − σM`: the high-frequency content of
+/// `V_next` is no longer amplified by up to `λ_max / λ`, and the true
+/// relative residual is of the order of the estimate `‖B y‖ / |θ|` (for the
+/// plain `x`, 30–500 times it on the benchmark beam). `‖x̂‖²_M = 1 + ‖B y‖² /
+/// θ²` since `V_nextᵀ M V = 0`; the columns are scaled to unit M-norm. Their
+/// mutual M-products are `(B yᵢ)·(B yⱼ) / (θᵢ θⱼ)`, the product of two
+/// estimates (≲ 1e-16 at acceptance).
+fn purified_ritz(
+    st: &State<'_>,
+    p: usize,
+    y: &Mat<f64>,
+    by: &Mat<f64>,
+    theta: &[f64],
+    chosen: &[usize],
+) -> Mat<f64> {
+    let b = st.b;
+    let mut yw = Mat::zeros(p + b, chosen.len());
+    for (c, &i) in chosen.iter().enumerate() {
+        let t = theta[i];
+        let scale = 1.0 / (1.0 + (by.col(i).norm_l2() / t).powi(2)).sqrt();
+        for r in 0..p {
+            yw[(r, c)] = scale * y[(r, i)];
+        }
+        for r in 0..b {
+            yw[(p + r, c)] = scale * by[(r, i)] / t;
+        }
+    }
+    mul(st.v.as_ref().subcols(0, p + b), yw.as_ref(), st.cfg.par)
+}
+
 /// Ritz pairs kept at a restart: about half way between `nev` and `p_max`,
 /// leaving a whole number of blocks to expand.
 fn restart_size(nev: usize, p_max: usize, b: usize) -> usize {
@@ -541,4 +589,142 @@ fn reorder(res: Residuals, x: Mat<f64>, order: Order, sigma: f64) -> (Residuals,
     };
     let x2 = Mat::from_fn(x.nrows(), idx.len(), |r, c| x[(r, idx[c])]);
     (res2, x2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eigen::factor::{FactorKind, Pencil};
+    use crate::eigen::ops::sym_spmm;
+    use faer::sparse::{SparseColMat, Triplet};
+
+    /// 5-point Laplacian on a g × g grid (spectrum ≈ (0, 8)) and a graded
+    /// diagonal mass, so that `λ_max / λ_1` is in the thousands.
+    fn pencil(g: usize) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
+        let n = g * g;
+        let (mut tk, mut tm) = (Vec::new(), Vec::new());
+        for r in 0..g {
+            for c in 0..g {
+                let i = r * g + c;
+                tk.push(Triplet::new(i, i, 4.0));
+                for (dr, dc) in [(0usize, 1usize), (1, 0)] {
+                    if r + dr < g && c + dc < g {
+                        let j = (r + dr) * g + c + dc;
+                        tk.push(Triplet::new(i, j, -1.0));
+                        tk.push(Triplet::new(j, i, -1.0));
+                    }
+                }
+                tm.push(Triplet::new(i, i, 1.0 + (i % 7) as f64 / 7.0));
+            }
+        }
+        (
+            SparseColMat::try_new_from_triplets(n, n, &tk).unwrap(),
+            SparseColMat::try_new_from_triplets(n, n, &tm).unwrap(),
+        )
+    }
+
+    fn residual(
+        k: &SparseColMat<usize, f64>,
+        m: &SparseColMat<usize, f64>,
+        x: faer::ColRef<'_, f64>,
+    ) -> f64 {
+        let n = x.nrows();
+        let xm = x.as_mat().to_owned();
+        let (mut kx, mut mx) = (Mat::zeros(n, 1), Mat::zeros(n, 1));
+        sym_spmm(k.as_ref(), xm.as_ref(), kx.as_mut());
+        sym_spmm(m.as_ref(), xm.as_ref(), mx.as_mut());
+        let lam = (xm.transpose() * &kx)[(0, 0)] / (xm.transpose() * &mx)[(0, 0)];
+        let r = &kx - &mx * faer::Scale(lam);
+        r.norm_l2() / kx.norm_l2()
+    }
+
+    /// The purified Ritz vectors of a partly converged block Krylov basis
+    /// have true residuals of the order of their estimates `‖B y‖/|θ|`,
+    /// while the plain Ritz vectors `V y` are far above them (the factor
+    /// `A = K − σM` amplifies the high-mode content of `V_next`); both are
+    /// unit vectors in the M-norm.
+    #[test]
+    fn purified_ritz_residuals_match_the_estimates() {
+        let (k, m) = pencil(40);
+        let n = k.nrows();
+        let pencil = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
+        let factor = pencil.factor(-1e-3, FactorKind::Llt, Par::Seq).unwrap();
+        let cfg = Config {
+            block: 4,
+            tolerance: 1e-8,
+            max_cycles: 1,
+            max_basis: None,
+            seed: 7,
+            order: Order::Largest,
+            par: Par::Seq,
+            lambda_diag: 4.0,
+            rigid_tolerance: 1e-6,
+        };
+        let (b, p) = (4usize, 32usize);
+        let mut st = State {
+            m: m.as_ref(),
+            factor: &factor,
+            cfg: &cfg,
+            n,
+            b,
+            v: Mat::zeros(n, p + b),
+            mv: Mat::zeros(n, p + b),
+            h: Mat::zeros(p + b, p + b),
+            locked: 0,
+            rng: SplitMix64::new(cfg.seed),
+            c: Counters::default(),
+        };
+        let mut x0 = Mat::zeros(n, b);
+        st.rng.fill(x0.as_mut());
+        let mut w = st.spmm_m(x0.as_ref());
+        st.solve(w.as_mut());
+        let raw = super::super::block::max_norm(w.as_ref());
+        let mut coef = st.orthogonalise(&mut w, 0);
+        let (v0, mv0, _) = st.normalise(&mut w, &mut coef, 0, raw).unwrap();
+        st.v.as_mut().subcols_mut(0, b).copy_from(&v0);
+        st.mv.as_mut().subcols_mut(0, b).copy_from(&mv0);
+        for q in (0..p).step_by(b) {
+            st.expand(q).unwrap();
+        }
+        let (y, theta) = sym_eig(st.h.as_ref().submatrix(0, 0, p, p).to_owned()).unwrap();
+        let coupling = st.h.as_ref().submatrix(p, 0, b, p).to_owned();
+        let by = mul(coupling.as_ref(), y.as_ref(), Par::Seq);
+        // Wanted pairs whose estimate is well above rounding: still converging.
+        let chosen: Vec<usize> = (0..p)
+            .rev()
+            .filter(|&i| {
+                let est = by.col(i).norm_l2() / theta[i].abs();
+                (1e-9..1e-3).contains(&est)
+            })
+            .take(6)
+            .collect();
+        assert!(
+            chosen.len() >= 3,
+            "too few converging pairs: {}",
+            chosen.len()
+        );
+        let xp = purified_ritz(&st, p, &y, &by, &theta, &chosen);
+        let mut gain = Vec::new();
+        for (c, &i) in chosen.iter().enumerate() {
+            let est = by.col(i).norm_l2() / theta[i].abs();
+            let plain = mul(
+                st.v.as_ref().subcols(0, p),
+                y.as_ref().subcols(i, 1),
+                Par::Seq,
+            );
+            let r_plain = residual(&k, &m, plain.col(0));
+            let r_pure = residual(&k, &m, xp.col(c));
+            let mut mx = Mat::zeros(n, 1);
+            sym_spmm(m.as_ref(), xp.as_ref().subcols(c, 1), mx.as_mut());
+            let norm_m = (xp.col(c).transpose() * mx.col(0)).sqrt();
+            assert!((norm_m - 1.0).abs() < 1e-12, "M-norm {norm_m}");
+            assert!(
+                r_pure <= 3.0 * est,
+                "pair {i}: purified {r_pure:e} vs estimate {est:e}"
+            );
+            gain.push(r_plain / r_pure);
+        }
+        let best = gain.iter().cloned().fold(0.0, f64::max);
+        assert!(best > 10.0, "purification gained only {gain:?}");
+    }
 }

@@ -226,9 +226,10 @@ pub(crate) fn diag_dots(x: MatRef<'_, f64>, y: MatRef<'_, f64>) -> Vec<f64> {
 /// the pencil on `span(x)`; returns the new vectors (ascending λ) and their
 /// residuals.
 ///
-/// Locked vectors no longer improve in the Lanczos iteration. What limits
-/// their true residual is the rounding of the early solves that produced
-/// them, which lies mostly in high modes (`|δA W|` is rough). One correction
+/// Krylov-converged pairs (estimate at rounding level or far below the true
+/// residual) no longer improve in the Lanczos iteration. What limits their
+/// true residual is the rounding of the solves and of the basis that
+/// produced them, which lies mostly in high modes (`|δA W|` is rough). One correction
 /// `x ← x − A⁻¹(Kx − λMx)` multiplies the error component along mode k by
 /// `(λ − σ)/(λ_k − σ)`: it removes the high-mode part and leaves the
 /// near-by modes (which the Krylov space resolved) as they are. The
