@@ -58,11 +58,32 @@ impl Residuals {
     }
 }
 
-/// Rayleigh quotients, true relative residuals and their rounding floors.
+/// Rayleigh quotients, true relative residuals and their rounding floors,
+/// with `λ_e` the first elastic Rayleigh quotient among the columns of `x`.
 pub(crate) fn true_residuals(
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
     x: MatRef<'_, f64>,
+    cfg: &Config,
+    c: &mut Counters,
+) -> Residuals {
+    residuals_on_scale(k, m, x, None, cfg, c)
+}
+
+/// The first elastic eigenvalue of a candidate set (the residuals' scale
+/// `λ_e`), or the fallback `AUTO_SHIFT_FRACTION · λ_d` when all are rigid.
+fn elastic_scale(lambda: &[f64], cfg: &Config) -> f64 {
+    let (_, lambda_e) = classify_rigid(lambda, cfg.lambda_diag, cfg.rigid_tolerance);
+    lambda_e.unwrap_or(super::AUTO_SHIFT_FRACTION * cfg.lambda_diag)
+}
+
+/// [`true_residuals`] with the scale `λ_e` given (`None`: from `x`), so that
+/// a subset of a candidate set is measured as in the whole set.
+fn residuals_on_scale(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    x: MatRef<'_, f64>,
+    scale: Option<f64>,
     cfg: &Config,
     c: &mut Counters,
 ) -> Residuals {
@@ -78,8 +99,7 @@ pub(crate) fn true_residuals(
     let xkx = diag_dots(x, kx.as_ref());
     let xmx = diag_dots(x, mx.as_ref());
     let lambda: Vec<f64> = (0..cols).map(|j| xkx[j] / xmx[j]).collect();
-    let (_, lambda_e) = classify_rigid(&lambda, cfg.lambda_diag, cfg.rigid_tolerance);
-    let lambda_e = lambda_e.unwrap_or(super::AUTO_SHIFT_FRACTION * cfg.lambda_diag);
+    let lambda_e = scale.unwrap_or_else(|| elastic_scale(&lambda, cfg));
     let kn = col_norms(kx.as_ref());
     let mn = col_norms(mx.as_ref());
     for (j, &l) in lambda.iter().enumerate() {
@@ -223,17 +243,20 @@ pub(crate) fn diag_dots(x: MatRef<'_, f64>, y: MatRef<'_, f64>) -> Vec<f64> {
 }
 
 /// Residual correction of the columns `which` of `x`, then Rayleigh–Ritz of
-/// the pencil on `span(x)`; returns the new vectors (ascending λ) and their
-/// residuals.
+/// the pencil on their span; returns all vectors (the others unchanged) and
+/// their residuals.
 ///
-/// Krylov-converged pairs (estimate at rounding level or far below the true
-/// residual) no longer improve in the Lanczos iteration. What limits their
-/// true residual is the rounding of the solves and of the basis that
-/// produced them, which lies mostly in high modes (`|δA W|` is rough). One correction
+/// What limits the true residual of a Krylov-converged pair (estimate far
+/// below its residual) is the rounding of the solves and of the basis, which
+/// lies mostly in high modes (`|δA W|` is rough). One correction
 /// `x ← x − A⁻¹(Kx − λMx)` multiplies the error component along mode k by
 /// `(λ − σ)/(λ_k − σ)`: it removes the high-mode part and leaves the
 /// near-by modes (which the Krylov space resolved) as they are. The
-/// Rayleigh–Ritz step `XᵀKX y = λ XᵀMX y` restores M-orthonormality.
+/// corrected columns `X_c` are projected M-orthogonally against the others
+/// `X_o` (`X_c ← X_c − X_o X_oᵀ M X_c`, which keeps the set M-orthonormal)
+/// and the Rayleigh–Ritz step `X_cᵀKX_c y = λ X_cᵀMX_c y` on them restores
+/// their M-orthonormality; only they get new residuals, so the cost scales
+/// with the number of corrected pairs.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn refine(
     k: SparseColMatRef<'_, usize, f64>,
@@ -265,37 +288,56 @@ pub(crate) fn refine(
     factor.solve_in_place(r.as_mut(), cfg.par);
     c.block_solves += 1;
     c.rhs_solved += q;
-    let mut x = x.clone();
-    for (col, &i) in which.iter().enumerate() {
-        let mut xc = x.as_mut().col_mut(i);
-        let rc = r.col(col);
-        for row in 0..n {
-            xc[row] -= rc[row];
-        }
+    xs -= &r;
+    // M-orthogonal projection against the columns that are kept.
+    let others: Vec<usize> = (0..x.ncols()).filter(|i| !which.contains(i)).collect();
+    sym_spmm(m, xs.as_ref(), mx.as_mut());
+    c.spmm_columns += q;
+    if !others.is_empty() {
+        let xo = Mat::from_fn(n, others.len(), |row, col| x[(row, others[col])]);
+        let coef = gram(xo.as_ref(), mx.as_ref());
+        xs -= mul(xo.as_ref(), coef.as_ref(), cfg.par);
+        sym_spmm(m, xs.as_ref(), mx.as_mut());
+        c.spmm_columns += q;
     }
-    // Rayleigh–Ritz on span(x).
-    let cols = x.ncols();
-    let mut kx = Mat::zeros(n, cols);
-    let mut mxa = Mat::zeros(n, cols);
-    sym_spmm(k, x.as_ref(), kx.as_mut());
-    sym_spmm(m, x.as_ref(), mxa.as_mut());
-    c.spmm_columns += 2 * cols;
-    let gk = gram(x.as_ref(), kx.as_ref());
-    let gm = gram(x.as_ref(), mxa.as_ref());
-    let gm = Mat::from_fn(cols, cols, |i, j| 0.5 * (gm[(i, j)] + gm[(j, i)]));
+    // Rayleigh–Ritz on span(X_c).
+    let mut kx = Mat::zeros(n, q);
+    sym_spmm(k, xs.as_ref(), kx.as_mut());
+    c.spmm_columns += q;
+    let gk = gram(xs.as_ref(), kx.as_ref());
+    let gm = gram(xs.as_ref(), mx.as_ref());
+    let gm = Mat::from_fn(q, q, |i, j| 0.5 * (gm[(i, j)] + gm[(j, i)]));
     let llt = gm
         .llt(Side::Lower)
         .map_err(|_| EigenError::Breakdown("refined vectors are linearly dependent".into()))?;
     let l = llt.L();
-    let mut cm = Mat::from_fn(cols, cols, |i, j| 0.5 * (gk[(i, j)] + gk[(j, i)]));
+    let mut cm = Mat::from_fn(q, q, |i, j| 0.5 * (gk[(i, j)] + gk[(j, i)]));
     solve_lower_triangular_in_place(l, cm.as_mut(), Par::Seq);
     let mut ct = cm.transpose().to_owned();
     solve_lower_triangular_in_place(l, ct.as_mut(), Par::Seq);
     let (mut y, _) = sym_eig(ct)?;
     solve_upper_triangular_in_place(l.transpose(), y.as_mut(), Par::Seq);
-    let x = mul(x.as_ref(), y.as_ref(), cfg.par);
-    let res = true_residuals(k, m, x.as_ref(), cfg, c);
-    Ok((x, res))
+    let xs = mul(xs.as_ref(), y.as_ref(), cfg.par);
+    // Measured on the scale λ_e of the whole set (a subset of rigid modes
+    // alone has no elastic eigenvalue to measure them against).
+    let scale = elastic_scale(&res.lambda, cfg);
+    let fresh = residuals_on_scale(k, m, xs.as_ref(), Some(scale), cfg, c);
+    // Back into the corrected columns' slots, in ascending λ.
+    let mut slots = which.to_vec();
+    slots.sort_unstable();
+    let mut x = x.clone();
+    let mut out = Residuals {
+        lambda: res.lambda.clone(),
+        residuals: res.residuals.clone(),
+        floors: res.floors.clone(),
+    };
+    for (col, &i) in slots.iter().enumerate() {
+        x.col_mut(i).copy_from(xs.col(col));
+        out.lambda[i] = fresh.lambda[col];
+        out.residuals[i] = fresh.residuals[col];
+        out.floors[i] = fresh.floors[col];
+    }
+    Ok((x, out))
 }
 
 #[cfg(test)]
