@@ -30,7 +30,7 @@ use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_upper_triangular_in_place,
 };
 use faer::sparse::SparseColMatRef;
-use faer::{Col, ColRef, Mat, MatRef, Par, Side};
+use faer::{Mat, MatRef, Par, Side};
 use rayon::prelude::*;
 
 /// Pairs with `ρ_floor > ACCURATE_FLOOR · tol` get the compensated
@@ -38,6 +38,8 @@ use rayon::prelude::*;
 const ACCURATE_FLOOR: f64 = 1e-2;
 /// Rows per task of the compensated residual.
 const ROWS: usize = 4096;
+/// Columns per pass of the compensated residual (one AVX2 register).
+const GROUP: usize = 4;
 
 /// True residuals of candidate modes.
 pub(crate) struct Residuals {
@@ -121,53 +123,98 @@ fn residuals_on_scale(
         residuals: (0..cols).map(|j| rn[j] / denom[j]).collect(),
         floors: (0..cols).map(|j| f64::EPSILON * an[j] / denom[j]).collect(),
     };
-    for j in 0..cols {
-        if res.floors[j] > ACCURATE_FLOOR * cfg.tolerance {
-            let (l, r) = accurate_residual(k, m, x.col(j), res.lambda[j], mx.col(j), xmx[j]);
-            res.lambda[j] = l;
-            res.residuals[j] = r.norm_l2() / denom[j];
-            c.spmm_columns += 2;
+    let rough: Vec<usize> = (0..cols)
+        .filter(|&j| res.floors[j] > ACCURATE_FLOOR * cfg.tolerance)
+        .collect();
+    if !rough.is_empty() {
+        let pick = |a: MatRef<'_, f64>| Mat::from_fn(n, rough.len(), |i, c| a[(i, rough[c])]);
+        let lam0: Vec<f64> = rough.iter().map(|&j| res.lambda[j]).collect();
+        let xmx_r: Vec<f64> = rough.iter().map(|&j| xmx[j]).collect();
+        let (l, r) = accurate_residuals(
+            k,
+            m,
+            pick(x).as_ref(),
+            &lam0,
+            pick(mx.as_ref()).as_ref(),
+            &xmx_r,
+        );
+        for (c, &j) in rough.iter().enumerate() {
+            res.lambda[j] = l[c];
+            res.residuals[j] = r.col(c).norm_l2() / denom[j];
         }
+        c.spmm_columns += 2 * rough.len();
     }
     res
 }
 
-/// `(λ, r = Kx − λMx)` with compensated arithmetic, from `λ₀` and `Mx`
-/// (see the module documentation).
-fn accurate_residual(
+/// `(λ, r = Kx − λMx)` for each column of `x` with compensated arithmetic,
+/// from `λ₀` and `Mx` (see the module documentation). [`GROUP`] columns
+/// share one pass over `K` and `M`; each column's arithmetic is the same as
+/// alone.
+fn accurate_residuals(
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
-    x: ColRef<'_, f64>,
-    lambda0: f64,
-    mx: ColRef<'_, f64>,
-    xmx: f64,
-) -> (f64, Col<f64>) {
-    let n = x.nrows();
-    let xs: Vec<f64> = (0..n).map(|i| x[i]).collect();
-    let mut r0 = vec![0.0f64; n];
-    r0.par_chunks_mut(ROWS).enumerate().for_each(|(t, out)| {
-        compensated_rows(k, m, &xs, lambda0, t * ROWS, out);
-    });
-    let xr: f64 = (0..n).map(|i| xs[i] * r0[i]).sum();
-    let d = xr / xmx;
-    let r = Col::from_fn(n, |i| r0[i] - d * mx[i]);
-    (lambda0 + d, r)
+    x: MatRef<'_, f64>,
+    lambda0: &[f64],
+    mx: MatRef<'_, f64>,
+    xmx: &[f64],
+) -> (Vec<f64>, Mat<f64>) {
+    let (n, q) = (x.nrows(), x.ncols());
+    let mut lambda = lambda0.to_vec();
+    let mut r = Mat::zeros(n, q);
+    let mut xt = vec![0.0f64; n * GROUP];
+    let mut rt = vec![0.0f64; n * GROUP];
+    for c0 in (0..q).step_by(GROUP) {
+        let w = GROUP.min(q - c0);
+        let mut lam = [0.0f64; GROUP];
+        lam[..w].copy_from_slice(&lambda0[c0..c0 + w]);
+        xt.par_chunks_mut(ROWS * GROUP)
+            .enumerate()
+            .for_each(|(t, chunk)| {
+                for (off, row) in chunk.chunks_mut(GROUP).enumerate() {
+                    for (c, v) in row.iter_mut().enumerate() {
+                        *v = if c < w {
+                            x[(t * ROWS + off, c0 + c)]
+                        } else {
+                            0.0
+                        };
+                    }
+                }
+            });
+        let xt_ref = &xt;
+        rt.par_chunks_mut(ROWS * GROUP)
+            .enumerate()
+            .for_each(|(t, out)| compensated_rows(k, m, xt_ref, &lam, t * ROWS, out));
+        for c in 0..w {
+            let xr: f64 = (0..n).map(|i| xt[i * GROUP + c] * rt[i * GROUP + c]).sum();
+            let d = xr / xmx[c0 + c];
+            lambda[c0 + c] = lambda0[c0 + c] + d;
+            let mut col = r.as_mut().col_mut(c0 + c);
+            for i in 0..n {
+                col[i] = rt[i * GROUP + c] - d * mx[(i, c0 + c)];
+            }
+        }
+    }
+    (lambda, r)
 }
 
-/// `out[j − r0] = (Kx − λMx)_j` for rows `r0..r0 + out.len()`, each row one
-/// compensated dot product (symmetric storage: row j = column j).
+/// Rows `r0..` of `Kx − λMx` for [`GROUP`] columns at once: `x` and `out`
+/// are row-major (`GROUP` entries per row), `out[(j − r0)·GROUP + c]` is one
+/// compensated dot product per row and column (symmetric storage: row j =
+/// column j).
 fn compensated_rows(
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
     x: &[f64],
-    lambda: f64,
+    lambda: &[f64; GROUP],
     r0: usize,
     out: &mut [f64],
 ) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU supports FMA (checked above).
+        if std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2")
+        {
+            // SAFETY: the CPU supports FMA and AVX2 (checked above).
             unsafe { compensated_rows_fma(k, m, x, lambda, r0, out) };
             return;
         }
@@ -176,12 +223,12 @@ fn compensated_rows(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "fma")]
+#[target_feature(enable = "fma,avx2")]
 unsafe fn compensated_rows_fma(
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
     x: &[f64],
-    lambda: f64,
+    lambda: &[f64; GROUP],
     r0: usize,
     out: &mut [f64],
 ) {
@@ -193,38 +240,47 @@ fn compensated_rows_impl(
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
     x: &[f64],
-    lambda: f64,
+    lambda: &[f64; GROUP],
     r0: usize,
     out: &mut [f64],
 ) {
-    // TwoSum (Knuth): s + e = a + b exactly.
-    #[inline(always)]
-    fn two_sum(a: f64, b: f64) -> (f64, f64) {
-        let s = a + b;
-        let bb = s - a;
-        (s, (a - (s - bb)) + (b - bb))
-    }
-    for (off, o) in out.iter_mut().enumerate() {
+    const G: usize = GROUP;
+    // −λ v and its rounding, per column.
+    let neg: [f64; G] = std::array::from_fn(|c| -lambda[c]);
+    for (off, o) in out.chunks_mut(G).enumerate() {
         let j = r0 + off;
-        let (mut s, mut e) = (0.0f64, 0.0f64);
+        let (mut s, mut e) = ([0.0f64; G], [0.0f64; G]);
         for (&i, &v) in k.row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)) {
-            let p = v * x[i];
-            let pe = v.mul_add(x[i], -p);
-            let (s2, se) = two_sum(s, p);
-            s = s2;
-            e += se + pe;
+            let xi = &x[i * G..i * G + G];
+            for c in 0..G {
+                let p = v * xi[c];
+                let pe = v.mul_add(xi[c], -p);
+                // TwoSum (Knuth): s + se = s + p exactly.
+                let s2 = s[c] + p;
+                let bb = s2 - s[c];
+                let se = (s[c] - (s2 - bb)) + (p - bb);
+                s[c] = s2;
+                e[c] += se + pe;
+            }
         }
         for (&i, &v) in m.row_idx_of_col_raw(j).iter().zip(m.val_of_col(j)) {
-            // (−λ v) x_i with the rounding of −λ v carried along.
-            let lv = -lambda * v;
-            let lve = (-lambda).mul_add(v, -lv);
-            let p = lv * x[i];
-            let pe = lv.mul_add(x[i], -p) + lve * x[i];
-            let (s2, se) = two_sum(s, p);
-            s = s2;
-            e += se + pe;
+            let xi = &x[i * G..i * G + G];
+            for c in 0..G {
+                // (−λ v) x_i with the rounding of −λ v carried along.
+                let lv = neg[c] * v;
+                let lve = neg[c].mul_add(v, -lv);
+                let p = lv * xi[c];
+                let pe = lv.mul_add(xi[c], -p) + lve * xi[c];
+                let s2 = s[c] + p;
+                let bb = s2 - s[c];
+                let se = (s[c] - (s2 - bb)) + (p - bb);
+                s[c] = s2;
+                e[c] += se + pe;
+            }
         }
-        *o = s + e;
+        for c in 0..G {
+            o[c] = s[c] + e[c];
+        }
     }
 }
 
@@ -280,11 +336,10 @@ pub(crate) fn refine(
     let mut mx = Mat::zeros(n, q);
     sym_spmm(m, xs.as_ref(), mx.as_mut());
     c.spmm_columns += 3 * q;
-    for (col, &i) in which.iter().enumerate() {
-        let xmx = diag_dots(xs.as_ref().subcols(col, 1), mx.as_ref().subcols(col, 1))[0];
-        let (_, rc) = accurate_residual(k, m, xs.col(col), res.lambda[i], mx.col(col), xmx);
-        r.col_mut(col).copy_from(&rc);
-    }
+    let xmx = diag_dots(xs.as_ref(), mx.as_ref());
+    let lam0: Vec<f64> = which.iter().map(|&i| res.lambda[i]).collect();
+    let (_, rc) = accurate_residuals(k, m, xs.as_ref(), &lam0, mx.as_ref(), &xmx);
+    r.copy_from(&rc);
     factor.solve_in_place(r.as_mut(), cfg.par);
     c.block_solves += 1;
     c.rhs_solved += q;
@@ -369,27 +424,35 @@ mod tests {
                 (s * (1u64 << 52) as f64).round() as i128
             })
             .collect();
-        let x: Vec<f64> = xi.iter().map(|&v| v as f64 / (1u64 << 52) as f64).collect();
-        let lambda = 0.1875;
-        let mut r = vec![0.0; n];
-        compensated_rows(k.as_ref(), m.as_ref(), &x, lambda, 0, &mut r);
+        // Column c holds x, λ_c = (3 + c)·2⁻⁴.
+        let mut x = vec![0.0f64; n * GROUP];
+        for (j, &v) in xi.iter().enumerate() {
+            for c in 0..GROUP {
+                x[j * GROUP + c] = v as f64 / (1u64 << 52) as f64;
+            }
+        }
+        let lambda: [f64; GROUP] = std::array::from_fn(|c| (3 + c) as f64 / 16.0);
+        let mut r = vec![0.0; n * GROUP];
+        compensated_rows(k.as_ref(), m.as_ref(), &x, &lambda, 0, &mut r);
         let mut worst = 0.0f64;
-        for j in 0..n {
-            let mut acc: i128 = 0;
-            for (&i, &v) in k.row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)) {
-                acc += 16 * (v as i128) * xi[i];
+        for c in 0..GROUP {
+            for j in 0..n {
+                let mut acc: i128 = 0;
+                for (&i, &v) in k.row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)) {
+                    acc += 16 * (v as i128) * xi[i];
+                }
+                for (&i, &v) in m.row_idx_of_col_raw(j).iter().zip(m.val_of_col(j)) {
+                    acc -= (3 + c as i128) * (v as i128) * xi[i];
+                }
+                let exact = acc as f64 / 2f64.powi(56);
+                let got = r[j * GROUP + c];
+                let err = (got - exact).abs();
+                assert!(
+                    err <= 2.0 * f64::EPSILON * exact.abs() + 1e-300,
+                    "row {j}, column {c}: {got} vs exact {exact}"
+                );
+                worst = worst.max(err / exact.abs().max(1e-300));
             }
-            for (&i, &v) in m.row_idx_of_col_raw(j).iter().zip(m.val_of_col(j)) {
-                acc -= 3 * (v as i128) * xi[i];
-            }
-            let exact = acc as f64 / 2f64.powi(56);
-            let err = (r[j] - exact).abs();
-            assert!(
-                err <= 2.0 * f64::EPSILON * exact.abs() + 1e-300,
-                "row {j}: {} vs exact {exact}",
-                r[j]
-            );
-            worst = worst.max(err / exact.abs().max(1e-300));
         }
         assert!(worst <= 2.0 * f64::EPSILON, "{worst:e}");
     }
