@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! cargo run --release --example eigen_bench -- MESH.msh [--modes 20] [--clamp]
-//!     [--block 8] [--fmax HZ] [--no-sturm] [--threads N]
+//!     [--block 8] [--fmax HZ] [--no-sturm] [--threads N] [--ordering auto|amd|nd]
 //! cargo run --release --example eigen_bench -- --mtx DIR [...]   # DIR/K.mtx, DIR/M.mtx
 //! ```
 //!
@@ -152,6 +152,15 @@ fn main() {
                 i += 1;
                 threads = args[i].parse().expect("--threads N");
             }
+            "--ordering" => {
+                i += 1;
+                opts.ordering = match args[i].as_str() {
+                    "auto" => eigen::FillOrdering::Auto,
+                    "amd" => eigen::FillOrdering::Amd,
+                    "nd" => eigen::FillOrdering::NestedDissection,
+                    other => panic!("--ordering auto|amd|nd, not {other}"),
+                };
+            }
             "--exclude-rigid" => opts.exclude_rigid = true,
             "--no-sturm" => opts.sturm_check = false,
             "--clamp" => clamp = true,
@@ -266,8 +275,8 @@ fn main() {
         s.ortho_seconds - s.spmm_seconds - s.gs_seconds - s.restart_seconds
     );
     println!(
-        "  shift {:.4e}, λ_d {:.4e}, block {}, cycles {}, factorisations {}, nnz(L) = {}, spmm columns {}, second passes {}, deflations {}",
-        s.shift, s.lambda_diag, s.block_size, s.cycles, s.factorisations, s.factor_nnz, s.spmm_columns, s.second_passes, s.deflations
+        "  ordering {:?}, shift {:.4e}, λ_d {:.4e}, block {}, cycles {}, factorisations {}, nnz(L) = {}, spmm columns {}, second passes {}, deflations {}",
+        s.ordering, s.shift, s.lambda_diag, s.block_size, s.cycles, s.factorisations, s.factor_nnz, s.spmm_columns, s.second_passes, s.deflations
     );
     println!("  mode   freq [Hz]        λ              residual   floor      rigid");
     for (i, (&l, &r)) in sol.eigenvalues.iter().zip(&sol.residuals).enumerate() {

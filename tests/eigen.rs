@@ -809,3 +809,46 @@ fn solve_with_rhs_and_solve_static_solve_k() {
     assert!(!solved);
     assert_eq!(x, b);
 }
+
+#[test]
+fn nested_dissection_and_amd_give_the_same_modes() {
+    // 13 × 7 × 7 nodes: 637 supervariables, dissected down to AMD leaves.
+    let mesh = common::box_hex8([1.0, 0.5, 0.5], [12, 6, 6], [0.0; 3]);
+    let (k, m) = assemble(&mesh);
+    let keep = clamp_x0(&mesh);
+    let (k, m) = (
+        eigen::restrict(k.as_ref(), &keep).unwrap(),
+        eigen::restrict(m.as_ref(), &keep).unwrap(),
+    );
+    let run = |ordering| {
+        solve(
+            &k,
+            &m,
+            &EigenOptions {
+                count: 12,
+                ordering,
+                ..Default::default()
+            },
+        )
+    };
+    let amd = run(eigen::FillOrdering::Amd);
+    let nd = run(eigen::FillOrdering::NestedDissection);
+    assert_eq!(amd.stats.ordering, eigen::FillOrdering::Amd);
+    assert_eq!(nd.stats.ordering, eigen::FillOrdering::NestedDissection);
+    assert_eq!(amd.eigenvalues.len(), 12);
+    assert_eq!(nd.eigenvalues.len(), 12);
+    for (a, b) in amd.eigenvalues.iter().zip(&nd.eigenvalues) {
+        assert!(rel(*a, *b) < 1e-10, "λ: AMD {a}, ND {b}");
+    }
+    assert!(
+        nd.residuals.iter().all(|&r| r <= 1e-8),
+        "{:?}",
+        nd.residuals
+    );
+    let (sa, sn) = (amd.sturm.unwrap(), nd.sturm.unwrap());
+    assert!(sa.passed && sn.passed);
+    assert_eq!(sa.negatives, sn.negatives);
+    // The inertia below a shift between modes 6 and 7 is the same count.
+    let mid = 0.5 * (nd.eigenvalues[5] + nd.eigenvalues[6]);
+    assert_eq!(eigen::count_below(k.as_ref(), m.as_ref(), mid).unwrap(), 6);
+}

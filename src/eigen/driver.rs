@@ -155,7 +155,8 @@ pub(crate) fn solve(
     };
     let par = Par::rayon(0);
 
-    let pencil = Pencil::new(k, m)?;
+    let pencil = Pencil::with_ordering(k, m, options.ordering)?;
+    stats.ordering = pencil.ordering;
     stats.symbolic_seconds = pencil.symbolic_seconds;
     stats.factor_nnz = pencil.factor_nnz();
     progress(Progress::Analysed {

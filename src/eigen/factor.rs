@@ -8,23 +8,19 @@
 //!   supernodes) is computed once and reused for every shift, by the
 //!   Cholesky `LLᵀ` of an SPD shift and by the `LDLᵀ` of an interior shift
 //!   or of a Sturm count.
-//! * Ordering: approximate minimum degree on the *compressed* graph. Columns
-//!   with identical patterns (the 3 DOFs of a node) are merged into one
-//!   supervariable, AMD orders the quotient graph (≈ 9× fewer entries for 3-D
-//!   solids) and the permutation is expanded with the members of each
-//!   supervariable kept together. No mesh knowledge is used: the grouping is
-//!   found from the pattern.
+//! * Ordering: nested dissection or approximate minimum degree on the
+//!   compressed node graph, whichever needs fewer flops (`ordering`).
 //! * Inertia: `LDLᵀ` without pivoting is a congruence, so by Sylvester's law
 //!   the number of negative entries of `D` is the number of negative
 //!   eigenvalues of `A(σ)`, i.e. the number of eigenvalues of `K φ = λ M φ`
 //!   below σ (M SPD).
 
+use super::ordering::{self, FillOrdering};
 use super::EigenError;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::perm::PermRef;
-use faer::sparse::linalg::amd;
 use faer::sparse::linalg::cholesky::supernodal::SupernodalLdltRef;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LdltRef, LltRef, SymbolicCholesky,
@@ -56,6 +52,8 @@ pub(crate) struct Pencil {
     k_val: Vec<f64>,
     m_val: Vec<f64>,
     symbolic: SymbolicCholesky<usize>,
+    /// The fill-reducing ordering used (never `Auto`).
+    pub ordering: FillOrdering,
     /// Seconds spent on the pattern union and symbolic analysis.
     pub symbolic_seconds: f64,
 }
@@ -81,10 +79,20 @@ pub(crate) enum FactorFailure {
 }
 
 impl Pencil {
-    /// Builds the union pattern and the symbolic factorisation.
+    /// Builds the union pattern and the symbolic factorisation with the
+    /// automatic ordering.
     pub(crate) fn new(
         k: SparseColMatRef<'_, usize, f64>,
         m: SparseColMatRef<'_, usize, f64>,
+    ) -> Result<Self, EigenError> {
+        Self::with_ordering(k, m, FillOrdering::Auto)
+    }
+
+    /// Builds the union pattern and the symbolic factorisation.
+    pub(crate) fn with_ordering(
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+        choice: FillOrdering,
     ) -> Result<Self, EigenError> {
         let start = Instant::now();
         let n = k.nrows();
@@ -129,7 +137,8 @@ impl Pencil {
                 }
             }
         }
-        let perm_fwd = compressed_amd(n, &col_ptr, &row_idx)?;
+        let ord = ordering::select(n, &col_ptr, &row_idx, choice)?;
+        let perm_fwd = ord.perm;
         let mut perm_inv = vec![0usize; n];
         for (new, &old) in perm_fwd.iter().enumerate() {
             perm_inv[old] = new;
@@ -158,6 +167,7 @@ impl Pencil {
             k_val,
             m_val,
             symbolic,
+            ordering: ord.used,
             symbolic_seconds: start.elapsed().as_secs_f64(),
         })
     }
@@ -327,100 +337,6 @@ impl Factor<'_> {
             }
         }
     }
-}
-
-/// AMD on the quotient graph of columns with identical patterns.
-///
-/// `col_ptr`/`row_idx` is the lower triangle (sorted, diagonal first).
-/// Consecutive columns `j − 1, j` are merged into one supervariable when
-/// their full symmetric patterns (with the diagonal) coincide. For the lower
-/// parts that is `lower(j − 1) = {j − 1} ∪ lower(j)`; for the upper parts a
-/// commutative 64-bit hash of the full pattern and the entry counts are
-/// compared. A (astronomically unlikely) hash collision would merge two
-/// columns with different neighbours: that changes the ordering's quality,
-/// never its validity, since the symbolic factorisation is computed on the
-/// true pattern with the expanded permutation.
-fn compressed_amd(
-    n: usize,
-    col_ptr: &[usize],
-    row_idx: &[usize],
-) -> Result<Vec<usize>, EigenError> {
-    fn mix(i: usize) -> u64 {
-        let mut z = (i as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    let mut hash = vec![0u64; n];
-    let mut count = vec![0usize; n];
-    for j in 0..n {
-        for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
-            hash[j] = hash[j].wrapping_add(mix(i));
-            count[j] += 1;
-            if i != j {
-                hash[i] = hash[i].wrapping_add(mix(j));
-                count[i] += 1;
-            }
-        }
-    }
-    let mut group_of = vec![0usize; n];
-    let mut group_start = vec![0usize];
-    for j in 1..n {
-        let prev = &row_idx[col_ptr[j - 1]..col_ptr[j]];
-        let cur = &row_idx[col_ptr[j]..col_ptr[j + 1]];
-        let same = hash[j] == hash[j - 1]
-            && count[j] == count[j - 1]
-            && prev.len() == cur.len() + 1
-            && prev[1..] == *cur;
-        if same {
-            group_of[j] = group_of[j - 1];
-        } else {
-            group_of[j] = group_start.len();
-            group_start.push(j);
-        }
-    }
-    let ng = group_start.len();
-    group_start.push(n);
-    // Quotient graph, lower triangle (AMD symmetrises A + Aᵀ itself).
-    let mut q_ptr = vec![0usize];
-    let mut q_idx = Vec::new();
-    let mut mark = vec![usize::MAX; ng];
-    for g in 0..ng {
-        let j = group_start[g];
-        mark[g] = g;
-        q_idx.push(g);
-        for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
-            let h = group_of[i];
-            if mark[h] != g {
-                mark[h] = g;
-                q_idx.push(h);
-            }
-        }
-        let begin = q_ptr[g];
-        q_idx[begin..].sort_unstable();
-        q_ptr.push(q_idx.len());
-    }
-    let q = unsafe { SymbolicSparseColMatRef::new_unchecked(ng, ng, &q_ptr, None, &q_idx) };
-    let mut perm = vec![0usize; ng];
-    let mut perm_inv = vec![0usize; ng];
-    let req = amd::order_maybe_unsorted_scratch::<usize>(ng, q_idx.len());
-    let mut mem = MemBuffer::new(req);
-    amd::order_maybe_unsorted(
-        &mut perm,
-        &mut perm_inv,
-        q,
-        amd::Control::default(),
-        MemStack::new(&mut mem),
-    )
-    .map_err(|e| EigenError::Factorisation {
-        shift: f64::NAN,
-        message: format!("AMD ordering failed: {e:?}"),
-    })?;
-    let mut fwd = Vec::with_capacity(n);
-    for &g in &perm {
-        fwd.extend(group_start[g]..group_start[g + 1]);
-    }
-    Ok(fwd)
 }
 
 #[cfg(test)]

@@ -7,8 +7,9 @@
 //! # Method
 //!
 //! 1. **Pencil.** `A(σ) = K − σM` on the union of the two patterns, lower
-//!    triangle; one symbolic analysis (AMD on the compressed node graph,
-//!    supernodal structure) reused for every shift (`factor.rs`).
+//!    triangle; one symbolic analysis (nested dissection or AMD on the
+//!    compressed node graph, `ordering`; supernodal structure) reused for
+//!    every shift (`factor.rs`).
 //! 2. **Shift.** Unless given, `σ = −ε λ_d` with `λ_d = median_i K_ii/M_ii`
 //!    and `ε =` [`AUTO_SHIFT_FRACTION`]. `λ_d` is of the order of the top of
 //!    the spectrum (`c²/h²` for an FE mesh of size `h`); the first elastic
@@ -81,10 +82,12 @@ mod driver;
 pub(crate) mod factor;
 pub(crate) mod lanczos;
 mod ops;
+pub(crate) mod ordering;
 mod residual;
 pub mod sturm;
 
 pub use constraints::{expand, restrict, ConstraintError};
+pub use ordering::FillOrdering;
 pub use sturm::{count_below, sturm_check, SturmCheck};
 
 pub(crate) use driver::{diag, validate};
@@ -134,6 +137,9 @@ pub struct EigenOptions {
     pub rigid_tolerance: f64,
     /// Seed of the random start block.
     pub seed: u64,
+    /// Fill-reducing ordering of the sparse factorisations (default
+    /// [`FillOrdering::Auto`]; the Sturm check always uses `Auto`).
+    pub ordering: FillOrdering,
 }
 
 impl Default for EigenOptions {
@@ -150,6 +156,7 @@ impl Default for EigenOptions {
             sturm_check: true,
             rigid_tolerance: 1e-6,
             seed: 0x5EED_F00D,
+            ordering: FillOrdering::Auto,
         }
     }
 }
@@ -199,6 +206,9 @@ pub struct EigenStats {
     pub total_seconds: f64,
     /// Solved with the dense fallback (tiny problems only).
     pub dense: bool,
+    /// Fill-reducing ordering used by the factorisations (never `Auto`
+    /// after a sparse solve).
+    pub ordering: FillOrdering,
     /// Things the caller should know (e.g. the Sturm check could not be
     /// made); the solution is still valid.
     pub warnings: Vec<String>,

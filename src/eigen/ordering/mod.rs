@@ -1,0 +1,296 @@
+//! Fill-reducing orderings of the pencil `K − σM` for its sparse `LLᵀ`/`LDLᵀ`.
+//!
+//! # Compression
+//!
+//! Columns with identical patterns (the 3 DOFs of a node) are merged into one
+//! supervariable; the orderings work on the quotient graph (≈ 9× fewer
+//! entries for 3-D solids) and the permutation is expanded with the members
+//! of each supervariable kept together. No mesh knowledge is used: the
+//! grouping is found from the pattern.
+//!
+//! # Orderings
+//!
+//! * **AMD** — approximate minimum degree (Amestoy, Davis & Duff 1996,
+//!   faer's `amd`) on the quotient graph.
+//! * **Nested dissection** (George 1973) with multilevel vertex separators
+//!   (Karypis & Kumar 1998): `nd.rs`, `separator.rs`. Parts of at most
+//!   120 supervariables are ordered by AMD.
+//!
+//! # Selection ([`FillOrdering::Auto`])
+//!
+//! Graphs of fewer than [`ND_MIN`] supervariables use AMD (nested dissection
+//! is not better there and only costs time). Larger ones compute both orders
+//! (in parallel) and keep the one with fewer factorisation flops
+//! `Σ_j c_j²` (`c_j` the column counts of `L`), counted exactly on the
+//! quotient graph with supervariable weights: elimination tree (Liu 1986),
+//! then the row subtrees of `L` (`O(nnz(L)/9)`).
+//!
+//! # Measured
+//!
+//! See [`select`] for the figures on the benchmark meshes.
+
+mod nd;
+mod separator;
+
+use super::EigenError;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::amd;
+use faer::sparse::SymbolicSparseColMatRef;
+use separator::Graph;
+
+/// Which fill-reducing ordering the factorisations of `K − σM` use.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub enum FillOrdering {
+    /// Nested dissection or AMD, whichever needs fewer factorisation flops
+    /// (AMD alone on small problems).
+    #[default]
+    Auto,
+    /// Approximate minimum degree on the compressed node graph.
+    Amd,
+    /// Nested dissection with multilevel vertex separators.
+    NestedDissection,
+}
+
+/// Quotient graphs with fewer supervariables are ordered by AMD alone.
+pub(crate) const ND_MIN: usize = 5000;
+
+/// The chosen permutation and what was measured to choose it.
+pub(crate) struct Ordering {
+    /// `perm[new] = old` on the DOFs.
+    pub perm: Vec<usize>,
+    /// The ordering used (never `Auto`).
+    pub used: FillOrdering,
+}
+
+/// The quotient graph of columns with identical patterns.
+struct Compressed {
+    /// Supervariable `g` is the columns `group_start[g]..group_start[g + 1]`.
+    group_start: Vec<usize>,
+    /// Symmetric adjacency without the diagonal, sorted; vertex weights are
+    /// the supervariable sizes, edge weights 1.
+    graph: Graph,
+}
+
+/// Fill-reducing order of the symmetric pattern given by its lower triangle
+/// `col_ptr`/`row_idx` (sorted, diagonal first).
+pub(crate) fn select(
+    n: usize,
+    col_ptr: &[usize],
+    row_idx: &[usize],
+    choice: FillOrdering,
+) -> Result<Ordering, EigenError> {
+    let c = compress(n, col_ptr, row_idx);
+    let ng = c.graph.n();
+    let (groups, used) = match choice {
+        FillOrdering::Amd => (amd_order(&c.graph)?, FillOrdering::Amd),
+        FillOrdering::NestedDissection => (nd::order(&c.graph), FillOrdering::NestedDissection),
+        FillOrdering::Auto if ng < ND_MIN => (amd_order(&c.graph)?, FillOrdering::Amd),
+        FillOrdering::Auto => {
+            let (a, d) = rayon::join(|| amd_order(&c.graph), || nd::order(&c.graph));
+            let a = a?;
+            let ((_, fa), (_, fd)) =
+                rayon::join(|| factor_cost(&c.graph, &a), || factor_cost(&c.graph, &d));
+            if fd < fa {
+                (d, FillOrdering::NestedDissection)
+            } else {
+                (a, FillOrdering::Amd)
+            }
+        }
+    };
+    let mut perm = Vec::with_capacity(n);
+    for &g in &groups {
+        perm.extend(c.group_start[g]..c.group_start[g + 1]);
+    }
+    Ok(Ordering { perm, used })
+}
+
+/// Consecutive columns `j − 1, j` are merged into one supervariable when
+/// their full symmetric patterns (with the diagonal) coincide. For the lower
+/// parts that is `lower(j − 1) = {j − 1} ∪ lower(j)`; for the upper parts a
+/// commutative 64-bit hash of the full pattern and the entry counts are
+/// compared. A (astronomically unlikely) hash collision would merge two
+/// columns with different neighbours: that changes the ordering's quality,
+/// never its validity, since the symbolic factorisation is computed on the
+/// true pattern with the expanded permutation.
+fn compress(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> Compressed {
+    fn mix(i: usize) -> u64 {
+        let mut z = (i as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    let mut hash = vec![0u64; n];
+    let mut count = vec![0usize; n];
+    for j in 0..n {
+        for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
+            hash[j] = hash[j].wrapping_add(mix(i));
+            count[j] += 1;
+            if i != j {
+                hash[i] = hash[i].wrapping_add(mix(j));
+                count[i] += 1;
+            }
+        }
+    }
+    let mut group_of = vec![0usize; n];
+    let mut group_start = vec![0usize];
+    for j in 1..n {
+        let prev = &row_idx[col_ptr[j - 1]..col_ptr[j]];
+        let cur = &row_idx[col_ptr[j]..col_ptr[j + 1]];
+        let same = hash[j] == hash[j - 1]
+            && count[j] == count[j - 1]
+            && prev.len() == cur.len() + 1
+            && prev[1..] == *cur;
+        if same {
+            group_of[j] = group_of[j - 1];
+        } else {
+            group_of[j] = group_start.len();
+            group_start.push(j);
+        }
+    }
+    let ng = if n == 0 { 0 } else { group_start.len() };
+    group_start.truncate(ng);
+    group_start.push(n);
+    // Lower quotient pattern (groups h > g adjacent to g), then symmetrised.
+    let mut lower: Vec<Vec<usize>> = vec![Vec::new(); ng];
+    let mut mark = vec![usize::MAX; ng];
+    let mut degree = vec![0usize; ng];
+    for (g, row) in lower.iter_mut().enumerate() {
+        let j = group_start[g];
+        mark[g] = g;
+        for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
+            let h = group_of[i];
+            if mark[h] != g {
+                mark[h] = g;
+                row.push(h);
+                degree[h] += 1;
+            }
+        }
+        row.sort_unstable();
+        degree[g] += row.len();
+    }
+    let mut xadj = Vec::with_capacity(ng + 1);
+    xadj.push(0usize);
+    for g in 0..ng {
+        xadj.push(xadj[g] + degree[g]);
+    }
+    // Column g: first the upper neighbours h < g (in increasing h, since h
+    // is visited in order), then its lower ones: sorted.
+    let mut fill = xadj[..ng].to_vec();
+    let mut adj = vec![0usize; xadj[ng]];
+    for (h, row) in lower.iter().enumerate() {
+        for &g in row {
+            adj[fill[g]] = h;
+            fill[g] += 1;
+        }
+    }
+    for (g, row) in lower.iter().enumerate() {
+        adj[fill[g]..fill[g] + row.len()].copy_from_slice(row);
+    }
+    let vwgt = (0..ng)
+        .map(|g| (group_start[g + 1] - group_start[g]) as u64)
+        .collect();
+    let ewgt = vec![1u64; adj.len()];
+    Compressed {
+        group_start,
+        graph: Graph {
+            xadj,
+            adj,
+            ewgt,
+            vwgt,
+        },
+    }
+}
+
+/// AMD on the quotient graph: its lower triangle with the diagonal (AMD
+/// symmetrises `A + Aᵀ` itself).
+fn amd_order(g: &Graph) -> Result<Vec<usize>, EigenError> {
+    let ng = g.n();
+    let mut q_ptr = Vec::with_capacity(ng + 1);
+    q_ptr.push(0usize);
+    let mut q_idx = Vec::with_capacity(g.adj.len() / 2 + ng);
+    for v in 0..ng {
+        q_idx.push(v);
+        q_idx.extend(g.neighbours(v).iter().filter(|&&u| u > v));
+        q_ptr.push(q_idx.len());
+    }
+    let q = unsafe { SymbolicSparseColMatRef::new_unchecked(ng, ng, &q_ptr, None, &q_idx) };
+    let mut perm = vec![0usize; ng];
+    let mut perm_inv = vec![0usize; ng];
+    let req = amd::order_maybe_unsorted_scratch::<usize>(ng, q_idx.len());
+    let mut mem = MemBuffer::new(req);
+    amd::order_maybe_unsorted(
+        &mut perm,
+        &mut perm_inv,
+        q,
+        amd::Control::default(),
+        MemStack::new(&mut mem),
+    )
+    .map_err(|e| EigenError::Factorisation {
+        shift: f64::NAN,
+        message: format!("AMD ordering failed: {e:?}"),
+    })?;
+    Ok(perm)
+}
+
+/// `(nnz(L), Σ_j c_j²)` of the Cholesky factor for the vertex order `perm`
+/// (`perm[new] = old`), each vertex of weight `w` standing for `w` columns
+/// with identical patterns kept together.
+///
+/// Elimination tree by Liu's algorithm with path compression; the
+/// structure of row `k` of `L` is the union of the tree paths from the
+/// neighbours `j < k` of `k` up to `k` (row subtree), each column met gains
+/// `w(k)` rows. A supervariable of size `s` with `W` rows below it has
+/// columns of counts `W + 1, …, W + s`.
+fn factor_cost(g: &Graph, perm: &[usize]) -> (f64, f64) {
+    const NONE: usize = usize::MAX;
+    let n = g.n();
+    let mut iperm = vec![0usize; n];
+    for (k, &v) in perm.iter().enumerate() {
+        iperm[v] = k;
+    }
+    let mut parent = vec![NONE; n];
+    let mut ancestor = vec![NONE; n];
+    for (k, &v) in perm.iter().enumerate() {
+        for &u in g.neighbours(v) {
+            let mut i = iperm[u];
+            while i != NONE && i < k {
+                let next = ancestor[i];
+                ancestor[i] = k;
+                if next == NONE {
+                    parent[i] = k;
+                }
+                i = next;
+            }
+        }
+    }
+    let mut below = vec![0u64; n];
+    let mut mark = ancestor;
+    mark.fill(NONE);
+    for k in 0..n {
+        mark[k] = k;
+        let w = g.vwgt[perm[k]];
+        for &u in g.neighbours(perm[k]) {
+            let mut i = iperm[u];
+            if i > k {
+                continue;
+            }
+            while mark[i] != k {
+                mark[i] = k;
+                below[i] += w;
+                i = parent[i];
+            }
+        }
+    }
+    let (mut nnz, mut flops) = (0.0, 0.0);
+    for k in 0..n {
+        let s = g.vwgt[perm[k]] as f64;
+        let w = below[k] as f64;
+        nnz += s * (s + 1.0) / 2.0 + s * w;
+        // Σ_{m=1..s} (w + m)²
+        flops += s * w * w + w * s * (s + 1.0) + s * (s + 1.0) * (2.0 * s + 1.0) / 6.0;
+    }
+    (nnz, flops)
+}
+
+#[cfg(test)]
+mod tests;

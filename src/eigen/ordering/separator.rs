@@ -1,0 +1,451 @@
+//! Multilevel vertex separators (Karypis & Kumar 1998, the node-bisection
+//! scheme of METIS's `onmetis`).
+//!
+//! 1. **Coarsen** by heavy-edge matching: vertices are visited by increasing
+//!    degree (ties by a seeded hash), each unmatched vertex is merged with the
+//!    unmatched neighbour joined by the heaviest edge; vertex and edge weights
+//!    add up. Stops at `clamp(n/8, 40, 100)` vertices or when a level shrinks
+//!    the graph by less than 10 %.
+//! 2. **Initial separator** on the coarsest graph: a breadth-first region is
+//!    grown from a pseudo-peripheral vertex (and from a few hashed start
+//!    vertices) until it holds half the weight; its outer boundary is the
+//!    separator. Each trial is refined (step 3) and the lightest kept.
+//! 3. **Refine** while projecting back (a separator vertex of a coarse level
+//!    puts both its fine vertices into the separator — still a separator):
+//!    Fiduccia–Mattheyses passes on the vertex separator. Moving separator
+//!    vertex `v` to side `s` pulls its neighbours on the other side `s̄` into
+//!    the separator: gain `w(v) − Σ_{u ∈ N(v), side(u) = s̄} w(u)`. Moves with
+//!    the best gain are made, negative ones too (up to a limit), under the
+//!    balance bound `w(side) ≤ 0.6 · w(V)`, and the pass is rolled back to its
+//!    lightest balanced state.
+//!
+//! Everything is deterministic: no thread-dependent choice, ties broken by
+//! index or by a fixed hash.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// Undirected weighted graph in compressed rows, no self loops.
+pub(super) struct Graph {
+    pub xadj: Vec<usize>,
+    pub adj: Vec<usize>,
+    pub ewgt: Vec<u64>,
+    pub vwgt: Vec<u64>,
+}
+
+impl Graph {
+    pub fn n(&self) -> usize {
+        self.vwgt.len()
+    }
+
+    pub fn neighbours(&self, v: usize) -> &[usize] {
+        &self.adj[self.xadj[v]..self.xadj[v + 1]]
+    }
+
+    fn edges(&self, v: usize) -> impl Iterator<Item = (usize, u64)> + '_ {
+        let r = self.xadj[v]..self.xadj[v + 1];
+        self.adj[r.clone()]
+            .iter()
+            .copied()
+            .zip(self.ewgt[r].iter().copied())
+    }
+
+    /// The subgraph induced by `verts` (new vertex `k` is `verts[k]`).
+    pub fn induced(&self, verts: &[usize], map: &mut [usize]) -> Graph {
+        for (k, &v) in verts.iter().enumerate() {
+            map[v] = k;
+        }
+        let mut xadj = Vec::with_capacity(verts.len() + 1);
+        xadj.push(0);
+        let mut adj = Vec::new();
+        let mut ewgt = Vec::new();
+        for &v in verts {
+            for (u, w) in self.edges(v) {
+                if map[u] != usize::MAX {
+                    adj.push(map[u]);
+                    ewgt.push(w);
+                }
+            }
+            xadj.push(adj.len());
+        }
+        let vwgt = verts.iter().map(|&v| self.vwgt[v]).collect();
+        for &v in verts {
+            map[v] = usize::MAX;
+        }
+        Graph {
+            xadj,
+            adj,
+            ewgt,
+            vwgt,
+        }
+    }
+}
+
+/// Initial separators tried besides the one from a pseudo-peripheral vertex.
+const TRIALS: usize = 4;
+
+/// Side of a vertex in a bisection: 0, 1, or [`SEP`].
+pub(super) const SEP: u8 = 2;
+
+fn hash(v: usize, seed: u64) -> u64 {
+    let mut z = (v as u64 ^ seed.rotate_left(32)).wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// One level of heavy-edge matching: the coarse graph and the fine → coarse map.
+fn coarsen(g: &Graph, max_vwgt: u64, seed: u64) -> (Graph, Vec<usize>) {
+    let n = g.n();
+    // Counting sort by degree; within a degree, by a seeded rotation of the
+    // index so that the sweep does not always start at the same end.
+    let deg = |v: usize| g.xadj[v + 1] - g.xadj[v];
+    let max_deg = (0..n).map(deg).max().unwrap_or(0);
+    let mut start = vec![0usize; max_deg + 2];
+    for v in 0..n {
+        start[deg(v) + 1] += 1;
+    }
+    for d in 0..=max_deg {
+        start[d + 1] += start[d];
+    }
+    let mut order = vec![0usize; n];
+    let shift = (hash(n, seed) % n.max(1) as u64) as usize;
+    for k in 0..n {
+        let v = (k + shift) % n;
+        order[start[deg(v)]] = v;
+        start[deg(v)] += 1;
+    }
+    let mut mate = vec![usize::MAX; n];
+    for &v in &order {
+        if mate[v] != usize::MAX {
+            continue;
+        }
+        let mut best = v;
+        let mut best_w = 0;
+        for (u, w) in g.edges(v) {
+            if mate[u] == usize::MAX && w > best_w && g.vwgt[v] + g.vwgt[u] <= max_vwgt {
+                best = u;
+                best_w = w;
+            }
+        }
+        mate[v] = best;
+        mate[best] = v;
+    }
+    let mut cmap = vec![usize::MAX; n];
+    let mut nc = 0;
+    for v in 0..n {
+        if cmap[v] == usize::MAX {
+            cmap[v] = nc;
+            cmap[mate[v]] = nc;
+            nc += 1;
+        }
+    }
+    let mut xadj = Vec::with_capacity(nc + 1);
+    xadj.push(0);
+    let mut adj = Vec::with_capacity(g.adj.len() / 2);
+    let mut ewgt = Vec::with_capacity(g.adj.len() / 2);
+    let mut vwgt = Vec::with_capacity(nc);
+    let mut slot = vec![usize::MAX; nc];
+    for v in 0..n {
+        let c = cmap[v];
+        if mate[v] < v {
+            continue; // the pair was written when its first member was met
+        }
+        let start = adj.len();
+        let pair = [v, mate[v]];
+        let members = if mate[v] == v { &pair[..1] } else { &pair[..] };
+        for &x in members {
+            for (u, w) in g.edges(x) {
+                let cu = cmap[u];
+                if cu == c {
+                    continue;
+                }
+                if slot[cu] == usize::MAX || slot[cu] < start {
+                    slot[cu] = adj.len();
+                    adj.push(cu);
+                    ewgt.push(w);
+                } else {
+                    ewgt[slot[cu]] += w;
+                }
+            }
+        }
+        vwgt.push(members.iter().map(|&x| g.vwgt[x]).sum());
+        xadj.push(adj.len());
+    }
+    debug_assert_eq!(vwgt.len(), nc);
+    (
+        Graph {
+            xadj,
+            adj,
+            ewgt,
+            vwgt,
+        },
+        cmap,
+    )
+}
+
+/// A vertex separator of a connected graph with at least two vertices:
+/// `side[v]` is 0, 1 or [`SEP`]; no edge joins side 0 and side 1.
+pub(super) fn bisect(g: &Graph, seed: u64) -> Vec<u8> {
+    let total: u64 = g.vwgt.iter().sum();
+    let coarsen_to = (g.n() / 8).clamp(40, 100);
+    let max_vwgt = (3 * total / (2 * coarsen_to as u64)).max(1);
+    let mut levels: Vec<(Graph, Vec<usize>)> = Vec::new();
+    loop {
+        let cur = levels.last().map_or(g, |l| &l.0);
+        if cur.n() <= coarsen_to {
+            break;
+        }
+        let (coarse, cmap) = coarsen(cur, max_vwgt, seed.wrapping_add(levels.len() as u64));
+        if coarse.n() * 10 > cur.n() * 9 {
+            break;
+        }
+        levels.push((coarse, cmap));
+    }
+    let coarsest = levels.last().map_or(g, |l| &l.0);
+    let mut side = initial(coarsest, total, TRIALS, seed);
+    for k in (0..levels.len()).rev() {
+        let fine = if k == 0 { g } else { &levels[k - 1].0 };
+        let cmap = &levels[k].1;
+        side = cmap.iter().map(|&c| side[c]).collect();
+        refine(fine, &mut side, total, 8);
+    }
+    side
+}
+
+/// Breadth-first distances from `start`; returns the last vertex reached and
+/// its level.
+fn bfs_far(g: &Graph, start: usize, level: &mut [usize]) -> (usize, usize) {
+    level.fill(usize::MAX);
+    let mut queue = vec![start];
+    level[start] = 0;
+    let mut head = 0;
+    while head < queue.len() {
+        let v = queue[head];
+        head += 1;
+        for &u in g.neighbours(v) {
+            if level[u] == usize::MAX {
+                level[u] = level[v] + 1;
+                queue.push(u);
+            }
+        }
+    }
+    let last = *queue.last().unwrap_or(&start);
+    (last, level[last])
+}
+
+/// Best of several grown-region separators of the coarsest graph.
+fn initial(g: &Graph, total: u64, trials: usize, seed: u64) -> Vec<u8> {
+    let n = g.n();
+    let mut level = vec![0; n];
+    // Pseudo-peripheral vertex (George & Liu): BFS to the far end and back
+    // while the eccentricity grows.
+    let (mut start, _) = bfs_far(g, 0, &mut level);
+    let (mut far, mut ecc) = bfs_far(g, start, &mut level);
+    for _ in 0..3 {
+        let (next, e) = bfs_far(g, far, &mut level);
+        if e <= ecc {
+            break;
+        }
+        start = far;
+        far = next;
+        ecc = e;
+    }
+    let mut starts = vec![start];
+    starts.extend((0..trials).map(|t| (hash(t, seed) % n as u64) as usize));
+    let mut best: Option<(u64, u64, Vec<u8>)> = None;
+    for &s in &starts {
+        let mut side = vec![1u8; n];
+        let mut queue = vec![s];
+        side[s] = 0;
+        let mut w0 = g.vwgt[s];
+        let mut head = 0;
+        'grow: while head < queue.len() {
+            let v = queue[head];
+            head += 1;
+            for &u in g.neighbours(v) {
+                if w0 >= total / 2 {
+                    break 'grow;
+                }
+                if side[u] == 1 {
+                    side[u] = 0;
+                    w0 += g.vwgt[u];
+                    queue.push(u);
+                }
+            }
+        }
+        for v in 0..n {
+            if side[v] == 1 && g.neighbours(v).iter().any(|&u| side[u] == 0) {
+                side[v] = SEP;
+            }
+        }
+        refine(g, &mut side, total, 10);
+        let pw = weights(g, &side);
+        let key = (pw[2], pw[0].abs_diff(pw[1]));
+        if best.as_ref().is_none_or(|b| key < (b.0, b.1)) {
+            best = Some((key.0, key.1, side));
+        }
+    }
+    best.map(|b| b.2).unwrap_or_else(|| vec![0; n])
+}
+
+fn weights(g: &Graph, side: &[u8]) -> [u64; 3] {
+    let mut pw = [0u64; 3];
+    for (v, &s) in side.iter().enumerate() {
+        pw[s as usize] += g.vwgt[v];
+    }
+    pw
+}
+
+/// Fiduccia–Mattheyses passes on a vertex separator (two-sided moves).
+fn refine(g: &Graph, side: &mut [u8], total: u64, passes: usize) {
+    let n = g.n();
+    let max_pw = (total * 3).div_ceil(5);
+    // ed[v][s]: weight of v's neighbours on side s (kept for separator vertices).
+    let mut ed = vec![[0u64; 2]; n];
+    let mut stamp = vec![0u32; n];
+    let mut locked = vec![false; n];
+    let mut is_dirty = vec![false; n];
+    let mut dirty = Vec::new();
+    for pass in 0..passes {
+        let mut pw = weights(g, side);
+        let mut heaps = [BinaryHeap::new(), BinaryHeap::new()];
+        let mut nsep = 0;
+        for v in 0..n {
+            if side[v] == SEP {
+                nsep += 1;
+                ed[v] = [0, 0];
+                for &u in g.neighbours(v) {
+                    if side[u] != SEP {
+                        ed[v][side[u] as usize] += g.vwgt[u];
+                    }
+                }
+                stamp[v] = stamp[v].wrapping_add(1);
+                for to in 0..2 {
+                    let gain = g.vwgt[v] as i64 - ed[v][1 - to] as i64;
+                    heaps[to].push((gain, Reverse(v), stamp[v]));
+                }
+            }
+        }
+        let limit = nsep.clamp(20, 100);
+        let init_sep = pw[2];
+        let balanced = |pw: &[u64; 3]| pw[0].max(pw[1]) <= max_pw;
+        let mut best = (pw[2], pw[0].abs_diff(pw[1]), balanced(&pw));
+        let mut best_len = 0;
+        // Move log: (v, to, index of its first pulled vertex in `pulled`).
+        let mut log: Vec<(usize, u8, usize)> = Vec::new();
+        let mut pulled: Vec<usize> = Vec::new();
+        let mut moved = Vec::new();
+        loop {
+            // Top valid entry of each queue.
+            let mut top = [None, None];
+            for to in 0..2 {
+                while let Some(&(gain, Reverse(v), st)) = heaps[to].peek() {
+                    if side[v] == SEP && !locked[v] && st == stamp[v] {
+                        top[to] = Some((gain, v));
+                        break;
+                    }
+                    heaps[to].pop();
+                }
+            }
+            let fits = |to: usize, v: usize| pw[to] + g.vwgt[v] <= max_pw;
+            let to = match (top[0], top[1]) {
+                (None, None) => break,
+                (Some(_), None) => 0,
+                (None, Some(_)) => 1,
+                (Some((g0, _)), Some((g1, _))) => {
+                    let mut to = if g0 != g1 {
+                        usize::from(g1 > g0)
+                    } else if pw[0] != pw[1] {
+                        usize::from(pw[1] < pw[0])
+                    } else {
+                        pass % 2
+                    };
+                    let v = top[to].map_or(0, |t| t.1);
+                    if !fits(to, v) {
+                        to = 1 - to;
+                    }
+                    to
+                }
+            };
+            let Some((_, v)) = top[to] else { break };
+            if !fits(to, v) {
+                break;
+            }
+            heaps[to].pop();
+            let other = 1 - to;
+            side[v] = to as u8;
+            locked[v] = true;
+            moved.push(v);
+            pw[2] -= g.vwgt[v];
+            pw[to] += g.vwgt[v];
+            log.push((v, to as u8, pulled.len()));
+            for &u in g.neighbours(v) {
+                if side[u] == SEP {
+                    ed[u][to] += g.vwgt[v];
+                    mark_dirty(u, &mut dirty, &mut is_dirty);
+                } else if side[u] as usize == other {
+                    side[u] = SEP;
+                    pw[other] -= g.vwgt[u];
+                    pw[2] += g.vwgt[u];
+                    pulled.push(u);
+                    ed[u] = [0, 0];
+                    for &x in g.neighbours(u) {
+                        match side[x] {
+                            SEP => {
+                                ed[x][other] -= g.vwgt[u];
+                                mark_dirty(x, &mut dirty, &mut is_dirty);
+                            }
+                            s => ed[u][s as usize] += g.vwgt[x],
+                        }
+                    }
+                    mark_dirty(u, &mut dirty, &mut is_dirty);
+                }
+            }
+            for x in dirty.drain(..) {
+                is_dirty[x] = false;
+                stamp[x] = stamp[x].wrapping_add(1);
+                if !locked[x] && side[x] == SEP {
+                    for t in 0..2 {
+                        let gain = g.vwgt[x] as i64 - ed[x][1 - t] as i64;
+                        heaps[t].push((gain, Reverse(x), stamp[x]));
+                    }
+                }
+            }
+            let key = (pw[2], pw[0].abs_diff(pw[1]), balanced(&pw));
+            let better = match (key.2, best.2) {
+                (true, false) => true,
+                (false, true) => false,
+                _ => (key.0, key.1) < (best.0, best.1),
+            };
+            if better {
+                best = key;
+                best_len = log.len();
+            } else if log.len() - best_len > limit {
+                break;
+            }
+        }
+        // Roll back to the best state.
+        while log.len() > best_len {
+            let (v, to, first) = log.pop().unwrap();
+            for &u in &pulled[first..] {
+                side[u] = 1 - to;
+            }
+            pulled.truncate(first);
+            side[v] = SEP;
+        }
+        for v in moved.drain(..) {
+            locked[v] = false;
+        }
+        if best.0 >= init_sep {
+            break;
+        }
+    }
+}
+
+fn mark_dirty(v: usize, dirty: &mut Vec<usize>, is_dirty: &mut [bool]) {
+    if !is_dirty[v] {
+        is_dirty[v] = true;
+        dirty.push(v);
+    }
+}

@@ -1,0 +1,260 @@
+//! Orderings: permutations on awkward graphs, separators, fill counts
+//! against faer's symbolic factorisation, nested dissection against AMD,
+//! determinism.
+
+use super::separator::{bisect, SEP};
+use super::*;
+use faer::perm::PermRef;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, SymmetricOrdering,
+};
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::Side;
+
+/// Lower-triangle pattern (sorted, diagonal first) of the graph with the
+/// given edges, each vertex expanded into `b` DOFs coupled to each other and
+/// to all DOFs of the neighbouring vertices (a node with `b` unknowns).
+fn pattern(nv: usize, edges: &[(usize, usize)], b: usize) -> (usize, Vec<usize>, Vec<usize>) {
+    let mut nb = vec![Vec::new(); nv];
+    for &(u, v) in edges {
+        if u != v {
+            nb[u].push(v);
+            nb[v].push(u);
+        }
+    }
+    let n = nv * b;
+    let mut col_ptr = vec![0];
+    let mut row_idx = Vec::new();
+    for j in 0..n {
+        let (v, r) = (j / b, j % b);
+        let mut rows: Vec<usize> = (r..b).map(|s| v * b + s).collect();
+        for &u in &nb[v] {
+            if u > v {
+                rows.extend((0..b).map(|s| u * b + s));
+            }
+        }
+        rows.sort_unstable();
+        rows.dedup();
+        row_idx.extend(rows);
+        col_ptr.push(row_idx.len());
+    }
+    (n, col_ptr, row_idx)
+}
+
+fn grid(nx: usize, ny: usize, nz: usize) -> Vec<(usize, usize)> {
+    let id = |i, j, k| i + nx * (j + ny * k);
+    let mut e = Vec::new();
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                if i + 1 < nx {
+                    e.push((id(i, j, k), id(i + 1, j, k)));
+                }
+                if j + 1 < ny {
+                    e.push((id(i, j, k), id(i, j + 1, k)));
+                }
+                if k + 1 < nz {
+                    e.push((id(i, j, k), id(i, j, k + 1)));
+                }
+            }
+        }
+    }
+    e
+}
+
+/// Node graph of an `nx × ny × nz`-node hex8 mesh (27-point stencil).
+fn grid27(nx: usize, ny: usize, nz: usize) -> Vec<(usize, usize)> {
+    let id = |i: usize, j: usize, k: usize| i + nx * (j + ny * k);
+    let mut e = Vec::new();
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                for (di, dj, dk) in (0..27).map(|t| (t % 3, (t / 3) % 3, t / 9)) {
+                    let (a, b, c) = (i + di, j + dj, k + dk);
+                    if (1..=nx).contains(&a) && (1..=ny).contains(&b) && (1..=nz).contains(&c) {
+                        let u = id(a - 1, b - 1, c - 1);
+                        if u > id(i, j, k) {
+                            e.push((id(i, j, k), u));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    e
+}
+
+fn is_permutation(p: &[usize], n: usize) -> bool {
+    let mut seen = vec![false; n];
+    p.len() == n
+        && p.iter()
+            .all(|&i| i < n && !std::mem::replace(&mut seen[i], true))
+}
+
+const ALL: [FillOrdering; 3] = [
+    FillOrdering::Auto,
+    FillOrdering::Amd,
+    FillOrdering::NestedDissection,
+];
+
+/// `len_val` of faer's simplicial symbolic factorisation: exact nnz(L).
+fn faer_nnz(n: usize, col_ptr: &[usize], row_idx: &[usize], perm: &[usize]) -> usize {
+    let mut inv = vec![0; n];
+    for (k, &v) in perm.iter().enumerate() {
+        inv[v] = k;
+    }
+    let a = SymbolicSparseColMatRef::new_checked(n, n, col_ptr, None, row_idx);
+    let sym = factorize_symbolic_cholesky(
+        a,
+        Side::Lower,
+        SymmetricOrdering::Custom(PermRef::new_checked(perm, &inv, n)),
+        CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    sym.len_val()
+}
+
+#[test]
+fn orderings_are_permutations_on_awkward_graphs() {
+    // Two grids, isolated vertices in between, a path, a clique.
+    let mut edges = grid(12, 12, 6);
+    let off = 12 * 12 * 6;
+    edges.extend(
+        grid(9, 9, 9)
+            .into_iter()
+            .map(|(u, v)| (u + off + 5, v + off + 5)),
+    );
+    let nv_two = off + 5 + 729 + 3;
+    let path: Vec<(usize, usize)> = (0..499).map(|i| (i, i + 1)).collect();
+    let mut clique = Vec::new();
+    for i in 0..300 {
+        for j in 0..i {
+            clique.push((i, j));
+        }
+    }
+    let cases: Vec<(&str, usize, Vec<(usize, usize)>)> = vec![
+        ("empty", 0, vec![]),
+        ("single vertex", 1, vec![]),
+        ("isolated vertices", 7000, vec![]),
+        ("components", nv_two, edges),
+        ("path", 500, path),
+        ("clique", 300, clique),
+    ];
+    for (name, nv, e) in &cases {
+        for b in [1, 3] {
+            let (n, cp, ri) = pattern(*nv, e, b);
+            for choice in ALL {
+                let o = select(n, &cp, &ri, choice).unwrap();
+                assert!(is_permutation(&o.perm, n), "{name}, b = {b}, {choice:?}");
+                assert_ne!(o.used, FillOrdering::Auto);
+                // Supervariables stay together.
+                if b == 3 {
+                    for c in o.perm.chunks(3) {
+                        assert!(c[0] % 3 == 0 && c[1] == c[0] + 1 && c[2] == c[0] + 2);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn separator_separates_and_is_balanced() {
+    let (nx, ny, nz) = (30, 20, 10);
+    let (n, cp, ri) = pattern(nx * ny * nz, &grid(nx, ny, nz), 1);
+    let g = compress(n, &cp, &ri).graph;
+    let side = bisect(&g, 7);
+    let mut w = [0usize; 3];
+    for v in 0..g.n() {
+        w[side[v] as usize] += 1;
+        for &u in g.neighbours(v) {
+            assert!(side[v] == SEP || side[u] == SEP || side[u] == side[v]);
+        }
+    }
+    assert!(w[0].max(w[1]) as f64 <= 0.6 * n as f64 + 1.0, "{w:?}");
+    // The best plane cut is 20 × 10 = 200 vertices.
+    assert!(w[2] <= 300, "separator of {} vertices", w[2]);
+}
+
+#[test]
+fn fill_count_matches_faer_symbolic() {
+    let (n, cp, ri) = pattern(8 * 7 * 6, &grid(8, 7, 6), 3);
+    let c = compress(n, &cp, &ri);
+    for choice in [FillOrdering::Amd, FillOrdering::NestedDissection] {
+        let groups = match choice {
+            FillOrdering::Amd => amd_order(&c.graph).unwrap(),
+            _ => nd::order(&c.graph),
+        };
+        let (nnz, flops) = factor_cost(&c.graph, &groups);
+        let perm = select(n, &cp, &ri, choice).unwrap().perm;
+        assert_eq!(nnz as usize, faer_nnz(n, &cp, &ri, &perm), "{choice:?}");
+        assert!(flops > nnz);
+    }
+}
+
+#[test]
+fn nested_dissection_beats_amd_on_3d_grids() {
+    // nnz(L) ratio ND / AMD measured: 0.90 for the 20³ 7-point Laplacian,
+    // 0.77 for the 15³ 27-point (hex8 node) graph with 3 DOFs per node.
+    let cases = [
+        (
+            "20³ 7-point",
+            8000,
+            pattern(8000, &grid(20, 20, 20), 1),
+            0.95,
+        ),
+        (
+            "15³ 27-point × 3",
+            3375,
+            pattern(3375, &grid27(15, 15, 15), 3),
+            0.85,
+        ),
+    ];
+    for (name, nodes, (n, cp, ri), bound) in cases {
+        let amd = select(n, &cp, &ri, FillOrdering::Amd).unwrap().perm;
+        let nd = select(n, &cp, &ri, FillOrdering::NestedDissection)
+            .unwrap()
+            .perm;
+        let (a, d) = (faer_nnz(n, &cp, &ri, &amd), faer_nnz(n, &cp, &ri, &nd));
+        assert!(
+            (d as f64) < bound * a as f64,
+            "{name}: nnz(L) ND {d}, AMD {a}"
+        );
+        if nodes >= ND_MIN {
+            let auto = select(n, &cp, &ri, FillOrdering::Auto).unwrap();
+            assert_eq!(auto.used, FillOrdering::NestedDissection, "{name}");
+            assert_eq!(auto.perm, nd);
+        }
+    }
+    // Below ND_MIN supervariables Auto is AMD.
+    let (n, cp, ri) = pattern(1000, &grid(10, 10, 10), 3);
+    let auto = select(n, &cp, &ri, FillOrdering::Auto).unwrap();
+    assert_eq!(auto.used, FillOrdering::Amd);
+    assert_eq!(
+        auto.perm,
+        select(n, &cp, &ri, FillOrdering::Amd).unwrap().perm
+    );
+}
+
+#[test]
+fn nested_dissection_is_deterministic_across_thread_counts() {
+    let (n, cp, ri) = pattern(24 * 16 * 12, &grid(24, 16, 12), 3);
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                select(n, &cp, &ri, FillOrdering::NestedDissection)
+                    .unwrap()
+                    .perm
+            })
+    };
+    let a = run(1);
+    assert_eq!(a, run(1));
+    assert_eq!(a, run(2));
+    assert_eq!(a, run(3));
+}
