@@ -18,16 +18,44 @@
 //!
 //! # Selection ([`FillOrdering::Auto`])
 //!
-//! Graphs of fewer than [`ND_MIN`] supervariables use AMD (nested dissection
-//! is not better there and only costs time). Larger ones compute both orders
-//! (in parallel) and keep the one with fewer factorisation flops
-//! `Σ_j c_j²` (`c_j` the column counts of `L`), counted exactly on the
-//! quotient graph with supervariable weights: elimination tree (Liu 1986),
-//! then the row subtrees of `L` (`O(nnz(L)/9)`).
+//! Graphs of fewer than [`ND_MIN`] supervariables use AMD (on the small
+//! meshes measured below AMD was as good or better, and nested dissection
+//! would only cost time). Larger ones compute both orders in parallel and
+//! keep the one with fewer factorisation flops `Σ_j c_j²` (`c_j` the column
+//! counts of `L`), counted exactly on the quotient graph with supervariable
+//! weights (elimination tree by Liu's algorithm, then the row subtrees of
+//! `L`: `O(nnz(L)/9)`, ≈ 0.06 s on the benchmark beam). Both orderings are
+//! deterministic, and so is the choice.
 //!
 //! # Measured
 //!
-//! See [`select`] for the figures on the benchmark meshes.
+//! Exact nnz(L) and flops on the compressed graph (one thread):
+//!
+//! | mesh (DOF)                         | AMD nnz / flops   | ND nnz / flops    |
+//! |------------------------------------|-------------------|-------------------|
+//! | tet10 beam h = 0.01, clamped (122k)| 67.7M / 7.85e10   | 59.1M / 5.75e10   |
+//! | tet10 cube 0.3 m, h = 0.02 (75k)   | 90.8M / 3.31e11   | 58.6M / 1.18e11   |
+//! | hex20 cube 0.3 m, 20³ (107k)       | 245M / 1.38e12    | 179M / 6.32e11    |
+//! | meshes/beam_tet10 (11.7k)          | 1.68M / 3.33e8    | 1.99M / 4.77e8    |
+//! | meshes/bracket_tet10 (9.2k)        | 1.43M / 3.29e8    | 1.50M / 3.45e8    |
+//! | tet10 beam h = 0.02 (19k)          | 3.64M / 1.03e9    | 3.99M / 1.20e9    |
+//!
+//! (CHOLMOD on the clamped beam's K: AMD 69.4M, METIS 56.8M.) The ordering
+//! took 0.1 s (AMD) and 0.5 s (ND) on one core of a loaded machine.
+//!
+//! `eigen_bench`, 20 modes, 2 threads, AMD and Auto alternating in one run
+//! (`tools/bench/ordering.py`, load average 2.5–4.7 from other jobs; best of
+//! 2; nnz(L) is faer's supernodal count, which includes the padding of
+//! relaxed supernodes):
+//!
+//! | mesh                     | nnz(L) AMD → ND | symbolic s | 1st LLᵀ s   | eigen phase s |
+//! |--------------------------|-----------------|------------|-------------|---------------|
+//! | beam h = 0.01, clamped   | 79.3M → 68.8M   | 0.44→0.70  | 2.28 → 1.94 | 8.78 → 8.48   |
+//! | beam h = 0.01, free      | 80.5M → 69.1M   | 0.50→0.77  | 2.61 → 2.32 | 10.2 → 9.43   |
+//! | tet10 cube h = 0.02      | 120M → 72.0M    | 1.12→0.49  | 12.2 → 2.53 | 36.1 → 9.37   |
+//! | hex20 cube 15³ (47k DOF) | 97.2M → 63.8M   | 0.35→0.47  | 4.31 → 2.29 | 15.3 → 10.9   |
+//!
+//! The small meshes (≤ 19k DOF) keep AMD (identical permutation).
 
 mod nd;
 mod separator;

@@ -2,13 +2,14 @@
 //! scheme of METIS's `onmetis`).
 //!
 //! 1. **Coarsen** by heavy-edge matching: vertices are visited by increasing
-//!    degree (ties by a seeded hash), each unmatched vertex is merged with the
-//!    unmatched neighbour joined by the heaviest edge; vertex and edge weights
-//!    add up. Stops at `clamp(n/8, 40, 100)` vertices or when a level shrinks
-//!    the graph by less than 10 %.
+//!    degree (a counting sort; within a degree from a seeded starting index),
+//!    each unmatched vertex is merged with the unmatched neighbour joined by
+//!    the heaviest edge, unless their weight would exceed `1.5 w(V) / c`;
+//!    vertex and edge weights add up. Stops at `c = clamp(n/8, 40, 100)`
+//!    vertices or when a level shrinks the graph by less than 10 %.
 //! 2. **Initial separator** on the coarsest graph: a breadth-first region is
-//!    grown from a pseudo-peripheral vertex (and from a few hashed start
-//!    vertices) until it holds half the weight; its outer boundary is the
+//!    grown from a pseudo-peripheral vertex and from [`TRIALS`] hashed start
+//!    vertices until it holds half the weight; its outer boundary is the
 //!    separator. Each trial is refined (step 3) and the lightest kept.
 //! 3. **Refine** while projecting back (a separator vertex of a coarse level
 //!    puts both its fine vertices into the separator — still a separator):
@@ -17,7 +18,9 @@
 //!    the separator: gain `w(v) − Σ_{u ∈ N(v), side(u) = s̄} w(u)`. Moves with
 //!    the best gain are made, negative ones too (up to a limit), under the
 //!    balance bound `w(side) ≤ 0.6 · w(V)`, and the pass is rolled back to its
-//!    lightest balanced state.
+//!    lightest balanced state. At most 8 passes per level (10 on the
+//!    coarsest), fewer when a pass does not lighten the separator; a pass
+//!    stops after `clamp(|S|, 20, 100)` moves without improvement.
 //!
 //! Everything is deterministic: no thread-dependent choice, ties broken by
 //! index or by a fixed hash.

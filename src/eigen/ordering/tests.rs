@@ -135,7 +135,8 @@ fn orderings_are_permutations_on_awkward_graphs() {
             clique.push((i, j));
         }
     }
-    let cases: Vec<(&str, usize, Vec<(usize, usize)>)> = vec![
+    type Case = (&'static str, usize, Vec<(usize, usize)>);
+    let cases: Vec<Case> = vec![
         ("empty", 0, vec![]),
         ("single vertex", 1, vec![]),
         ("isolated vertices", 7000, vec![]),
