@@ -135,6 +135,9 @@ fn orderings_are_permutations_on_awkward_graphs() {
             clique.push((i, j));
         }
     }
+    let mut two_cliques: Vec<(usize, usize)> = clique.clone();
+    two_cliques.extend(clique.iter().map(|&(i, j)| (i + 300, j + 300)));
+    two_cliques.push((0, 599));
     type Case = (&'static str, usize, Vec<(usize, usize)>);
     let cases: Vec<Case> = vec![
         ("empty", 0, vec![]),
@@ -143,6 +146,8 @@ fn orderings_are_permutations_on_awkward_graphs() {
         ("components", nv_two, edges),
         ("path", 500, path),
         ("clique", 300, clique),
+        ("star", 3000, (1..3000).map(|i| (0, i)).collect()),
+        ("two cliques and a bridge", 600, two_cliques),
     ];
     for (name, nv, e) in &cases {
         for b in [1, 3] {
