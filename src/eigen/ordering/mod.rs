@@ -44,17 +44,19 @@
 //! took 0.1 s (AMD) and 0.5 s (ND) on one core of a loaded machine.
 //!
 //! `eigen_bench`, 20 modes, 2 threads, AMD and Auto alternating in one run
-//! (`tools/bench/ordering.py`, load average 2.5–4.7 from other jobs; best of
-//! 2; nnz(L) is faer's supernodal count, which includes the padding of
-//! relaxed supernodes):
+//! (`tools/bench/ordering.py`, best of 3 for the beams, load average 2.0–2.3
+//! from other jobs; best of 2 for the cubes, load 2.5–4.7). nnz(L) is
+//! faer's supernodal count (dense diagonal blocks, relaxed supernodes):
 //!
-//! | mesh                     | nnz(L) AMD → ND | symbolic s | 1st LLᵀ s   | eigen phase s |
-//! |--------------------------|-----------------|------------|-------------|---------------|
-//! | beam h = 0.01, clamped   | 79.3M → 68.8M   | 0.44→0.70  | 2.28 → 1.94 | 8.78 → 8.48   |
-//! | beam h = 0.01, free      | 80.5M → 69.1M   | 0.50→0.77  | 2.61 → 2.32 | 10.2 → 9.43   |
-//! | tet10 cube h = 0.02      | 120M → 72.0M    | 1.12→0.49  | 12.2 → 2.53 | 36.1 → 9.37   |
-//! | hex20 cube 15³ (47k DOF) | 97.2M → 63.8M   | 0.35→0.47  | 4.31 → 2.29 | 15.3 → 10.9   |
+//! | mesh                     | nnz(L) AMD → ND | symbolic s  | 1st LLᵀ s   | eigen phase s |
+//! |--------------------------|-----------------|-------------|-------------|---------------|
+//! | beam h = 0.01, clamped   | 79.3M → 68.8M   | 0.43 → 0.68 | 2.17 → 1.88 | 7.95 → 7.67   |
+//! | beam h = 0.01, free      | 80.5M → 69.1M   | 0.46 → 0.75 | 2.36 → 1.86 | 8.82 → 8.03   |
+//! | tet10 cube h = 0.02      | 120M → 72.0M    | 1.12 → 0.49 | 12.2 → 2.53 | 36.1 → 9.37   |
+//! | hex20 cube 15³ (47k DOF) | 97.2M → 63.8M   | 0.35 → 0.47 | 4.31 → 2.29 | 15.3 → 10.9   |
 //!
+//! On a 70³-node 27-point graph with 3 DOFs per node (1.03M DOF) the
+//! orderings took 0.3 s (AMD) and 2.7 s (ND), for 8.9e13 and 3.9e13 flops.
 //! The small meshes (≤ 19k DOF) keep AMD (identical permutation).
 
 mod nd;
