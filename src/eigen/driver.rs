@@ -225,6 +225,11 @@ pub(crate) fn solve(
         par,
         lambda_diag,
         rigid_tolerance: options.rigid_tolerance,
+        known: options
+            .rigid_modes
+            .as_ref()
+            .map(|r| super::deflate::prepare(k, m, r.as_ref(), lambda_diag))
+            .transpose()?,
     };
     let nev0 = (if options.exclude_rigid {
         count.saturating_add(rigid_guess)

@@ -137,6 +137,8 @@ pub(crate) struct Config {
     /// Median of `K_ii / M_ii` (spectrum scale for rigid classification).
     pub lambda_diag: f64,
     pub rigid_tolerance: f64,
+    /// Known rigid modes, locked from the start (`deflate.rs`).
+    pub known: Option<super::deflate::Known>,
 }
 
 /// Counters and timings.
@@ -268,21 +270,34 @@ pub(crate) fn run(
         rng: SplitMix64::new(cfg.seed),
         c: std::mem::take(counters),
     };
-    // Start block: T X₀ for a seeded random X₀ (damps the high modes).
+    // Known rigid modes: locked in front, H = diag(θ_r) there.
+    let mut p = 0usize;
+    if let Some(known) = &cfg.known {
+        let r = known.vectors.ncols();
+        st.v.as_mut().subcols_mut(0, r).copy_from(&known.vectors);
+        st.mv.as_mut().subcols_mut(0, r).copy_from(&known.m_vectors);
+        for (i, &l) in known.lambda.iter().enumerate() {
+            st.h[(i, i)] = 1.0 / (l - sigma);
+        }
+        st.locked = r;
+        p = r;
+    }
+    // Start block: T X₀ for a seeded random X₀ (damps the high modes),
+    // M-orthogonal to the locked modes.
     let mut x0 = Mat::zeros(n, b);
     st.rng.fill(x0.as_mut());
     let mut w = st.spmm_m(x0.as_ref());
     st.solve(w.as_mut());
     let raw = super::block::max_norm(w.as_ref());
-    let mut coef = st.orthogonalise(&mut w, 0);
-    let (v0, mv0, _) = st.normalise(&mut w, &mut coef, 0, raw)?;
-    st.v.as_mut().subcols_mut(0, b).copy_from(&v0);
-    st.mv.as_mut().subcols_mut(0, b).copy_from(&mv0);
+    let mut coef = st.orthogonalise(&mut w, p);
+    let (v0, mv0, _) = st.normalise(&mut w, &mut coef, p, raw)?;
+    st.v.as_mut().subcols_mut(p, b).copy_from(&v0);
+    st.mv.as_mut().subcols_mut(p, b).copy_from(&mv0);
 
-    let mut p = 0usize;
     let mut ratio: Option<f64> = None;
     let mut last_check = 0usize;
-    let mut probed = false;
+    // Rigid purification is for rigid modes found by the iteration.
+    let mut probed = cfg.known.is_some();
     let mut predicted = false;
     let mut rr = 0usize;
     // (accepted, worst true residual) of the last check.
@@ -659,6 +674,7 @@ mod tests {
             par: Par::Seq,
             lambda_diag: 4.0,
             rigid_tolerance: 1e-6,
+            known: None,
         };
         let (b, p) = (4usize, 32usize);
         let mut st = State {

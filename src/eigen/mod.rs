@@ -77,6 +77,7 @@
 
 mod block;
 mod constraints;
+mod deflate;
 mod dense;
 mod driver;
 pub(crate) mod factor;
@@ -87,6 +88,7 @@ mod residual;
 pub mod sturm;
 
 pub use constraints::{expand, restrict, ConstraintError};
+pub use deflate::rigid_body_modes;
 pub use ordering::FillOrdering;
 pub use sturm::{count_below, sturm_check, SturmCheck};
 
@@ -140,6 +142,13 @@ pub struct EigenOptions {
     /// Fill-reducing ordering of the sparse factorisations (default
     /// [`FillOrdering::Auto`]; the Sturm check always uses `Auto`).
     pub ordering: FillOrdering,
+    /// Known modes of eigenvalue 0 (n × q, q ≤ n/2), e.g. the rigid-body
+    /// modes of a free part ([`rigid_body_modes`]): M-orthonormalised,
+    /// locked in the Lanczos basis from the start and returned flagged
+    /// rigid, so that the iteration spends no work on them (`deflate.rs`).
+    /// They must lie in the null space of `K` (Rayleigh quotients
+    /// `≤ RIGID_ABSOLUTE · λ_d`), else [`EigenError::InvalidOption`].
+    pub rigid_modes: Option<Mat<f64>>,
 }
 
 impl Default for EigenOptions {
@@ -157,6 +166,7 @@ impl Default for EigenOptions {
             rigid_tolerance: 1e-6,
             seed: 0x5EED_F00D,
             ordering: FillOrdering::Auto,
+            rigid_modes: None,
         }
     }
 }

@@ -33,6 +33,8 @@ pub(crate) fn basis(
         max_eigenvalue: config.fmax.map(eigenvalue_of_hz),
         exclude_rigid: free,
         sturm_check: config.sturm_check(),
+        // The exact rigid modes are deflated from the start.
+        rigid_modes: free.then(|| model.rigid_modes(mesh)),
         ..Default::default()
     };
     let nz = model.dof_count();

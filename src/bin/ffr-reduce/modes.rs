@@ -87,6 +87,7 @@ pub fn run(a: ModesArgs) -> Result<()> {
         max_eigenvalue: a.fmax.map(eigen::eigenvalue_of_hz),
         exclude_rigid: free,
         sturm_check: !a.no_sturm,
+        rigid_modes: free.then(|| eigen::rigid_body_modes(&mesh.nodes)),
         ..EigenOptions::default()
     };
     let spinner = Spinner::new(!a.quiet, "eigen");
