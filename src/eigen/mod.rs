@@ -31,9 +31,14 @@
 //!    sparse product with `M` per block), a basis of up to `≈ 5 nev` columns
 //!    with Rayleigh–Ritz after every block once it holds `nev + b`, thick
 //!    restart and locking when it is full, dense self-adjoint QR for the
-//!    projected matrix (`lanczos.rs`, `block.rs`).
+//!    projected matrix (`lanczos.rs`, `block.rs`). Known rigid-body modes
+//!    ([`EigenOptions::rigid_modes`], [`rigid_body_modes`]) are locked in
+//!    the basis before the first block (`deflate.rs`): on the free 122k-DOF
+//!    beam 12 block solves instead of 14 and no residual correction.
 //! 4. **Acceptance** on the true residual of each pair,
-//!    `ρ = ‖Kφ − λMφ‖₂ / max(‖Kφ‖₂, λ_e‖Mφ‖₂) ≤ tol`, evaluated with
+//!    `ρ = ‖Kφ − λMφ‖₂ / max(‖Kφ‖₂, λ_e‖Mφ‖₂) ≤ tol` of the purified Ritz
+//!    vector `x + V_next B y / θ` (free from the basis; its residual is
+//!    close to the Lanczos estimate), evaluated with
 //!    compensated arithmetic where the plain evaluation's rounding level
 //!    `ρ_floor` (reported in [`EigenSolution::residual_floors`]) is not small
 //!    against `tol`; pairs the iteration no longer improves get one residual
