@@ -3,8 +3,9 @@
 //! See the `lanczos` module for the method.
 
 use super::factor::Factor;
-use super::lanczos::{sym_eig, Config, Counters, PURIFY_RATIO};
+use super::lanczos::{Config, Counters, PURIFY_RATIO};
 use super::ops::{col_norms, gram, mul, sub_mul, sym_spmm, SplitMix64};
+use super::ritz::sym_eig;
 use super::{classify_rigid, EigenError};
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, MatRef, Par};

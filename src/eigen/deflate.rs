@@ -13,8 +13,8 @@
 //! returned with the other modes, flagged rigid; further near-zero modes (a
 //! second disconnected piece) are still found by the iteration.
 
-use super::lanczos::sym_eig;
 use super::ops::{gram, mul, sym_spmm};
+use super::ritz::sym_eig;
 use super::{EigenError, RIGID_ABSOLUTE};
 use faer::linalg::triangular_solve::solve_upper_triangular_in_place;
 use faer::sparse::SparseColMatRef;

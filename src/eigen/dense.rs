@@ -35,7 +35,7 @@ pub(crate) fn dense_solve(
     solve_lower_triangular_in_place(l, c.as_mut(), Par::Seq);
     let mut ct = c.transpose().to_owned();
     solve_lower_triangular_in_place(l, ct.as_mut(), Par::Seq);
-    let (mut y, lam) = lanczos::sym_eig(ct)?;
+    let (mut y, lam) = super::ritz::sym_eig(ct)?;
     solve_upper_triangular_in_place(l.transpose(), y.as_mut(), Par::Seq);
     let mut order: Vec<usize> = (0..n).collect();
     match cfg.order {

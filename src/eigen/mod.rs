@@ -90,6 +90,7 @@ pub(crate) mod lanczos;
 mod ops;
 pub(crate) mod ordering;
 mod residual;
+mod ritz;
 pub mod sturm;
 
 pub use constraints::{expand, restrict, ConstraintError};

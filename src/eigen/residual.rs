@@ -23,8 +23,9 @@
 
 use super::classify_rigid;
 use super::factor::Factor;
-use super::lanczos::{sym_eig, Config, Counters};
+use super::lanczos::{Config, Counters};
 use super::ops::{col_norms, gram, mul, sym_spmm, sym_spmm_abs};
+use super::ritz::sym_eig;
 use super::EigenError;
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_upper_triangular_in_place,
