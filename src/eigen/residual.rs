@@ -236,6 +236,17 @@ unsafe fn compensated_rows_fma(
     compensated_rows_impl(k, m, x, lambda, r0, out);
 }
 
+/// `s + e ← s + e + p + pe`: the sum `s + p` by TwoSum (Knuth; `s' + δ =
+/// s + p` exactly), its rounding `δ` and the product's rounding `pe` into `e`.
+#[inline(always)]
+fn accumulate(s: &mut f64, e: &mut f64, p: f64, pe: f64) {
+    let s2 = *s + p;
+    let bb = s2 - *s;
+    let delta = (*s - (s2 - bb)) + (p - bb);
+    *s = s2;
+    *e += delta + pe;
+}
+
 #[inline(always)]
 fn compensated_rows_impl(
     k: SparseColMatRef<'_, usize, f64>,
@@ -255,13 +266,7 @@ fn compensated_rows_impl(
             let xi = &x[i * G..i * G + G];
             for c in 0..G {
                 let p = v * xi[c];
-                let pe = v.mul_add(xi[c], -p);
-                // TwoSum (Knuth): s + se = s + p exactly.
-                let s2 = s[c] + p;
-                let bb = s2 - s[c];
-                let se = (s[c] - (s2 - bb)) + (p - bb);
-                s[c] = s2;
-                e[c] += se + pe;
+                accumulate(&mut s[c], &mut e[c], p, v.mul_add(xi[c], -p));
             }
         }
         for (&i, &v) in m.row_idx_of_col_raw(j).iter().zip(m.val_of_col(j)) {
@@ -271,12 +276,7 @@ fn compensated_rows_impl(
                 let lv = neg[c] * v;
                 let lve = neg[c].mul_add(v, -lv);
                 let p = lv * xi[c];
-                let pe = lv.mul_add(xi[c], -p) + lve * xi[c];
-                let s2 = s[c] + p;
-                let bb = s2 - s[c];
-                let se = (s[c] - (s2 - bb)) + (p - bb);
-                s[c] = s2;
-                e[c] += se + pe;
+                accumulate(&mut s[c], &mut e[c], p, lv.mul_add(xi[c], -p) + lve * xi[c]);
             }
         }
         for c in 0..G {
