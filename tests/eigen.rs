@@ -191,12 +191,7 @@ fn symmetric_cube_multiplicities() {
 
 #[test]
 fn two_bodies_have_twelve_rigid_modes() {
-    let a = common::box_hex8([0.8, 0.2, 0.1], [8, 2, 2], [0.0; 3]);
-    let b = common::box_hex8([0.5, 0.3, 0.3], [5, 3, 3], [2.0, 0.0, 0.0]);
-    let (ka, ma) = assemble(&a);
-    let (kb, mb) = assemble(&b);
-    let k = block_diag(ka.as_ref(), kb.as_ref());
-    let m = block_diag(ma.as_ref(), mb.as_ref());
+    let (k, m, _) = two_pieces();
     let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
     let sol = solve(
         &k,
@@ -491,12 +486,7 @@ fn frequency_conversions() {
 /// factor ~1e8 and are purified) to `|σ|` above the first elastic eigenvalue.
 #[test]
 fn free_free_accuracy_does_not_depend_on_the_shift() {
-    let a = common::box_hex8([0.8, 0.2, 0.1], [8, 2, 2], [0.0; 3]);
-    let b = common::box_hex8([0.5, 0.3, 0.3], [5, 3, 3], [2.0, 0.0, 0.0]);
-    let (ka, ma) = assemble(&a);
-    let (kb, mb) = assemble(&b);
-    let k = block_diag(ka.as_ref(), kb.as_ref());
-    let m = block_diag(ma.as_ref(), mb.as_ref());
+    let (k, m, _) = two_pieces();
     let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
     let lambda_d = solve(
         &k,

@@ -99,15 +99,9 @@ fn deflated_free_solve_equals_the_plain_one_and_the_dense_reference() {
 
 #[test]
 fn a_second_piece_still_shows_its_own_rigid_modes() {
-    let a = common::box_hex8([0.8, 0.2, 0.1], [8, 2, 2], [0.0; 3]);
-    let b = common::box_hex8([0.5, 0.3, 0.3], [5, 3, 3], [2.0, 0.0, 0.0]);
-    let (ka, ma) = assemble(&a);
-    let (kb, mb) = assemble(&b);
-    let k = block_diag(ka.as_ref(), kb.as_ref());
-    let m = block_diag(ma.as_ref(), mb.as_ref());
+    let (k, m, nodes) = two_pieces();
     let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
     // The rigid motions of the two pieces together (one rigid body).
-    let nodes: Vec<[f64; 3]> = a.nodes.iter().chain(&b.nodes).cloned().collect();
     let sol = solve(
         &k,
         &m,

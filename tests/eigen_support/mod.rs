@@ -161,3 +161,23 @@ pub fn check_against(
     let o = orthonormality(m.as_ref(), sol.modes.as_ref());
     assert!(o <= 1e-10, "‖ΦᵀMΦ − I‖ = {o:e}");
 }
+
+/// Two disconnected hex8 boxes (0.8 × 0.2 × 0.1 m and 0.5 × 0.3 × 0.3 m,
+/// 2 m apart) as one problem `diag(K_a, K_b)`, `diag(M_a, M_b)`, with the
+/// node coordinates in DOF order.
+pub fn two_pieces() -> (
+    SparseColMat<usize, f64>,
+    SparseColMat<usize, f64>,
+    Vec<[f64; 3]>,
+) {
+    let a = super::common::box_hex8([0.8, 0.2, 0.1], [8, 2, 2], [0.0; 3]);
+    let b = super::common::box_hex8([0.5, 0.3, 0.3], [5, 3, 3], [2.0, 0.0, 0.0]);
+    let (ka, ma) = assemble(&a);
+    let (kb, mb) = assemble(&b);
+    let nodes = a.nodes.iter().chain(&b.nodes).cloned().collect();
+    (
+        block_diag(ka.as_ref(), kb.as_ref()),
+        block_diag(ma.as_ref(), mb.as_ref()),
+        nodes,
+    )
+}
