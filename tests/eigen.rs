@@ -189,23 +189,28 @@ fn symmetric_cube_multiplicities() {
     assert!(!sol.sturm.as_ref().unwrap().passed, "{:?}", sol.sturm);
 }
 
+/// Also with the rigid motions of the two pieces together (one rigid body)
+/// given as known modes: the second piece still shows its own six.
 #[test]
 fn two_bodies_have_twelve_rigid_modes() {
-    let (k, m, _) = two_pieces();
+    let (k, m, nodes) = two_pieces();
     let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
-    let sol = solve(
-        &k,
-        &m,
-        &EigenOptions {
-            count: 6,
-            exclude_rigid: true,
-            ..Default::default()
-        },
-    );
-    assert_eq!(sol.rigid_count(), 12, "{:?}", sol.eigenvalues);
-    assert_eq!(sol.eigenvalues.len(), 18);
-    check_against(&sol, &k, &m, &exact, 0);
-    assert!(sol.sturm.as_ref().unwrap().passed);
+    for rigid_modes in [None, Some(eigen::rigid_body_modes(&nodes))] {
+        let sol = solve(
+            &k,
+            &m,
+            &EigenOptions {
+                count: 6,
+                exclude_rigid: true,
+                rigid_modes,
+                ..Default::default()
+            },
+        );
+        assert_eq!(sol.rigid_count(), 12, "{:?}", sol.eigenvalues);
+        assert_eq!(sol.eigenvalues.len(), 18);
+        check_against(&sol, &k, &m, &exact, 0);
+        assert!(sol.sturm.as_ref().unwrap().passed);
+    }
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! Known rigid-body modes deflated from the start (`EigenOptions::rigid_modes`):
 //! the same modes as the plain solve and the dense reference, the given
-//! span returned as the rigid modes, further rigid modes of a second piece
-//! still found, and invalid inputs rejected.
+//! span returned as the rigid modes, and invalid inputs rejected (a second
+//! piece's own rigid modes: `tests/eigen.rs`, two bodies).
 
 mod common;
 mod eigen_support;
@@ -95,26 +95,6 @@ fn deflated_free_solve_equals_the_plain_one_and_the_dense_reference() {
     assert!(sturm.passed && sturm.negatives == 16, "{sturm:?}");
     // No iteration work on the rigid modes: at most as many block solves.
     assert!(deflated.stats.block_solves <= plain.stats.block_solves);
-}
-
-#[test]
-fn a_second_piece_still_shows_its_own_rigid_modes() {
-    let (k, m, nodes) = two_pieces();
-    let exact = dense_eigenvalues(k.as_ref(), m.as_ref());
-    // The rigid motions of the two pieces together (one rigid body).
-    let sol = solve(
-        &k,
-        &m,
-        &EigenOptions {
-            count: 6,
-            exclude_rigid: true,
-            rigid_modes: Some(eigen::rigid_body_modes(&nodes)),
-            ..Default::default()
-        },
-    );
-    assert_eq!(sol.rigid_count(), 12, "{:?}", sol.eigenvalues);
-    check_against(&sol, &k, &m, &exact, 0);
-    assert!(sol.sturm.as_ref().unwrap().passed);
 }
 
 #[test]
