@@ -77,8 +77,12 @@ pub(crate) fn prepare(
         )));
     }
     let vectors = mul(v.as_ref(), y.as_ref(), Par::Seq);
-    let mut m_vectors = Mat::zeros(n, q);
-    sym_spmm(m, vectors.as_ref(), m_vectors.as_mut());
+    // M R L⁻ᵀ Y by the same combinations, without a second sparse product.
+    let m_vectors = mul(
+        mul(mr.as_ref(), linv_t.as_ref(), Par::Seq).as_ref(),
+        y.as_ref(),
+        Par::Seq,
+    );
     Ok(Known {
         vectors,
         m_vectors,
