@@ -265,10 +265,21 @@ pub(crate) fn solve(
             // The Sturm factorisation of a predicted σ' runs on a second thread
             // during the last Lanczos cycles (when memory allows, see
             // `room_for_second_factor`; the prediction is made in `lanczos`).
+            // It has a thread pool of its own, as large as the iteration's:
+            // the system shares the cores between the two (the iteration's
+            // products would otherwise queue behind long supernode tasks), and
+            // the factorisation has all of them once the iteration has ended.
             let mut predict = |shift: f64| {
                 if concurrent && pending.is_none() {
-                    pending =
-                        Some(scope.spawn(move || sturm::negatives_near(pencil, shift, Par::Seq)));
+                    pending = Some(scope.spawn(move || {
+                        let threads = rayon::current_num_threads();
+                        match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+                            Ok(pool) => pool.install(|| {
+                                sturm::negatives_near(pencil, shift, Par::rayon(threads))
+                            }),
+                            Err(_) => sturm::negatives_near(pencil, shift, Par::Seq),
+                        }
+                    }));
                 }
             };
             lanczos_with_shift(

@@ -16,10 +16,9 @@
 //!   below σ (M SPD).
 
 use super::ordering::{self, FillOrdering};
+use super::supernodal::{Entries, Failure, Kind, Tree};
 use super::EigenError;
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
-use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::supernodal::SupernodalLdltRef;
 use faer::sparse::linalg::cholesky::{
@@ -46,12 +45,18 @@ pub(crate) enum FactorKind {
 
 /// `K − σM` on the union pattern, with its symbolic factorisation.
 pub(crate) struct Pencil {
-    n: usize,
-    col_ptr: Vec<usize>,
-    row_idx: Vec<usize>,
-    k_val: Vec<f64>,
-    m_val: Vec<f64>,
+    /// Lower-triangle values of `K` and `M` in the tree's order
+    /// ([`Entries::gather`]).
+    k_tree: Vec<f64>,
+    m_tree: Vec<f64>,
+    /// The union pattern and values in their original order (the reference
+    /// factorisation of the tests).
+    #[cfg(test)]
+    original: (Vec<usize>, Vec<usize>, Vec<f64>, Vec<f64>),
     symbolic: SymbolicCholesky<usize>,
+    /// Elimination tree and scatter map for the tree-parallel numeric
+    /// factorisation (`supernodal.rs`).
+    tree: Tree,
     /// The fill-reducing ordering used (never `Auto`).
     pub ordering: FillOrdering,
     /// Seconds spent on the pattern union and symbolic analysis.
@@ -150,23 +155,45 @@ impl Pencil {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
             ..Default::default()
         };
-        let symbolic = factorize_symbolic_cholesky(
-            symbolic_pattern,
-            Side::Lower,
-            SymmetricOrdering::Custom(perm),
-            params,
-        )
-        .map_err(|e| EigenError::Factorisation {
+        // faer's symbolic analysis, and beside it the entries of A bucketed
+        // by permuted column with K and M gathered into that order.
+        let (symbolic, (entries, k_tree, m_tree)) = rayon::join(
+            || {
+                factorize_symbolic_cholesky(
+                    symbolic_pattern,
+                    Side::Lower,
+                    SymmetricOrdering::Custom(perm),
+                    params,
+                )
+            },
+            || {
+                let entries = Entries::new(&perm_inv, &col_ptr, &row_idx);
+                let k_tree = entries.gather(&k_val);
+                let m_tree = entries.gather(&m_val);
+                (entries, k_tree, m_tree)
+            },
+        );
+        let symbolic = symbolic.map_err(|e| EigenError::Factorisation {
             shift: f64::NAN,
             message: format!("symbolic analysis failed: {e:?}"),
         })?;
+        let tree = match symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(sym) => Tree::new(sym, entries),
+            SymbolicCholeskyRaw::Simplicial(_) => {
+                Err("the symbolic factor is not supernodal".into())
+            }
+        }
+        .map_err(|message| EigenError::Factorisation {
+            shift: f64::NAN,
+            message,
+        })?;
         Ok(Self {
-            n,
-            col_ptr,
-            row_idx,
-            k_val,
-            m_val,
+            k_tree,
+            m_tree,
+            #[cfg(test)]
+            original: (col_ptr, row_idx, k_val, m_val),
             symbolic,
+            tree,
             ordering: ord.used,
             symbolic_seconds: start.elapsed().as_secs_f64(),
         })
@@ -177,16 +204,9 @@ impl Pencil {
         self.symbolic.len_val()
     }
 
-    /// Values of `K − σM` (lower triangle) on the union pattern.
-    fn shifted_values(&self, sigma: f64) -> Vec<f64> {
-        self.k_val
-            .iter()
-            .zip(&self.m_val)
-            .map(|(&k, &m)| k - sigma * m)
-            .collect()
-    }
-
-    /// Numeric factorisation of `K − σM` reusing the symbolic structure.
+    /// Numeric factorisation of `K − σM` reusing the symbolic structure
+    /// (tree-parallel, `supernodal.rs`; the result does not depend on the
+    /// number of threads below the largest supernodes).
     pub(crate) fn factor(
         &self,
         sigma: f64,
@@ -194,21 +214,68 @@ impl Pencil {
         par: Par,
     ) -> Result<Factor<'_>, FactorFailure> {
         let start = Instant::now();
-        let a_val = self.shifted_values(sigma);
+        let values = self
+            .tree
+            .factor(
+                &self.k_tree,
+                &self.m_tree,
+                sigma,
+                match kind {
+                    FactorKind::Llt => Kind::Llt,
+                    FactorKind::Ldlt => Kind::Ldlt,
+                },
+                par,
+            )
+            .map_err(|f| match f {
+                Failure::NotPositive => FactorFailure::NotPositiveDefinite,
+                Failure::ZeroPivot => FactorFailure::ZeroPivot,
+            })?;
+        Ok(Factor {
+            pencil: self,
+            values,
+            kind,
+            sigma,
+            seconds: start.elapsed().as_secs_f64(),
+        })
+    }
+
+    #[cfg(test)]
+    pub(crate) fn tree(&self) -> &Tree {
+        &self.tree
+    }
+
+    /// The tree-parallel factor with subtrees below `task_flops` as one task
+    /// (tests: `task_flops = 0` makes every subtree a task).
+    #[cfg(test)]
+    pub(crate) fn tree_factor(
+        &self,
+        sigma: f64,
+        kind: Kind,
+        par: Par,
+        task_flops: f64,
+    ) -> Result<Vec<f64>, Failure> {
+        self.tree
+            .factor_in_tasks(&self.k_tree, &self.m_tree, sigma, kind, par, task_flops)
+    }
+
+    /// faer's own (sequential over supernodes) numeric factorisation, the
+    /// reference of the tests.
+    #[cfg(test)]
+    pub(crate) fn faer_factor(&self, sigma: f64, kind: FactorKind) -> Option<Vec<f64>> {
+        let (col_ptr, row_idx, k_val, m_val) = &self.original;
+        let n = col_ptr.len() - 1;
+        let a_val: Vec<f64> = k_val
+            .iter()
+            .zip(m_val)
+            .map(|(&k, &m)| k - sigma * m)
+            .collect();
         let a = SparseColMatRef::new(
-            unsafe {
-                SymbolicSparseColMatRef::new_unchecked(
-                    self.n,
-                    self.n,
-                    &self.col_ptr,
-                    None,
-                    &self.row_idx,
-                )
-            },
+            unsafe { SymbolicSparseColMatRef::new_unchecked(n, n, col_ptr, None, row_idx) },
             &a_val,
         );
         let mut values = vec![0.0f64; self.symbolic.len_val()];
-        match kind {
+        let par = Par::Seq;
+        let ok = match kind {
             FactorKind::Llt => {
                 let req = self
                     .symbolic
@@ -219,12 +286,12 @@ impl Pencil {
                         &mut values,
                         a,
                         Side::Lower,
-                        LltRegularization::default(),
+                        faer::linalg::cholesky::llt::factor::LltRegularization::default(),
                         par,
                         MemStack::new(&mut mem),
                         Default::default(),
                     )
-                    .map_err(|_| FactorFailure::NotPositiveDefinite)?;
+                    .is_ok()
             }
             FactorKind::Ldlt => {
                 let req = self
@@ -236,22 +303,15 @@ impl Pencil {
                         &mut values,
                         a,
                         Side::Lower,
-                        LdltRegularization::default(),
+                        faer::linalg::cholesky::ldlt::factor::LdltRegularization::default(),
                         par,
                         MemStack::new(&mut mem),
                         Default::default(),
                     )
-                    .map_err(|_| FactorFailure::ZeroPivot)?;
+                    .is_ok()
             }
-        }
-        let seconds = start.elapsed().as_secs_f64();
-        Ok(Factor {
-            pencil: self,
-            values,
-            kind,
-            sigma,
-            seconds,
-        })
+        };
+        ok.then_some(values)
     }
 }
 

@@ -92,6 +92,7 @@ pub(crate) mod ordering;
 mod residual;
 mod ritz;
 pub mod sturm;
+mod supernodal;
 
 pub use constraints::{expand, restrict, ConstraintError};
 pub use deflate::rigid_body_modes;
