@@ -18,20 +18,16 @@
 use super::ordering::{self, FillOrdering};
 use super::supernodal::{Entries, Failure, Kind, Tree};
 use super::EigenError;
-use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::supernodal::SupernodalLdltRef;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, LdltRef, LltRef, SymbolicCholesky,
-    SymbolicCholeskyRaw, SymmetricOrdering,
+    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw,
+    SymmetricOrdering,
 };
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{Conj, MatMut, Par, Side};
+use faer::{MatMut, Par, Side};
 use std::time::Instant;
-
-/// Narrowest column group worth a thread of its own in a solve.
-const MIN_GROUP: usize = 16;
 
 /// Which numeric factorisation of `A(σ)` to compute.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -262,6 +258,7 @@ impl Pencil {
     /// reference of the tests.
     #[cfg(test)]
     pub(crate) fn faer_factor(&self, sigma: f64, kind: FactorKind) -> Option<Vec<f64>> {
+        use faer::dyn_stack::{MemBuffer, MemStack};
         let (col_ptr, row_idx, k_val, m_val) = &self.original;
         let n = col_ptr.len() - 1;
         let a_val: Vec<f64> = k_val
@@ -316,38 +313,28 @@ impl Pencil {
 }
 
 impl Factor<'_> {
-    /// `X ← (K − σM)⁻¹ X` for a block of right-hand sides.
-    ///
-    /// faer's supernodal solve is sequential over supernodes and its dense
-    /// kernels are too small to gain from threads; for a few columns it is
-    /// bound by the memory bandwidth of streaming `L` (measured on the
-    /// 122k-DOF beam: 8 columns on one thread 0.26 s, split over two threads
-    /// 0.33 s). Wide blocks (Craig–Bampton constraint modes) are compute
-    /// bound: they are cut into one group of columns per thread, at least
-    /// `MIN_GROUP` wide, each solved with `Par::Seq`. A column's result
-    /// depends only on its group's width: reproducible for a given thread
-    /// count.
+    /// `X ← (K − σM)⁻¹ X` for a block of right-hand sides: tree-parallel
+    /// supernodal solves (`supernodal/solve.rs`), the same result on any
+    /// number of threads.
     pub(crate) fn solve_in_place(&self, x: MatMut<'_, f64>, par: Par) {
-        let cols = x.ncols();
-        let threads = par.degree().max(1).min(cols / MIN_GROUP).max(1);
-        if threads == 1 {
-            self.solve_group(x);
-            return;
-        }
-        let group = cols.div_ceil(threads);
-        let mut groups = Vec::new();
-        let mut rest = x;
-        while rest.ncols() > 0 {
-            let take = group.min(rest.ncols());
-            let (head, tail) = rest.split_at_col_mut(take);
-            groups.push(head);
-            rest = tail;
-        }
-        use rayon::prelude::*;
-        groups.into_par_iter().for_each(|g| self.solve_group(g));
+        let kind = match self.kind {
+            FactorKind::Llt => Kind::Llt,
+            FactorKind::Ldlt => Kind::Ldlt,
+        };
+        self.pencil.tree.solve_in_place(&self.values, kind, x, par);
     }
 
-    fn solve_group(&self, x: MatMut<'_, f64>) {
+    #[cfg(test)]
+    pub(crate) fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// faer's solve with this factor (the reference of the tests).
+    #[cfg(test)]
+    pub(crate) fn faer_solve_in_place(&self, x: MatMut<'_, f64>) {
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::sparse::linalg::cholesky::{LdltRef, LltRef};
+        use faer::Conj;
         let symbolic = &self.pencil.symbolic;
         let req = symbolic.solve_in_place_scratch::<f64>(x.ncols(), Par::Seq);
         let mut mem = MemBuffer::new(req);

@@ -1,0 +1,276 @@
+//! The numeric factorisation: supernodes computed left-looking, subtrees in
+//! parallel (see the module documentation of `supernodal`).
+
+use super::{Failure, Kind, Tree, PAR_FLOPS, TASK_FLOPS};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::{ldlt, llt};
+use faer::linalg::matmul::matmul;
+use faer::linalg::matmul::triangular::{self, BlockStructure};
+use faer::linalg::triangular_solve::{
+    solve_lower_triangular_in_place, solve_unit_lower_triangular_in_place,
+};
+use faer::{Accum, MatMut, MatRef, Par};
+use rayon::prelude::*;
+
+impl Tree {
+    /// The factor of `A = K − σM`, whose lower-pattern values in tree order
+    /// ([`Tree::gather`]) are `k` and `m`, in faer's supernodal layout
+    /// (`LDLᵀ`: `D` on the diagonal, unit `L` below).
+    pub(crate) fn factor(
+        &self,
+        k: &[f64],
+        m: &[f64],
+        sigma: f64,
+        kind: Kind,
+        par: Par,
+    ) -> Result<Vec<f64>, Failure> {
+        self.factor_in_tasks(k, m, sigma, kind, par, TASK_FLOPS)
+    }
+
+    /// [`Tree::factor`] with subtrees below `task_flops` as one task.
+    pub(crate) fn factor_in_tasks(
+        &self,
+        k: &[f64],
+        m: &[f64],
+        sigma: f64,
+        kind: Kind,
+        par: Par,
+        task_flops: f64,
+    ) -> Result<Vec<f64>, Failure> {
+        let mut values = vec![0.0f64; self.len_val];
+        if par.degree() > 1 {
+            // Touch the fresh pages in parallel, apart from the
+            // factorisation: page faults taken inside the supernode tasks
+            // cost more than twice as much (benchmark beam: 0.2 s here,
+            // ≈ 0.55 s in the tasks).
+            values.par_chunks_mut(1 << 16).for_each(|c| c.fill(0.0));
+        }
+        let shared = Shared(values.as_mut_ptr());
+        let job = Job {
+            tree: self,
+            values: &shared,
+            k,
+            m,
+            sigma,
+            kind,
+            par,
+        };
+        self.visit(
+            &self.subtree_flops,
+            task_flops,
+            true,
+            par.degree() > 1,
+            &|s, scratch: &mut Scratch| job.supernode(s, scratch),
+        )?;
+        Ok(values)
+    }
+}
+
+/// The factor's storage, written by disjoint supernodes from several threads.
+struct Shared(*mut f64);
+// SAFETY: every supernode writes only its own value range and reads only the
+// ranges of its descendants, which are finished before it starts (an upward
+// `Tree::visit`).
+unsafe impl Sync for Shared {}
+
+#[derive(Default)]
+struct Scratch {
+    product: Vec<f64>,
+    scaled: Vec<f64>,
+    local: Vec<usize>,
+}
+
+struct Job<'a> {
+    tree: &'a Tree,
+    /// `A = K − σM` in tree order.
+    k: &'a [f64],
+    m: &'a [f64],
+    sigma: f64,
+    values: &'a Shared,
+    kind: Kind,
+    par: Par,
+}
+
+impl Job<'_> {
+    /// Computes supernode `s` from its finished descendants.
+    fn supernode(&self, s: usize, scratch: &mut Scratch) -> Result<(), Failure> {
+        let t = self.tree;
+        let (s_begin, s_end) = (t.begin[s], t.begin[s + 1]);
+        let ncols = s_end - s_begin;
+        let s_pattern = t.pattern(s);
+        let nrows = ncols + s_pattern.len();
+        let par = if t.own_flops[s] > PAR_FLOPS {
+            self.par
+        } else {
+            Par::Seq
+        };
+        // SAFETY: see `Shared`; this range belongs to `s` alone.
+        let own = unsafe {
+            std::slice::from_raw_parts_mut(
+                self.values.0.add(t.val_ptr[s]),
+                t.val_ptr[s + 1] - t.val_ptr[s],
+            )
+        };
+        let entries = t.a_ptr[s]..t.a_ptr[s + 1];
+        for ((&at, &k), &m) in t.a_dst[entries.clone()]
+            .iter()
+            .zip(&self.k[entries.clone()])
+            .zip(&self.m[entries])
+        {
+            own[at as usize] += k - self.sigma * m;
+        }
+        let mut ls = MatMut::from_column_major_slice_mut(own, nrows, ncols);
+        for &d in &t.updates[t.upd_ptr[s]..t.upd_ptr[s + 1]] {
+            let d_cols = t.begin[d + 1] - t.begin[d];
+            let d_pattern = t.pattern(d);
+            // SAFETY: `d` is a finished descendant of `s`.
+            let ld = unsafe {
+                let range = t.val_ptr[d]..t.val_ptr[d + 1];
+                std::slice::from_raw_parts(self.values.0.add(range.start), range.len())
+            };
+            let ld = MatRef::from_column_major_slice(ld, d_cols + d_pattern.len(), d_cols);
+            let start = d_pattern.partition_point(|&r| r < s_begin);
+            let mid = d_pattern[start..].partition_point(|&r| r < s_end);
+            let q = d_pattern.len() - start;
+            let below = ld.subrows(d_cols + start, q);
+            let across = below.subrows(0, mid);
+            // Local rows in `s` of d's rows from `start` on (a merge walk:
+            // d's rows below J_s are a subset of P_s).
+            scratch.local.clear();
+            let mut k = 0;
+            for &r in &d_pattern[start..] {
+                if r < s_end {
+                    scratch.local.push(r - s_begin);
+                } else {
+                    while s_pattern[k] < r {
+                        k += 1;
+                    }
+                    scratch.local.push(ncols + k);
+                }
+            }
+            grow(&mut scratch.product, q * mid);
+            let mut product =
+                MatMut::from_column_major_slice_mut(&mut scratch.product[..q * mid], q, mid);
+            let flops = 2.0 * (q * mid * d_cols) as f64;
+            let upd_par = if flops > PAR_FLOPS {
+                self.par
+            } else {
+                Par::Seq
+            };
+            match self.kind {
+                Kind::Llt => lower_product(product.as_mut(), below, across, upd_par),
+                Kind::Ldlt => {
+                    grow(&mut scratch.scaled, mid * d_cols);
+                    let mut scaled = MatMut::from_column_major_slice_mut(
+                        &mut scratch.scaled[..mid * d_cols],
+                        mid,
+                        d_cols,
+                    );
+                    for j in 0..d_cols {
+                        let dj = ld[(j, j)];
+                        for i in 0..mid {
+                            scaled[(i, j)] = across[(i, j)] * dj;
+                        }
+                    }
+                    lower_product(product.as_mut(), below, scaled.as_ref(), upd_par);
+                }
+            }
+            for j in 0..mid {
+                let col = scratch.local[j];
+                let dst = ls.as_mut().col_mut(col).try_as_col_major_mut().unwrap();
+                let dst = dst.as_slice_mut();
+                let src = product.as_ref().col(j).try_as_col_major().unwrap();
+                let src = src.as_slice();
+                for i in j..q {
+                    dst[scratch.local[i]] -= src[i];
+                }
+            }
+        }
+        let (mut top, mut bot) = ls.split_at_row_mut(ncols);
+        // Dense diagonal block, then the rows below.
+        match self.kind {
+            Kind::Llt => {
+                let req =
+                    llt::factor::cholesky_in_place_scratch::<f64>(ncols, par, Default::default());
+                let mut mem = MemBuffer::new(req);
+                llt::factor::cholesky_in_place(
+                    top.as_mut(),
+                    Default::default(),
+                    par,
+                    MemStack::new(&mut mem),
+                    Default::default(),
+                )
+                .map_err(|_| Failure::NotPositive)?;
+                zero_upper(top.as_mut());
+                solve_lower_triangular_in_place(top.as_ref(), bot.as_mut().transpose_mut(), par);
+            }
+            Kind::Ldlt => {
+                let req =
+                    ldlt::factor::cholesky_in_place_scratch::<f64>(ncols, par, Default::default());
+                let mut mem = MemBuffer::new(req);
+                ldlt::factor::cholesky_in_place(
+                    top.as_mut(),
+                    Default::default(),
+                    par,
+                    MemStack::new(&mut mem),
+                    Default::default(),
+                )
+                .map_err(|_| Failure::ZeroPivot)?;
+                zero_upper(top.as_mut());
+                solve_unit_lower_triangular_in_place(
+                    top.as_ref(),
+                    bot.as_mut().transpose_mut(),
+                    par,
+                );
+                for j in 0..ncols {
+                    let inv = top[(j, j)].recip();
+                    for i in 0..bot.nrows() {
+                        bot[(i, j)] *= inv;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `P = A Bᵀ` for `A` (q × k) whose first `m` rows are the rows of `B`'s
+/// pattern (m × k): only the lower triangle of the leading m × m block is
+/// computed (the rest of that block lies above the diagonal of the target).
+fn lower_product(mut p: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>, par: Par) {
+    let m = b.nrows();
+    let (top, bottom) = p.as_mut().split_at_row_mut(m);
+    triangular::matmul(
+        top,
+        BlockStructure::TriangularLower,
+        Accum::Replace,
+        a.subrows(0, m),
+        BlockStructure::Rectangular,
+        b.transpose(),
+        BlockStructure::Rectangular,
+        1.0,
+        par,
+    );
+    matmul(
+        bottom,
+        Accum::Replace,
+        a.subrows(m, a.nrows() - m),
+        b.transpose(),
+        1.0,
+        par,
+    );
+}
+
+fn grow(buf: &mut Vec<f64>, len: usize) {
+    if buf.len() < len {
+        buf.resize(len, 0.0);
+    }
+}
+
+fn zero_upper(mut a: MatMut<'_, f64>) {
+    for j in 1..a.ncols() {
+        for i in 0..j {
+            a[(i, j)] = 0.0;
+        }
+    }
+}
