@@ -4,6 +4,7 @@
 //! ```text
 //! cargo run --release --example eigen_bench -- MESH.msh [--modes 20] [--clamp]
 //!     [--block 8] [--fmax HZ] [--no-sturm] [--threads N] [--ordering auto|amd|nd]
+//!     [--reference-only]
 //! cargo run --release --example eigen_bench -- --mtx DIR [...]   # DIR/K.mtx, DIR/M.mtx
 //! ```
 //!
@@ -131,6 +132,7 @@ fn main() {
         ..Default::default()
     };
     let mut clamp = false;
+    let mut reference_only = false;
     let mut threads = 0usize;
     let mut i = 0;
     while i < args.len() {
@@ -163,6 +165,7 @@ fn main() {
             }
             "--exclude-rigid" => opts.exclude_rigid = true,
             "--no-sturm" => opts.sturm_check = false,
+            "--reference-only" => reference_only = true,
             "--clamp" => clamp = true,
             "--mtx" => {
                 i += 1;
@@ -233,6 +236,9 @@ fn main() {
 
     let (ref_sym, ref_num, ref_nnz) = reference_llt(k.as_ref());
     println!("reference LLᵀ of K (faer AMD): symbolic {ref_sym:.3} s, numeric {ref_num:.3} s (best of 2), nnz(L) = {ref_nnz}");
+    if reference_only {
+        return;
+    }
 
     let t = Instant::now();
     let sol = eigen::solve(k.as_ref(), m.as_ref(), &opts, &mut |p| {

@@ -11,7 +11,8 @@
 //! - [`fem`] assembles the linear elastic stiffness `K`, the consistent mass
 //!   `M = M_s ⊗ I3` and the scalar mass `M_s`;
 //! - [`eigen`] computes the lowest modes by shift-invert block Lanczos on
-//!   faer's sparse factorisations, with a Sturm-sequence check;
+//!   sparse supernodal factorisations (faer's symbolic analysis and dense
+//!   kernels, tree-parallel), with a Sturm-sequence check;
 //! - [`reduce`] applies the reference condition (TR05 eq. 27's `B_r`) and the
 //!   RBE2 / RBE3 interfaces and builds a modal, Craig–Bampton or Guyan basis,
 //!   configured by [`config`];

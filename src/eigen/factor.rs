@@ -1,13 +1,18 @@
 //! The shifted pencil `A(σ) = K − σ M` and its sparse factorisations.
 //!
 //! * The pattern of `A(σ)` is the union of the patterns of `K` and `M`; only
-//!   its lower triangle is stored (faer's supernodal Cholesky reads
-//!   `Side::Lower`). The values of `K` and `M` are scattered once onto that
-//!   pattern, so `A(σ)` for any σ is one vector operation `k − σ m`.
+//!   its lower triangle is stored (faer's symbolic analysis reads
+//!   `Side::Lower`). The values of `K` and `M` are stored once in the order
+//!   in which the factorisation scatters them into its supernodes, so
+//!   `A(σ)` for any σ is formed on the fly, `k − σ m`.
 //! * The symbolic factorisation (fill-reducing ordering, elimination tree,
-//!   supernodes) is computed once and reused for every shift, by the
+//!   supernodes: faer's) is computed once and reused for every shift, by the
 //!   Cholesky `LLᵀ` of an SPD shift and by the `LDLᵀ` of an interior shift
 //!   or of a Sturm count.
+//! * The numeric factorisations and the triangular solves run on that
+//!   structure, in faer's storage layout, with the subtrees of the
+//!   elimination tree in parallel (`supernodal`): faer's own numeric
+//!   factorisation and solve visit the supernodes one after the other.
 //! * Ordering: nested dissection or approximate minimum degree on the
 //!   compressed node graph, whichever needs fewer flops (`ordering`).
 //! * Inertia: `LDLᵀ` without pivoting is a congruence, so by Sylvester's law

@@ -8,8 +8,10 @@
 //!
 //! 1. **Pencil.** `A(σ) = K − σM` on the union of the two patterns, lower
 //!    triangle; one symbolic analysis (nested dissection or AMD on the
-//!    compressed node graph, `ordering`; supernodal structure) reused for
-//!    every shift (`factor.rs`).
+//!    compressed node graph, `ordering`; faer's supernodal structure) reused
+//!    for every shift (`factor.rs`). The numeric `LLᵀ` / `LDLᵀ` and the
+//!    triangular solves run the subtrees of the elimination tree in parallel
+//!    (`supernodal`), with results that do not depend on the thread count.
 //! 2. **Shift.** Unless given, `σ = −ε λ_d` with `λ_d = median_i K_ii/M_ii`
 //!    and `ε =` [`AUTO_SHIFT_FRACTION`]. `λ_d` is of the order of the top of
 //!    the spectrum (`c²/h²` for an FE mesh of size `h`); the first elastic

@@ -13,8 +13,11 @@ Methods, all on the same mesh:
 1. ours: `ffr-reduce modes MESH --clamp fixed -n 20 --json -v`: wall time
    and peak RSS of the whole command (os.wait4), and its phases (read,
    assemble, eigen = symbolic + factor + solves + orthogonalisation +
-   Rayleigh-Ritz + Sturm). The ratio eigen / factor says how many numeric
-   LLT factorisations (faer) the whole solve costs.
+   Rayleigh-Ritz + Sturm). The ratio eigen / factor says how many of our
+   numeric LLT factorisations the whole solve costs; the issue's unit is
+   faer's own supernodal LLT of the same K (AMD ordering, numeric phase,
+   best of 2), timed by `examples/eigen_bench.rs --reference-only` in the
+   same script.
 2. scipy: K, M from `ffr-reduce assemble --export-mtx` (so both solve
    exactly the same matrices), clamped by deleting the DOFs of the 'fixed'
    nodes (nodes.txt + the gmsh group), then eigsh in shift-invert mode
@@ -70,6 +73,20 @@ OPENBLAS_DIRS = ["/usr/lib/x86_64-linux-gnu/openblas-pthread", "/usr/lib/x86_64-
 
 
 # --- running and measuring a child ------------------------------------------
+
+def faer_reference(mesh: Path):
+    """faer's own numeric supernodal LLT of the clamped K (AMD), best of 2, from examples/eigen_bench."""
+    exe = ROOT / "target" / "release" / "examples" / "eigen_bench"
+    if not exe.exists():
+        print("  (examples/eigen_bench not built: no faer reference factorisation)")
+        return None
+    out = subprocess.run([str(exe), str(mesh), "--clamp", "--reference-only"], capture_output=True,
+                         text=True, check=True).stdout
+    for line in out.splitlines():
+        if line.startswith("reference LL"):
+            return float(line.split("numeric")[1].split()[0])
+    return None
+
 
 def run_measured(cmd, *, env=None, cwd=None):
     """Run cmd with os.wait4 (per-child rusage); returns (wall s, peak RSS MiB, stdout text, stderr text)."""
@@ -337,6 +354,7 @@ def main():
 
     if not args.no_build:
         subprocess.run(["cargo", "build", "--release", "-q"], cwd=ROOT, check=True)
+        subprocess.run(["cargo", "build", "--release", "-q", "--examples"], cwd=ROOT, check=True)
     print(f"load average before: {load_average()}; binary {binary()}")
     t = time.perf_counter()
     mesh = ensure_mesh(args.size, args.cache)
@@ -360,14 +378,17 @@ def main():
     rows.append(("ours:   read + assemble", tm["read"] + tm["assemble"], "eigen"))
     rows.append(("ours:   eigen phase", tm["eigen"], "eigen"))
     for k in ("symbolic", "factor", "solve", "orthogonalisation", "rayleigh_ritz", "sturm"):
-        rows.append((f"ours:     {k}{' (faer LLT, numeric)' if k == 'factor' else ''}", ph[k], "eigen"))
+        rows.append((f"ours:     {k}{' (LLT, numeric)' if k == 'factor' else ''}", ph[k], "eigen"))
     # A second run without the Sturm check (not for --big: too long).
     o_ns = o if args.big else ours(mesh, args.modes, args.repeat, extra=("--no-sturm",))
     tm_ns, ph_ns = o_ns["json"]["timings"], o_ns["json"]["timings"]["eigen_phases"]
     if not args.big:
         rows.append(("ours:   eigen phase, run with --no-sturm", tm_ns["eigen"], "eigen"))
-        rows.append(("ours:     its factor (faer LLT, numeric)", ph_ns["factor"], "eigen"))
+        rows.append(("ours:     its factor (LLT, numeric)", ph_ns["factor"], "eigen"))
     mem = [("ours", o["rss"])]
+    faer_ref = None if args.big else faer_reference(mesh)
+    if faer_ref is not None:
+        rows.append(("faer's own supernodal LLT of K (AMD), numeric: the issue's unit", faer_ref, "eigen"))
 
     sc = cc = None
     if not args.no_scipy:
@@ -403,12 +424,15 @@ def main():
     print(f"ours: eigen / factor = {tm['eigen'] / ph['factor']:.2f} numeric factorisations' worth "
           f"(factor {ph['factor']:.3f} s; includes any reshift); without the Sturm check "
           f"{tm_ns['eigen'] / ph_ns['factor']:.2f}")
+    if faer_ref is not None:
+        print(f"ours: eigen / faer's numeric LLT (AMD) = {tm['eigen'] / faer_ref:.2f} (target 2); "
+              f"our numeric factorisation / faer's = {ph['factor'] / faer_ref:.2f}")
     if sc:
         ref_sc = sc["symbolic"] + sc["factor"] + sc["arpack"]
         print(f"ours / (CHOLMOD + ARPACK): eigen phase {tm['eigen'] / ref_sc:.2f}, "
               f"without the Sturm check {tm_ns['eigen'] / ref_sc:.2f}")
     if sc:
-        print(f"numeric factorisation: faer {ph['factor']:.3f} s vs {sc['solver']} {sc['factor']:.3f} s "
+        print(f"numeric factorisation: ours {ph['factor']:.3f} s vs {sc['solver']} {sc['factor']:.3f} s "
               f"(ratio {sc['factor'] / ph['factor']:.2f}); factor nnz {sc['factor_nnz']:,} ({sc['ordering']}); "
               f"BLAS seen by CHOLMOD: {', '.join(sc['blas']) or '?'}")
         if sc["solver"] == "cholmod" and not any("openblas" in b for b in sc["blas"]):

@@ -1,13 +1,14 @@
-//! Tree-parallel supernodal `LLᵀ` / `LDLᵀ` numeric factorisation on faer's
-//! symbolic structure.
+//! Tree-parallel supernodal `LLᵀ` / `LDLᵀ` factorisation and triangular
+//! solves on faer's symbolic structure.
 //!
-//! faer's supernodal factorisation is left-looking and visits the
+//! faer's numeric supernodal factorisation is left-looking and visits the
 //! supernodes one after the other; threads only enter its dense kernels,
 //! which are small for most supernodes (on the 122k-DOF benchmark beam it
-//! took 2.5 s on one thread and 2.6 s on two). This module computes the same
-//! factor, in faer's storage layout (so that faer's solves and
+//! took 2.5 s on one thread and 2.6 s on two); its solve is sequential too.
+//! This module computes the same factor, in faer's storage layout (so that
+//! faer's solve, the reference of the tests, and
 //! [`super::factor::Factor::negative_pivots`] read it unchanged), with the
-//! parallelism of the elimination tree:
+//! parallelism of the elimination tree (1.3–1.5 s on two threads there):
 //!
 //! * Supernode `s` (columns `J_s`, rows `J_s ∪ P_s`) is computed
 //!   left-looking from its descendants `d` whose row pattern meets `J_s`:
@@ -18,19 +19,23 @@
 //!
 //!   (`D_d = I` for `LLᵀ`), then the dense diagonal block is factored,
 //!   `L_ss D_s L_ssᵀ`, and the rows below are `L[P_s, J_s] ← L[P_s, J_s]
-//!   L_ss⁻ᵀ D_s⁻¹`.
+//!   L_ss⁻ᵀ D_s⁻¹` (`numeric.rs`).
 //! * `s` reads only finished descendants and writes only its own block, so
 //!   disjoint subtrees are independent: the children of a supernode are
 //!   factored in parallel (`rayon`), each small subtree (below
-//!   [`TASK_FLOPS`]) sequentially in postorder.
+//!   [`TASK_FLOPS`]) sequentially in postorder ([`Tree::visit`]). The
+//!   solves (`solve.rs`) go up the tree and down again the same way.
 //! * The arithmetic of a supernode does not depend on the schedule: the
 //!   descendants are applied in ascending order, and the dense kernels run on
 //!   one thread except for the few largest supernodes near the root (the top
 //!   separators of a nested dissection), where no tree parallelism is left.
+//!   The tests check bit-identical factors and solutions for 1–3 threads and
+//!   any task size; on the benchmark beam, whose top supernodes use the
+//!   threaded kernels, the factor is bit-identical on one and two threads.
 //!
-//! `A(σ) = K − σM` is scattered straight into the factor's storage through a
-//! map computed once per pattern ([`Tree::new`]), which also replaces faer's
-//! permutation of `A` before every factorisation.
+//! `A(σ) = K − σM` is scattered straight into the factor's storage, each
+//! supernode its own entries ([`Entries`], [`Tree::new`]), which also
+//! replaces faer's permutation of `A` before every factorisation.
 
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use rayon::prelude::*;

@@ -188,35 +188,41 @@ impl Job<'_> {
         }
         let (mut top, mut bot) = ls.split_at_row_mut(ncols);
         // Dense diagonal block, then the rows below.
-        match self.kind {
+        let mut mem = MemBuffer::new(match self.kind {
             Kind::Llt => {
-                let req =
-                    llt::factor::cholesky_in_place_scratch::<f64>(ncols, par, Default::default());
-                let mut mem = MemBuffer::new(req);
-                llt::factor::cholesky_in_place(
-                    top.as_mut(),
-                    Default::default(),
-                    par,
-                    MemStack::new(&mut mem),
-                    Default::default(),
-                )
-                .map_err(|_| Failure::NotPositive)?;
-                zero_upper(top.as_mut());
-                solve_lower_triangular_in_place(top.as_ref(), bot.as_mut().transpose_mut(), par);
+                llt::factor::cholesky_in_place_scratch::<f64>(ncols, par, Default::default())
             }
             Kind::Ldlt => {
-                let req =
-                    ldlt::factor::cholesky_in_place_scratch::<f64>(ncols, par, Default::default());
-                let mut mem = MemBuffer::new(req);
-                ldlt::factor::cholesky_in_place(
-                    top.as_mut(),
-                    Default::default(),
-                    par,
-                    MemStack::new(&mut mem),
-                    Default::default(),
-                )
-                .map_err(|_| Failure::ZeroPivot)?;
-                zero_upper(top.as_mut());
+                ldlt::factor::cholesky_in_place_scratch::<f64>(ncols, par, Default::default())
+            }
+        });
+        let stack = MemStack::new(&mut mem);
+        match self.kind {
+            Kind::Llt => llt::factor::cholesky_in_place(
+                top.as_mut(),
+                Default::default(),
+                par,
+                stack,
+                Default::default(),
+            )
+            .map(drop)
+            .map_err(|_| Failure::NotPositive)?,
+            Kind::Ldlt => ldlt::factor::cholesky_in_place(
+                top.as_mut(),
+                Default::default(),
+                par,
+                stack,
+                Default::default(),
+            )
+            .map(drop)
+            .map_err(|_| Failure::ZeroPivot)?,
+        }
+        zero_upper(top.as_mut());
+        match self.kind {
+            Kind::Llt => {
+                solve_lower_triangular_in_place(top.as_ref(), bot.as_mut().transpose_mut(), par)
+            }
+            Kind::Ldlt => {
                 solve_unit_lower_triangular_in_place(
                     top.as_ref(),
                     bot.as_mut().transpose_mut(),
