@@ -14,7 +14,7 @@ use rayon::prelude::*;
 
 impl Tree {
     /// The factor of `A = K − σM`, whose lower-pattern values in tree order
-    /// ([`Tree::gather`]) are `k` and `m`, in faer's supernodal layout
+    /// ([`super::Entries::gather`]) are `k` and `m`, in faer's supernodal layout
     /// (`LDLᵀ`: `D` on the diagonal, unit `L` below).
     pub(crate) fn factor(
         &self,

@@ -33,6 +33,7 @@ use faer::linalg::triangular_solve::{
     solve_unit_upper_triangular_in_place, solve_upper_triangular_in_place,
 };
 use faer::{Accum, Mat, MatMut, MatRef, Par};
+use std::convert::Infallible;
 
 /// The work block `W` (k columns, column stride `ld`), written by disjoint
 /// supernodes.
@@ -119,18 +120,18 @@ impl Tree {
             k,
         };
         let parallel = par.degree() > 1;
-        let never = |s: usize, scratch: &mut Scratch| -> Result<(), ()> {
+        let up = |s: usize, scratch: &mut Scratch| -> Result<(), Infallible> {
             self.forward(s, values, kind, &block, scratch);
             Ok(())
         };
-        let _ = self.visit(&self.subtree_nnz, grain, true, parallel, &never);
-        let never = |s: usize, scratch: &mut Scratch| -> Result<(), ()> {
+        let Ok(()) = self.visit(&self.subtree_nnz, grain, true, parallel, &up);
+        let down = |s: usize, scratch: &mut Scratch| -> Result<(), Infallible> {
             self.backward(s, values, kind, &block, scratch);
             Ok(())
         };
-        let _ = self.visit(&self.subtree_nnz, grain, false, parallel, &never);
-        for i in 0..n {
-            for j in 0..k {
+        let Ok(()) = self.visit(&self.subtree_nnz, grain, false, parallel, &down);
+        for j in 0..k {
+            for i in 0..n {
                 x[(self.perm[i], j)] = w[(i, j)];
             }
         }
