@@ -323,4 +323,4 @@ fn factor_cost(g: &Graph, perm: &[usize]) -> (f64, f64) {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

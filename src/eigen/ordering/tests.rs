@@ -41,7 +41,8 @@ fn pattern(nv: usize, edges: &[(usize, usize)], b: usize) -> (usize, Vec<usize>,
     (n, col_ptr, row_idx)
 }
 
-fn grid(nx: usize, ny: usize, nz: usize) -> Vec<(usize, usize)> {
+/// Edges of the `nx × ny × nz` grid graph (vertex `i + nx (j + ny k)`).
+pub(crate) fn grid(nx: usize, ny: usize, nz: usize) -> Vec<(usize, usize)> {
     let id = |i, j, k| i + nx * (j + ny * k);
     let mut e = Vec::new();
     for k in 0..nz {

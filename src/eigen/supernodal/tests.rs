@@ -2,6 +2,7 @@
 //! independence of the schedule, and its failures.
 
 use super::super::factor::{FactorFailure, FactorKind, Pencil};
+use super::super::ordering::tests::grid;
 use super::*;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::Par;
@@ -14,23 +15,7 @@ fn grid_pencil(
     ny: usize,
     nz: usize,
 ) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
-    let id = |i: usize, j: usize, k: usize| i + nx * (j + ny * k);
-    let mut edges = Vec::new();
-    for k in 0..nz {
-        for j in 0..ny {
-            for i in 0..nx {
-                if i + 1 < nx {
-                    edges.push((id(i, j, k), id(i + 1, j, k)));
-                }
-                if j + 1 < ny {
-                    edges.push((id(i, j, k), id(i, j + 1, k)));
-                }
-                if k + 1 < nz {
-                    edges.push((id(i, j, k), id(i, j, k + 1)));
-                }
-            }
-        }
-    }
+    let edges = grid(nx, ny, nz);
     let (mut kt, mut mt) = (Vec::new(), Vec::new());
     for (e, &(u, v)) in edges.iter().enumerate() {
         let c = 1.0 + 0.5 * ((e * 7919) % 13) as f64 / 13.0;
