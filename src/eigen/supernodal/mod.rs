@@ -51,6 +51,9 @@ const TASK_FLOPS: f64 = 2e7;
 const SOLVE_GRAIN: f64 = 2e5;
 /// Dense kernels with more flops than this use the thread pool.
 const PAR_FLOPS: f64 = 2e8;
+/// Updates into a supernode above [`PAR_FLOPS`] with more flops than this
+/// use the thread pool.
+const PAR_UPDATE_FLOPS: f64 = 4e6;
 
 /// Which factorisation (see [`super::factor::FactorKind`]).
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]

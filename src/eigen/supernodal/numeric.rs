@@ -1,7 +1,7 @@
 //! The numeric factorisation: supernodes computed left-looking, subtrees in
 //! parallel (see the module documentation of `supernodal`).
 
-use super::{Failure, Kind, Tree, PAR_FLOPS, TASK_FLOPS};
+use super::{Failure, Kind, Tree, PAR_FLOPS, PAR_UPDATE_FLOPS, TASK_FLOPS};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::{ldlt, llt};
 use faer::linalg::matmul::matmul;
@@ -99,11 +99,8 @@ impl Job<'_> {
         let ncols = s_end - s_begin;
         let s_pattern = t.pattern(s);
         let nrows = ncols + s_pattern.len();
-        let par = if t.own_flops[s] > PAR_FLOPS {
-            self.par
-        } else {
-            Par::Seq
-        };
+        let big = t.own_flops[s] > PAR_FLOPS;
+        let par = if big { self.par } else { Par::Seq };
         // SAFETY: see `Shared`; this range belongs to `s` alone.
         let own = unsafe {
             std::slice::from_raw_parts_mut(
@@ -152,7 +149,9 @@ impl Job<'_> {
             let mut product =
                 MatMut::from_column_major_slice_mut(&mut scratch.product[..q * mid], q, mid);
             let flops = 2.0 * (q * mid * d_cols) as f64;
-            let upd_par = if flops > PAR_FLOPS {
+            // Into the largest supernodes (no tree parallelism left near the
+            // root) every update but the smallest uses the pool.
+            let upd_par = if flops > PAR_FLOPS || (big && flops > PAR_UPDATE_FLOPS) {
                 self.par
             } else {
                 Par::Seq
