@@ -77,6 +77,10 @@
 //! eigenvalue of a free part and the 2–3-fold multiplicities of symmetric
 //! parts in one block (a block Krylov space holds at most `b` copies of an
 //! eigenvalue).
+//! These figures are from an earlier solver (faer's sequential solve). With
+//! the tree-parallel solves of `supernodal` the eigen phase took 6.0, 6.4
+//! and 6.9 s at b = 8, 12 and 16 (89, 121 and 145 columns), so `b = 8`
+//! stays.
 //!
 //! The results are deterministic for a given input and thread count: seeded
 //! start blocks, fixed-order reductions, faer's deterministic
