@@ -21,10 +21,9 @@
 //!   below σ (M SPD).
 
 use super::ordering::{self, FillOrdering};
-use super::supernodal::{Entries, Failure, Kind, Tree};
+use super::supernodal::{Entries, Tree};
 use super::EigenError;
 use faer::perm::PermRef;
-use faer::sparse::linalg::cholesky::supernodal::SupernodalLdltRef;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw,
     SymmetricOrdering,
@@ -56,7 +55,7 @@ pub(crate) struct Pencil {
     original: (Vec<usize>, Vec<usize>, Vec<f64>, Vec<f64>),
     symbolic: SymbolicCholesky<usize>,
     /// Elimination tree and scatter map for the tree-parallel numeric
-    /// factorisation (`supernodal.rs`).
+    /// factorisation (`supernodal`).
     tree: Tree,
     /// The fill-reducing ordering used (never `Auto`).
     pub ordering: FillOrdering,
@@ -75,7 +74,7 @@ pub(crate) struct Factor<'a> {
 }
 
 /// Why a numeric factorisation failed.
-#[derive(Copy, Clone, Debug)]
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub(crate) enum FactorFailure {
     /// LLᵀ met a non-positive pivot: `A(σ)` is not SPD.
     NotPositiveDefinite,
@@ -206,7 +205,7 @@ impl Pencil {
     }
 
     /// Numeric factorisation of `K − σM` reusing the symbolic structure
-    /// (tree-parallel, `supernodal.rs`; the result does not depend on the
+    /// (tree-parallel, `supernodal`; the result does not depend on the
     /// number of threads below the largest supernodes).
     pub(crate) fn factor(
         &self,
@@ -217,20 +216,7 @@ impl Pencil {
         let start = Instant::now();
         let values = self
             .tree
-            .factor(
-                &self.k_tree,
-                &self.m_tree,
-                sigma,
-                match kind {
-                    FactorKind::Llt => Kind::Llt,
-                    FactorKind::Ldlt => Kind::Ldlt,
-                },
-                par,
-            )
-            .map_err(|f| match f {
-                Failure::NotPositive => FactorFailure::NotPositiveDefinite,
-                Failure::ZeroPivot => FactorFailure::ZeroPivot,
-            })?;
+            .factor(&self.k_tree, &self.m_tree, sigma, kind, par)?;
         Ok(Factor {
             pencil: self,
             values,
@@ -251,10 +237,10 @@ impl Pencil {
     pub(crate) fn tree_factor(
         &self,
         sigma: f64,
-        kind: Kind,
+        kind: FactorKind,
         par: Par,
         task_flops: f64,
-    ) -> Result<Vec<f64>, Failure> {
+    ) -> Result<Vec<f64>, FactorFailure> {
         self.tree
             .factor_in_tasks(&self.k_tree, &self.m_tree, sigma, kind, par, task_flops)
     }
@@ -322,11 +308,9 @@ impl Factor<'_> {
     /// supernodal solves (`supernodal/solve.rs`), the same result on any
     /// number of threads.
     pub(crate) fn solve_in_place(&self, x: MatMut<'_, f64>, par: Par) {
-        let kind = match self.kind {
-            FactorKind::Llt => Kind::Llt,
-            FactorKind::Ldlt => Kind::Ldlt,
-        };
-        self.pencil.tree.solve_in_place(&self.values, kind, x, par);
+        self.pencil
+            .tree
+            .solve_in_place(&self.values, self.kind, x, par);
     }
 
     #[cfg(test)]
@@ -362,31 +346,9 @@ impl Factor<'_> {
 
     /// Number of negative pivots of an `LDLᵀ` factorisation (0 for `LLᵀ`).
     pub(crate) fn negative_pivots(&self) -> usize {
-        if self.kind == FactorKind::Llt {
-            return 0;
-        }
-        match self.pencil.symbolic.raw() {
-            SymbolicCholeskyRaw::Supernodal(sym) => {
-                let ldlt = SupernodalLdltRef::new(sym, &self.values);
-                let mut count = 0;
-                for s in 0..sym.n_supernodes() {
-                    let mat = ldlt.supernode(s).val();
-                    for j in 0..mat.ncols() {
-                        if mat[(j, j)] < 0.0 {
-                            count += 1;
-                        }
-                    }
-                }
-                count
-            }
-            SymbolicCholeskyRaw::Simplicial(sym) => {
-                // Not produced (supernodal is forced), kept for completeness:
-                // the diagonal is the first entry of each column of L.
-                let col_ptr = sym.col_ptr();
-                (0..sym.ncols())
-                    .filter(|&j| self.values[col_ptr[j]] < 0.0)
-                    .count()
-            }
+        match self.kind {
+            FactorKind::Llt => 0,
+            FactorKind::Ldlt => self.pencil.tree.negative_pivots(&self.values),
         }
     }
 }

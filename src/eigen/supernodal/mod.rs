@@ -37,6 +37,7 @@
 //! supernode its own entries ([`Entries`], [`Tree::new`]), which also
 //! replaces faer's permutation of `A` before every factorisation.
 
+use super::factor::{FactorFailure, FactorKind};
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use rayon::prelude::*;
 
@@ -54,22 +55,6 @@ const PAR_FLOPS: f64 = 2e8;
 /// Updates into a supernode above [`PAR_FLOPS`] with more flops than this
 /// use the thread pool.
 const PAR_UPDATE_FLOPS: f64 = 4e6;
-
-/// Which factorisation (see [`super::factor::FactorKind`]).
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub(crate) enum Kind {
-    Llt,
-    Ldlt,
-}
-
-/// Why a numeric factorisation failed.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub(crate) enum Failure {
-    /// A non-positive pivot in `LLᵀ`.
-    NotPositive,
-    /// An exactly zero pivot in `LDLᵀ`.
-    ZeroPivot,
-}
 
 /// The entries of the lower pattern of `A` (original order, `row ≥ col`) in
 /// *tree order*: bucketed by their column in the permuted lower triangle.
@@ -365,6 +350,20 @@ impl Tree {
 
     fn children(&self, s: usize) -> &[usize] {
         &self.kids[self.kid_ptr[s]..self.kid_ptr[s + 1]]
+    }
+
+    /// Negative entries of `D` in an `LDLᵀ` factor `values` (the diagonal of
+    /// each supernode's diagonal block): the inertia count of the Sturm check.
+    pub(crate) fn negative_pivots(&self, values: &[f64]) -> usize {
+        (0..self.n_supernodes())
+            .map(|s| {
+                let c = self.begin[s + 1] - self.begin[s];
+                let rows = c + self.pattern(s).len();
+                (0..c)
+                    .filter(|&j| values[self.val_ptr[s] + j * rows + j] < 0.0)
+                    .count()
+            })
+            .sum()
     }
 
     /// Calls `f(s, scratch)` once for every supernode: children before

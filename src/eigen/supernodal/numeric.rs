@@ -1,7 +1,7 @@
 //! The numeric factorisation: supernodes computed left-looking, subtrees in
 //! parallel (see the module documentation of `supernodal`).
 
-use super::{Failure, Kind, Tree, PAR_FLOPS, PAR_UPDATE_FLOPS, TASK_FLOPS};
+use super::{FactorFailure, FactorKind, Tree, PAR_FLOPS, PAR_UPDATE_FLOPS, TASK_FLOPS};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::{ldlt, llt};
 use faer::linalg::matmul::matmul;
@@ -21,9 +21,9 @@ impl Tree {
         k: &[f64],
         m: &[f64],
         sigma: f64,
-        kind: Kind,
+        kind: FactorKind,
         par: Par,
-    ) -> Result<Vec<f64>, Failure> {
+    ) -> Result<Vec<f64>, FactorFailure> {
         self.factor_in_tasks(k, m, sigma, kind, par, TASK_FLOPS)
     }
 
@@ -33,10 +33,10 @@ impl Tree {
         k: &[f64],
         m: &[f64],
         sigma: f64,
-        kind: Kind,
+        kind: FactorKind,
         par: Par,
         task_flops: f64,
-    ) -> Result<Vec<f64>, Failure> {
+    ) -> Result<Vec<f64>, FactorFailure> {
         let mut values = vec![0.0f64; self.len_val];
         if par.degree() > 1 {
             // Touch the fresh pages in parallel, apart from the
@@ -87,13 +87,13 @@ struct Job<'a> {
     m: &'a [f64],
     sigma: f64,
     values: &'a Shared,
-    kind: Kind,
+    kind: FactorKind,
     par: Par,
 }
 
 impl Job<'_> {
     /// Computes supernode `s` from its finished descendants.
-    fn supernode(&self, s: usize, scratch: &mut Scratch) -> Result<(), Failure> {
+    fn supernode(&self, s: usize, scratch: &mut Scratch) -> Result<(), FactorFailure> {
         let t = self.tree;
         let (s_begin, s_end) = (t.begin[s], t.begin[s + 1]);
         let ncols = s_end - s_begin;
@@ -157,8 +157,8 @@ impl Job<'_> {
                 Par::Seq
             };
             match self.kind {
-                Kind::Llt => lower_product(product.as_mut(), below, across, upd_par),
-                Kind::Ldlt => {
+                FactorKind::Llt => lower_product(product.as_mut(), below, across, upd_par),
+                FactorKind::Ldlt => {
                     grow(&mut scratch.scaled, mid * d_cols);
                     let mut scaled = MatMut::from_column_major_slice_mut(
                         &mut scratch.scaled[..mid * d_cols],
@@ -188,16 +188,16 @@ impl Job<'_> {
         let (mut top, mut bot) = ls.split_at_row_mut(ncols);
         // Dense diagonal block, then the rows below.
         let mut mem = MemBuffer::new(match self.kind {
-            Kind::Llt => {
+            FactorKind::Llt => {
                 llt::factor::cholesky_in_place_scratch::<f64>(ncols, par, Default::default())
             }
-            Kind::Ldlt => {
+            FactorKind::Ldlt => {
                 ldlt::factor::cholesky_in_place_scratch::<f64>(ncols, par, Default::default())
             }
         });
         let stack = MemStack::new(&mut mem);
         match self.kind {
-            Kind::Llt => llt::factor::cholesky_in_place(
+            FactorKind::Llt => llt::factor::cholesky_in_place(
                 top.as_mut(),
                 Default::default(),
                 par,
@@ -205,8 +205,8 @@ impl Job<'_> {
                 Default::default(),
             )
             .map(drop)
-            .map_err(|_| Failure::NotPositive)?,
-            Kind::Ldlt => ldlt::factor::cholesky_in_place(
+            .map_err(|_| FactorFailure::NotPositiveDefinite)?,
+            FactorKind::Ldlt => ldlt::factor::cholesky_in_place(
                 top.as_mut(),
                 Default::default(),
                 par,
@@ -214,14 +214,14 @@ impl Job<'_> {
                 Default::default(),
             )
             .map(drop)
-            .map_err(|_| Failure::ZeroPivot)?,
+            .map_err(|_| FactorFailure::ZeroPivot)?,
         }
         zero_upper(top.as_mut());
         match self.kind {
-            Kind::Llt => {
+            FactorKind::Llt => {
                 solve_lower_triangular_in_place(top.as_ref(), bot.as_mut().transpose_mut(), par)
             }
-            Kind::Ldlt => {
+            FactorKind::Ldlt => {
                 solve_unit_lower_triangular_in_place(
                     top.as_ref(),
                     bot.as_mut().transpose_mut(),

@@ -26,7 +26,7 @@
 //! columns of the block; for a few columns it is bound by memory bandwidth,
 //! which two cores share better than one.
 
-use super::{Kind, Tree, SOLVE_GRAIN};
+use super::{FactorKind, Tree, SOLVE_GRAIN};
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_unit_lower_triangular_in_place,
@@ -95,7 +95,13 @@ impl Tree {
     /// `X ← A⁻¹ X` with the factor `values` of kind `kind` (see
     /// [`Tree::factor`]); subtrees in parallel when `par` has more than one
     /// thread.
-    pub(crate) fn solve_in_place(&self, values: &[f64], kind: Kind, x: MatMut<'_, f64>, par: Par) {
+    pub(crate) fn solve_in_place(
+        &self,
+        values: &[f64],
+        kind: FactorKind,
+        x: MatMut<'_, f64>,
+        par: Par,
+    ) {
         self.solve_in_tasks(values, kind, x, par, SOLVE_GRAIN);
     }
 
@@ -104,7 +110,7 @@ impl Tree {
     pub(crate) fn solve_in_tasks(
         &self,
         values: &[f64],
-        kind: Kind,
+        kind: FactorKind,
         mut x: MatMut<'_, f64>,
         par: Par,
         grain: f64,
@@ -147,7 +153,14 @@ impl Tree {
         )
     }
 
-    fn forward(&self, s: usize, values: &[f64], kind: Kind, w: &Block, scratch: &mut Scratch) {
+    fn forward(
+        &self,
+        s: usize,
+        values: &[f64],
+        kind: FactorKind,
+        w: &Block,
+        scratch: &mut Scratch,
+    ) {
         let (b, e) = (self.begin[s], self.begin[s + 1]);
         // SAFETY: rows J_s belong to s.
         let mut ws = unsafe { w.rows_mut(b..e) };
@@ -174,19 +187,26 @@ impl Tree {
         }
         let top = self.block(values, s).subrows(0, e - b);
         match kind {
-            Kind::Llt => solve_lower_triangular_in_place(top, ws, Par::Seq),
-            Kind::Ldlt => solve_unit_lower_triangular_in_place(top, ws, Par::Seq),
+            FactorKind::Llt => solve_lower_triangular_in_place(top, ws, Par::Seq),
+            FactorKind::Ldlt => solve_unit_lower_triangular_in_place(top, ws, Par::Seq),
         }
     }
 
-    fn backward(&self, s: usize, values: &[f64], kind: Kind, w: &Block, scratch: &mut Scratch) {
+    fn backward(
+        &self,
+        s: usize,
+        values: &[f64],
+        kind: FactorKind,
+        w: &Block,
+        scratch: &mut Scratch,
+    ) {
         let (b, e) = (self.begin[s], self.begin[s + 1]);
         let c = e - b;
         let pattern = self.pattern(s);
         let ls = self.block(values, s);
         // SAFETY: rows J_s belong to s.
         let mut xs = unsafe { w.rows_mut(b..e) };
-        if kind == Kind::Ldlt {
+        if kind == FactorKind::Ldlt {
             for i in 0..c {
                 let inv = ls[(i, i)].recip();
                 for j in 0..w.k {
@@ -218,8 +238,8 @@ impl Tree {
         }
         let top = ls.subrows(0, c);
         match kind {
-            Kind::Llt => solve_upper_triangular_in_place(top.transpose(), xs, Par::Seq),
-            Kind::Ldlt => solve_unit_upper_triangular_in_place(top.transpose(), xs, Par::Seq),
+            FactorKind::Llt => solve_upper_triangular_in_place(top.transpose(), xs, Par::Seq),
+            FactorKind::Ldlt => solve_unit_upper_triangular_in_place(top.transpose(), xs, Par::Seq),
         }
     }
 }

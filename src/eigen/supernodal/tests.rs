@@ -57,13 +57,6 @@ fn in_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
         .install(f)
 }
 
-fn kind_of(kind: FactorKind) -> Kind {
-    match kind {
-        FactorKind::Llt => Kind::Llt,
-        FactorKind::Ldlt => Kind::Ldlt,
-    }
-}
-
 #[test]
 fn tree_has_a_valid_postorder_and_update_lists() {
     let (k, m) = grid_pencil(9, 8, 7);
@@ -126,10 +119,7 @@ fn equals_faer_factorisation() {
         let reference = p.faer_factor(-0.5, kind).unwrap();
         let scale = reference.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         for task_flops in [0.0, TASK_FLOPS] {
-            let ours = in_pool(2, || {
-                p.tree_factor(-0.5, kind_of(kind), Par::rayon(2), task_flops)
-            })
-            .unwrap();
+            let ours = in_pool(2, || p.tree_factor(-0.5, kind, Par::rayon(2), task_flops)).unwrap();
             let (worst, _) = compare(p.tree(), &ours, &reference);
             assert!(
                 worst <= 1e-13 * scale,
@@ -162,7 +152,7 @@ fn equals_faer_factorisation() {
 fn independent_of_threads_and_tasks() {
     let (k, m) = grid_pencil(10, 9, 8);
     let p = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
-    for (sigma, kind) in [(-0.5, Kind::Llt), (1.3, Kind::Ldlt)] {
+    for (sigma, kind) in [(-0.5, FactorKind::Llt), (1.3, FactorKind::Ldlt)] {
         let sequential = p.tree_factor(sigma, kind, Par::Seq, TASK_FLOPS).unwrap();
         for threads in [1, 2, 3] {
             for task_flops in [0.0, 1e5, TASK_FLOPS] {
@@ -211,7 +201,7 @@ fn solves_equal_faer_and_do_not_depend_on_threads() {
                 in_pool(threads, || {
                     p.tree().solve_in_tasks(
                         f.values(),
-                        kind_of(kind),
+                        kind,
                         x.as_mut(),
                         Par::rayon(threads),
                         grain,
@@ -233,8 +223,8 @@ fn failures_are_reported() {
     let p = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
     for par in [Par::Seq, Par::rayon(2)] {
         assert_eq!(
-            in_pool(2, || p.tree_factor(1.3, Kind::Llt, par, 0.0)).err(),
-            Some(Failure::NotPositive)
+            in_pool(2, || p.tree_factor(1.3, FactorKind::Llt, par, 0.0)).err(),
+            Some(FactorFailure::NotPositiveDefinite)
         );
     }
     // σ an exact eigenvalue of a diagonal pencil: an exact zero pivot.
