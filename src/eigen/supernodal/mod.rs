@@ -448,3 +448,12 @@ impl<S: Default, E: Send> Visit<'_, S, E> {
         Ok(())
     }
 }
+
+/// A `rows × cols` column-major work matrix on the front of `buf` (grown as
+/// needed; the contents are whatever the last use left).
+fn work_matrix(buf: &mut Vec<f64>, rows: usize, cols: usize) -> faer::MatMut<'_, f64> {
+    if buf.len() < rows * cols {
+        buf.resize(rows * cols, 0.0);
+    }
+    faer::MatMut::from_column_major_slice_mut(&mut buf[..rows * cols], rows, cols)
+}

@@ -1,7 +1,9 @@
 //! The numeric factorisation: supernodes computed left-looking, subtrees in
 //! parallel (see the module documentation of `supernodal`).
 
-use super::{FactorFailure, FactorKind, Tree, PAR_FLOPS, PAR_UPDATE_FLOPS, TASK_FLOPS};
+use super::{
+    work_matrix, FactorFailure, FactorKind, Tree, PAR_FLOPS, PAR_UPDATE_FLOPS, TASK_FLOPS,
+};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::{ldlt, llt};
 use faer::linalg::matmul::matmul;
@@ -145,9 +147,7 @@ impl Job<'_> {
                     scratch.local.push(ncols + k);
                 }
             }
-            grow(&mut scratch.product, q * mid);
-            let mut product =
-                MatMut::from_column_major_slice_mut(&mut scratch.product[..q * mid], q, mid);
+            let mut product = work_matrix(&mut scratch.product, q, mid);
             let flops = 2.0 * (q * mid * d_cols) as f64;
             // Into the largest supernodes (no tree parallelism left near the
             // root) every update but the smallest uses the pool.
@@ -159,12 +159,7 @@ impl Job<'_> {
             match self.kind {
                 FactorKind::Llt => lower_product(product.as_mut(), below, across, upd_par),
                 FactorKind::Ldlt => {
-                    grow(&mut scratch.scaled, mid * d_cols);
-                    let mut scaled = MatMut::from_column_major_slice_mut(
-                        &mut scratch.scaled[..mid * d_cols],
-                        mid,
-                        d_cols,
-                    );
+                    let mut scaled = work_matrix(&mut scratch.scaled, mid, d_cols);
                     for j in 0..d_cols {
                         let dj = ld[(j, j)];
                         for i in 0..mid {
@@ -264,12 +259,6 @@ fn lower_product(mut p: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>,
         1.0,
         par,
     );
-}
-
-fn grow(buf: &mut Vec<f64>, len: usize) {
-    if buf.len() < len {
-        buf.resize(len, 0.0);
-    }
 }
 
 fn zero_upper(mut a: MatMut<'_, f64>) {

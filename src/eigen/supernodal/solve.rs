@@ -26,7 +26,7 @@
 //! columns of the block; for a few columns it is bound by memory bandwidth,
 //! which two cores share better than one.
 
-use super::{FactorKind, Tree, SOLVE_GRAIN};
+use super::{work_matrix, FactorKind, Tree, SOLVE_GRAIN};
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_unit_lower_triangular_in_place,
@@ -172,11 +172,7 @@ impl Tree {
             let across = self.block(values, d).subrows(de - db + start, mid);
             // SAFETY: d is a finished descendant of s.
             let wd = unsafe { w.rows(db..de) };
-            if scratch.tmp.len() < mid * w.k {
-                scratch.tmp.resize(mid * w.k, 0.0);
-            }
-            let mut tmp =
-                MatMut::from_column_major_slice_mut(&mut scratch.tmp[..mid * w.k], mid, w.k);
+            let mut tmp = work_matrix(&mut scratch.tmp, mid, w.k);
             matmul(tmp.as_mut(), Accum::Replace, across, wd, 1.0, Par::Seq);
             let rows = &d_pattern[start..start + mid];
             for j in 0..w.k {
@@ -216,11 +212,7 @@ impl Tree {
         }
         if !pattern.is_empty() {
             let np = pattern.len();
-            if scratch.tmp.len() < np * w.k {
-                scratch.tmp.resize(np * w.k, 0.0);
-            }
-            let mut tmp =
-                MatMut::from_column_major_slice_mut(&mut scratch.tmp[..np * w.k], np, w.k);
+            let mut tmp = work_matrix(&mut scratch.tmp, np, w.k);
             for j in 0..w.k {
                 for (i, &r) in pattern.iter().enumerate() {
                     // SAFETY: the rows P_s belong to ancestors of s, finished.
