@@ -223,6 +223,8 @@ fn compensated_rows(
     compensated_rows_impl(k, m, x, lambda, r0, out);
 }
 
+/// [`compensated_rows_impl`] with the [`GROUP`] = 4 columns in one AVX2
+/// register: the same operations per column, so the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "fma,avx2")]
 unsafe fn compensated_rows_fma(
@@ -233,7 +235,42 @@ unsafe fn compensated_rows_fma(
     r0: usize,
     out: &mut [f64],
 ) {
-    compensated_rows_impl(k, m, x, lambda, r0, out);
+    use std::arch::x86_64::*;
+    const _: () = assert!(GROUP == 4);
+    let neg_l: [f64; GROUP] = std::array::from_fn(|c| -lambda[c]);
+    // SAFETY (whole body): AVX2 and FMA are enabled for this function; every
+    // load and store is of a bounds-checked slice of 4 entries.
+    let neg = _mm256_loadu_pd(neg_l.as_ptr());
+    let two_sum = |s: &mut __m256d, e: &mut __m256d, p: __m256d, pe: __m256d| {
+        let s2 = _mm256_add_pd(*s, p);
+        let bb = _mm256_sub_pd(s2, *s);
+        let delta = _mm256_add_pd(
+            _mm256_sub_pd(*s, _mm256_sub_pd(s2, bb)),
+            _mm256_sub_pd(p, bb),
+        );
+        *s = s2;
+        *e = _mm256_add_pd(*e, _mm256_add_pd(delta, pe));
+    };
+    for (off, o) in out.chunks_exact_mut(GROUP).enumerate() {
+        let j = r0 + off;
+        let (mut s, mut e) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+        for (&i, &v) in k.row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)) {
+            let xi = _mm256_loadu_pd(x[i * GROUP..i * GROUP + GROUP].as_ptr());
+            let vv = _mm256_set1_pd(v);
+            let p = _mm256_mul_pd(vv, xi);
+            two_sum(&mut s, &mut e, p, _mm256_fmsub_pd(vv, xi, p));
+        }
+        for (&i, &v) in m.row_idx_of_col_raw(j).iter().zip(m.val_of_col(j)) {
+            let xi = _mm256_loadu_pd(x[i * GROUP..i * GROUP + GROUP].as_ptr());
+            let vv = _mm256_set1_pd(v);
+            let lv = _mm256_mul_pd(neg, vv);
+            let lve = _mm256_fmsub_pd(neg, vv, lv);
+            let p = _mm256_mul_pd(lv, xi);
+            let pe = _mm256_add_pd(_mm256_fmsub_pd(lv, xi, p), _mm256_mul_pd(lve, xi));
+            two_sum(&mut s, &mut e, p, pe);
+        }
+        _mm256_storeu_pd(o.as_mut_ptr(), _mm256_add_pd(s, e));
+    }
 }
 
 /// `s + e ← s + e + p + pe`: the sum `s + p` by TwoSum (Knuth; `s' + δ =
@@ -435,6 +472,14 @@ mod tests {
         let lambda: [f64; GROUP] = std::array::from_fn(|c| (3 + c) as f64 / 16.0);
         let mut r = vec![0.0; n * GROUP];
         compensated_rows(k.as_ref(), m.as_ref(), &x, &lambda, 0, &mut r);
+        // The vectorised kernel (when the CPU has one) is the portable one,
+        // bit for bit.
+        let mut portable = vec![0.0; n * GROUP];
+        compensated_rows_impl(k.as_ref(), m.as_ref(), &x, &lambda, 0, &mut portable);
+        assert!(r
+            .iter()
+            .zip(&portable)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
         let mut worst = 0.0f64;
         for c in 0..GROUP {
             for j in 0..n {
