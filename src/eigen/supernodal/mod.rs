@@ -41,6 +41,7 @@ use super::factor::{FactorFailure, FactorKind};
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use rayon::prelude::*;
 
+mod kernels;
 mod numeric;
 mod solve;
 #[cfg(test)]
@@ -130,6 +131,13 @@ pub(crate) struct Tree {
     /// ascending.
     upd_ptr: Vec<usize>,
     updates: Vec<usize>,
+    /// Position of each row of `P_c` in the rows `J_s ∪ P_s` of the parent
+    /// `s` of `c` (below `|J_s|`: row of `J_s`; else `|J_s|` + index in
+    /// `P_s`), laid out like `rows`: the extend-add of the forward solve.
+    rel: Vec<u32>,
+    /// Contribution blocks of the forward solve, kept between solves
+    /// (`solve.rs`).
+    contributions: std::sync::Mutex<Vec<f64>>,
     /// Children of `s` in the supernodal tree.
     kid_ptr: Vec<usize>,
     kids: Vec<usize>,
@@ -206,6 +214,37 @@ impl Tree {
                     fill[s] += 1;
                     last = s;
                 }
+            }
+        }
+        // P_c ⊆ J_s ∪ P_s for the parent s (elimination-tree property,
+        // kept by the amalgamation of supernodes): the positions by merging
+        // the two sorted patterns.
+        let mut rel = vec![0u32; rows.len()];
+        for c in 0..ns {
+            let s = parent[c];
+            if s == usize::MAX {
+                continue;
+            }
+            let (b, e) = (begin[s], begin[s + 1]);
+            let ps = pattern(s);
+            let mut at = 0usize;
+            for (q, &r) in pattern(c).iter().enumerate() {
+                let pos = if (b..e).contains(&r) {
+                    r - b
+                } else {
+                    while at < ps.len() && ps[at] < r {
+                        at += 1;
+                    }
+                    if at == ps.len() || ps[at] != r {
+                        return Err(format!(
+                            "row {r} of supernode {c} is not in its parent {s}: the \
+                             symbolic structure is not an elimination tree"
+                        ));
+                    }
+                    (e - b) + at
+                };
+                rel[row_ptr[c] + q] =
+                    u32::try_from(pos).map_err(|_| "a supernode is too large".to_string())?;
             }
         }
         let mut kid_ptr = vec![0usize; ns + 1];
@@ -324,6 +363,8 @@ impl Tree {
             val_ptr,
             upd_ptr,
             updates,
+            rel,
+            contributions: std::sync::Mutex::new(Vec::new()),
             kid_ptr,
             kids,
             roots,

@@ -2,12 +2,14 @@
 //!
 //! With `P A Pᵀ = L D Lᵀ` (`D = I` for `LLᵀ`) and `Y = P B`:
 //!
-//! * forward, `L Z = Y`, children before parents, each supernode gathering
-//!   the contributions of its updating descendants (left-looking, like the
-//!   factorisation):
+//! * forward, `L Z = Y`, children before parents, multifrontal: supernode
+//!   `s` receives the contribution blocks `U_c` (rows `P_c`) of its
+//!   children, solves its diagonal block and passes on its own block
+//!   (extend-add of the children's rows in `P_s`):
 //!
 //!   ```text
-//!   Z[J_s] = L_ss⁻¹ (Y[J_s] − Σ_d L[J_s, J_d] Z[J_d]);
+//!   Z[J_s] = L_ss⁻¹ (Y[J_s] − Σ_c U_c[J_s]),
+//!   U_s    = L[P_s, J_s] Z[J_s] + Σ_c U_c[P_s];
 //!   ```
 //!
 //! * backward, `Lᵀ X = D⁻¹ Z`, parents before children:
@@ -18,13 +20,16 @@
 //!
 //! * `B ← Pᵀ X`.
 //!
-//! A supernode writes only its own rows `J_s` of the work block and reads
-//! rows of finished supernodes, so disjoint subtrees are solved in parallel
-//! ([`Tree::visit`]). The arithmetic of each supernode is fixed (descendants
-//! in ascending order, one thread per dense kernel): the result does not
-//! depend on the number of threads. One pass streams `L` twice, shared by all
-//! columns of the block; for a few columns it is bound by memory bandwidth,
-//! which two cores share better than one.
+//! Each pass reads every entry of `L` once, in one dense product per
+//! supernode (a left-looking forward pass needs one product per pair of
+//! updating descendant and ancestor: twice as slow on the benchmark beam).
+//! A supernode writes only its own rows `J_s` of the work block and its own
+//! contribution block, and reads rows and blocks of finished supernodes, so
+//! disjoint subtrees are solved in parallel ([`Tree::visit`]). The
+//! arithmetic of each supernode is fixed (children in ascending order, one
+//! thread per dense kernel): the result does not depend on the number of
+//! threads. For a few columns a pass is bound by memory bandwidth, which two
+//! cores share better than one.
 
 use super::{work_matrix, FactorKind, Tree, SOLVE_GRAIN};
 use faer::linalg::matmul::matmul;
@@ -33,6 +38,11 @@ use faer::linalg::triangular_solve::{
     solve_unit_upper_triangular_in_place, solve_upper_triangular_in_place,
 };
 use faer::{Accum, Mat, MatMut, MatRef, Par};
+
+/// Columns per pass of a solve: beyond this the dense products are
+/// compute-bound anyway, and the contribution blocks would outgrow the
+/// factor's row pattern by too much.
+const SOLVE_COLUMNS: usize = 32;
 use std::convert::Infallible;
 
 /// The work block `W` (k columns, column stride `ld`), written by disjoint
@@ -63,26 +73,49 @@ impl Block {
         )
     }
 
-    /// Rows `rows` of `W`, read only.
-    ///
-    /// # Safety
-    /// No live view may write these rows.
-    unsafe fn rows(&self, rows: std::ops::Range<usize>) -> MatRef<'_, f64> {
-        MatRef::from_raw_parts(
-            self.ptr.add(rows.start),
-            rows.len(),
-            self.k,
-            1,
-            self.ld as isize,
-        )
-    }
-
     /// Entry `(i, j)` of `W`.
     ///
     /// # Safety
     /// Row `i` must not be written concurrently.
     unsafe fn get(&self, i: usize, j: usize) -> f64 {
         *self.ptr.add(i + j * self.ld)
+    }
+}
+
+/// The contribution blocks `U_s` of the forward pass: `|P_s| × k`,
+/// column-major, at `k · row_ptr[s]` of one buffer.
+struct Contributions {
+    ptr: *mut f64,
+    k: usize,
+}
+// SAFETY: supernode `s` writes only its own block and reads the blocks of
+// its children, finished before it (`Tree::visit`, upward).
+unsafe impl Sync for Contributions {}
+
+impl Contributions {
+    /// The block of supernode `s`.
+    ///
+    /// # Safety
+    /// No other live view may write this block.
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn block_mut(&self, tree: &Tree, s: usize) -> MatMut<'_, f64> {
+        let np = tree.row_ptr[s + 1] - tree.row_ptr[s];
+        MatMut::from_raw_parts_mut(
+            self.ptr.add(self.k * tree.row_ptr[s]),
+            np,
+            self.k,
+            1,
+            np as isize,
+        )
+    }
+
+    /// The block of supernode `s`, read only.
+    ///
+    /// # Safety
+    /// No live view may write this block.
+    unsafe fn block(&self, tree: &Tree, s: usize) -> MatRef<'_, f64> {
+        // A view over raw pointers (no `&mut` is formed), made read-only.
+        faer::reborrow::IntoConst::into_const(self.block_mut(tree, s))
     }
 }
 
@@ -106,7 +139,8 @@ impl Tree {
     }
 
     /// [`Tree::solve_in_place`] with subtrees of fewer than `grain` stored
-    /// entries as one task.
+    /// entries as one task, at most [`SOLVE_COLUMNS`] columns per pass (the
+    /// contribution blocks take `k` times the row pattern).
     pub(crate) fn solve_in_tasks(
         &self,
         values: &[f64],
@@ -119,6 +153,13 @@ impl Tree {
         if k == 0 || n == 0 {
             return;
         }
+        if k > SOLVE_COLUMNS {
+            for c0 in (0..k).step_by(SOLVE_COLUMNS) {
+                let w = SOLVE_COLUMNS.min(k - c0);
+                self.solve_in_tasks(values, kind, x.as_mut().subcols_mut(c0, w), par, grain);
+            }
+            return;
+        }
         let mut w = Mat::from_fn(n, k, |i, j| x[(self.perm[i], j)]);
         let block = Block {
             ptr: w.as_ptr_mut(),
@@ -126,11 +167,29 @@ impl Tree {
             k,
         };
         let parallel = par.degree() > 1;
-        let up = |s: usize, scratch: &mut Scratch| -> Result<(), Infallible> {
-            self.forward(s, values, kind, &block, scratch);
+        // The buffer of the contribution blocks is kept between solves (its
+        // pages are faulted in once); every block is written before it is
+        // read.
+        let mut buffer = std::mem::take(
+            &mut *self
+                .contributions
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner()),
+        );
+        buffer.resize(buffer.len().max(k * self.rows.len()), 0.0);
+        let contributions = Contributions {
+            ptr: buffer.as_mut_ptr(),
+            k,
+        };
+        let up = |s: usize, _: &mut ()| -> Result<(), Infallible> {
+            self.forward(s, values, kind, &block, &contributions);
             Ok(())
         };
         let Ok(()) = self.visit(&self.subtree_nnz, grain, true, parallel, &up);
+        *self
+            .contributions
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner()) = buffer;
         let down = |s: usize, scratch: &mut Scratch| -> Result<(), Infallible> {
             self.backward(s, values, kind, &block, scratch);
             Ok(())
@@ -153,38 +212,48 @@ impl Tree {
         )
     }
 
-    fn forward(
-        &self,
-        s: usize,
-        values: &[f64],
-        kind: FactorKind,
-        w: &Block,
-        scratch: &mut Scratch,
-    ) {
+    fn forward(&self, s: usize, values: &[f64], kind: FactorKind, w: &Block, u: &Contributions) {
         let (b, e) = (self.begin[s], self.begin[s + 1]);
+        let c = e - b;
+        let k = w.k;
         // SAFETY: rows J_s belong to s.
         let mut ws = unsafe { w.rows_mut(b..e) };
-        for &d in &self.updates[self.upd_ptr[s]..self.upd_ptr[s + 1]] {
-            let (db, de) = (self.begin[d], self.begin[d + 1]);
-            let d_pattern = self.pattern(d);
-            let start = d_pattern.partition_point(|&r| r < b);
-            let mid = d_pattern[start..].partition_point(|&r| r < e);
-            let across = self.block(values, d).subrows(de - db + start, mid);
-            // SAFETY: d is a finished descendant of s.
-            let wd = unsafe { w.rows(db..de) };
-            let mut tmp = work_matrix(&mut scratch.tmp, mid, w.k);
-            matmul(tmp.as_mut(), Accum::Replace, across, wd, 1.0, Par::Seq);
-            let rows = &d_pattern[start..start + mid];
-            for j in 0..w.k {
-                for (i, &r) in rows.iter().enumerate() {
-                    ws[(r - b, j)] -= tmp[(i, j)];
+        // The children's rows in J_s (a prefix of each pattern).
+        for &ch in self.children(s) {
+            let rel = &self.rel[self.row_ptr[ch]..self.row_ptr[ch + 1]];
+            let inside = rel.partition_point(|&r| (r as usize) < c);
+            // SAFETY: the child is finished.
+            let uc = unsafe { u.block(self, ch) };
+            for j in 0..k {
+                for (i, &r) in rel[..inside].iter().enumerate() {
+                    ws[(r as usize, j)] -= uc[(i, j)];
                 }
             }
         }
-        let top = self.block(values, s).subrows(0, e - b);
+        let ls = self.block(values, s);
+        let top = ls.subrows(0, c);
         match kind {
-            FactorKind::Llt => solve_lower_triangular_in_place(top, ws, Par::Seq),
-            FactorKind::Ldlt => solve_unit_lower_triangular_in_place(top, ws, Par::Seq),
+            FactorKind::Llt => solve_lower_triangular_in_place(top, ws.as_mut(), Par::Seq),
+            FactorKind::Ldlt => solve_unit_lower_triangular_in_place(top, ws.as_mut(), Par::Seq),
+        }
+        let np = self.pattern(s).len();
+        if np == 0 {
+            return;
+        }
+        // SAFETY: the block of s is written by s only.
+        let mut us = unsafe { u.block_mut(self, s) };
+        super::kernels::mul_nn(us.as_mut(), ls.subrows(c, np), ws.as_ref());
+        // The children's rows in P_s.
+        for &ch in self.children(s) {
+            let rel = &self.rel[self.row_ptr[ch]..self.row_ptr[ch + 1]];
+            let inside = rel.partition_point(|&r| (r as usize) < c);
+            // SAFETY: the child is finished.
+            let uc = unsafe { u.block(self, ch) };
+            for j in 0..k {
+                for (i, &r) in rel.iter().enumerate().skip(inside) {
+                    us[(r as usize - c, j)] += uc[(i, j)];
+                }
+            }
         }
     }
 

@@ -179,7 +179,8 @@ fn solves_equal_faer_and_do_not_depend_on_threads() {
     let n = k.nrows();
     for (sigma, kind) in [(-0.5, FactorKind::Llt), (1.3, FactorKind::Ldlt)] {
         let f = p.factor(sigma, kind, Par::Seq).unwrap();
-        for cols in [1, 3, 8, 17] {
+        // 41 columns: two passes of at most SOLVE_COLUMNS.
+        for cols in [1, 3, 8, 17, 41] {
             let b = faer::Mat::from_fn(n, cols, |i, j| ((i * 31 + j * 7) % 23) as f64 - 11.0);
             let mut reference = b.clone();
             f.faer_solve_in_place(reference.as_mut());

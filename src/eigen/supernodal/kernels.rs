@@ -1,0 +1,166 @@
+//! The product of a tall block of the factor with a few right-hand sides,
+//! for the forward solve: `Y = A B`, `A` the `m × c` block `L[P_s, J_s]`,
+//! `B` = `Z[J_s]` with at most a few tens of columns (the contribution block
+//! of `solve.rs`).
+//!
+//! With so few columns each entry of `A` takes part in only `k` products,
+//! and a pass over the factor is bound by memory bandwidth. A general matrix
+//! product packs `A` into a buffer first (one more write and read of every
+//! entry): with it the forward pass took 0.070 s on the benchmark beam
+//! against 0.040 s for the backward one, whose transposed product packs the
+//! small operand. This kernel reads `A` once, two columns at a time down
+//! the rows (streams the hardware prefetchers follow), and keeps the `m × 4`
+//! slice of `Y` it updates in the first-level cache: 0.051 s.
+//!
+//! Every output entry is one chain of fused multiply–adds down the columns
+//! of `A`, so the vectorised and the portable versions give the same bits.
+
+use faer::{MatMut, MatRef};
+
+/// `Y = A B` (`Y` overwritten).
+pub(super) fn mul_nn(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>) {
+    let (m, c, k) = (a.nrows(), a.ncols(), b.ncols());
+    assert!(b.nrows() == c && y.nrows() == m && y.ncols() == k);
+    assert!(a.row_stride() == 1 && y.row_stride() == 1 && m > 0);
+    y.fill(0.0);
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU has AVX2 and FMA (checked above).
+        unsafe { avx2::mul_nn(y, a, b) };
+        return;
+    }
+    portable_mul_nn(y, a, b);
+}
+
+/// [`mul_nn`] in plain arithmetic (`Y` zero on entry).
+fn portable_mul_nn(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>) {
+    let (c, k) = (a.ncols(), b.ncols());
+    for j in 0..c {
+        let aj = a.col(j).try_as_col_major().unwrap().as_slice();
+        for t in 0..k {
+            let bjt = b[(j, t)];
+            let yt = y
+                .as_mut()
+                .col_mut(t)
+                .try_as_col_major_mut()
+                .unwrap()
+                .as_slice_mut();
+            for (yi, &ai) in yt.iter_mut().zip(aj) {
+                *yi = ai.mul_add(bjt, *yi);
+            }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use faer::{MatMut, MatRef};
+    use std::arch::x86_64::*;
+
+    /// See [`super::mul_nn`]; `Y` is zero on entry. Columns of `A` two at a
+    /// time, right-hand sides four at a time, rows four at a time (the last
+    /// `m mod 4` rows by scalar fused multiply–adds, the same chain).
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn mul_nn(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>) {
+        let (m, c, k) = (a.nrows(), a.ncols(), b.ncols());
+        let m4 = m / 4 * 4;
+        let mut j = 0;
+        while j < c {
+            let jw = (c - j).min(2);
+            let a0 = a.col(j).try_as_col_major().unwrap().as_slice();
+            let a1 = a.col(j + jw - 1).try_as_col_major().unwrap().as_slice();
+            let mut t0 = 0;
+            while t0 < k {
+                let tw = (k - t0).min(4);
+                // Broadcast coefficients (zero for missing columns).
+                let mut bv = [[0.0f64; 4]; 2];
+                for (jj, row) in bv.iter_mut().enumerate().take(jw) {
+                    for (tt, v) in row.iter_mut().enumerate().take(tw) {
+                        *v = b[(j + jj, t0 + tt)];
+                    }
+                }
+                let mut ys: [*mut f64; 4] = [std::ptr::null_mut(); 4];
+                for (tt, p) in ys.iter_mut().enumerate().take(tw) {
+                    *p = y.as_mut().col_mut(t0 + tt).as_ptr_mut();
+                }
+                let b0: [__m256d; 4] = std::array::from_fn(|tt| _mm256_set1_pd(bv[0][tt]));
+                let b1: [__m256d; 4] = std::array::from_fn(|tt| _mm256_set1_pd(bv[1][tt]));
+                let mut i = 0;
+                while i < m4 {
+                    // SAFETY: i + 4 ≤ m rows of contiguous columns.
+                    let x0 = _mm256_loadu_pd(a0.as_ptr().add(i));
+                    let x1 = _mm256_loadu_pd(a1.as_ptr().add(i));
+                    for tt in 0..tw {
+                        let p = ys[tt].add(i);
+                        let mut acc = _mm256_loadu_pd(p);
+                        acc = _mm256_fmadd_pd(x0, b0[tt], acc);
+                        if jw == 2 {
+                            acc = _mm256_fmadd_pd(x1, b1[tt], acc);
+                        }
+                        _mm256_storeu_pd(p, acc);
+                    }
+                    i += 4;
+                }
+                for i in m4..m {
+                    for tt in 0..tw {
+                        let p = ys[tt].add(i);
+                        let mut acc = a0[i].mul_add(bv[0][tt], *p);
+                        if jw == 2 {
+                            acc = a1[i].mul_add(bv[1][tt], acc);
+                        }
+                        *p = acc;
+                    }
+                }
+                t0 += tw;
+            }
+            j += jw;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eigen::ops::SplitMix64;
+    use faer::{Accum, Mat, Par};
+
+    fn random(rng: &mut SplitMix64, r: usize, c: usize) -> Mat<f64> {
+        let mut x = Mat::zeros(r, c);
+        rng.fill(x.as_mut());
+        x
+    }
+
+    fn same_bits(a: &Mat<f64>, b: &Mat<f64>) -> bool {
+        (0..a.ncols()).all(|j| (0..a.nrows()).all(|i| a[(i, j)].to_bits() == b[(i, j)].to_bits()))
+    }
+
+    /// The kernel against faer's product, and the vectorised one (where the
+    /// CPU has it) against the portable one bit for bit, for shapes that leave every
+    /// remainder (rows mod 4, columns of `A` mod 2, right-hand sides mod 4),
+    /// on sub-views with padded strides.
+    #[test]
+    fn kernel_equals_the_general_product() {
+        let mut rng = SplitMix64::new(7);
+        for &(m, c, k) in &[
+            (1, 1, 1),
+            (3, 1, 2),
+            (9, 5, 3),
+            (16, 4, 4),
+            (37, 11, 8),
+            (130, 17, 13),
+        ] {
+            let big = random(&mut rng, m + 3, c + 1);
+            let a = big.as_ref().submatrix(2, 1, m, c);
+            let b = random(&mut rng, c, k);
+            let mut y = Mat::zeros(m, k);
+            mul_nn(y.as_mut(), a, b.as_ref());
+            let mut r = Mat::zeros(m, k);
+            faer::linalg::matmul::matmul(r.as_mut(), Accum::Replace, a, b.as_ref(), 1.0, Par::Seq);
+            let err = (&y - &r).norm_max();
+            assert!(err <= 1e-14 * c as f64, "A B, {m}×{c}×{k}: {err:e}");
+            let mut p = Mat::zeros(m, k);
+            portable_mul_nn(p.as_mut(), a, b.as_ref());
+            assert!(same_bits(&y, &p), "A B, {m}×{c}×{k}: portable differs");
+        }
+    }
+}
