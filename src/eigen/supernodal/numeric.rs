@@ -39,14 +39,19 @@ impl Tree {
         par: Par,
         task_flops: f64,
     ) -> Result<Vec<f64>, FactorFailure> {
-        let mut values = vec![0.0f64; self.len_val];
-        if par.degree() > 1 {
-            // Touch the fresh pages in parallel, apart from the
-            // factorisation: page faults taken inside the supernode tasks
-            // cost more than twice as much (benchmark beam: 0.2 s here,
-            // ≈ 0.55 s in the tasks).
-            values.par_chunks_mut(1 << 16).for_each(|c| c.fill(0.0));
-        }
+        let mut values = if par.degree() > 1 {
+            // Zeroed (and the fresh pages touched) in parallel, apart from
+            // the factorisation: page faults taken inside the supernode
+            // tasks cost more than twice as much (benchmark beam: 0.2 s
+            // here, ≈ 0.55 s in the tasks). Written straight into the new
+            // allocation: `vec![0.0; n]` would clear reused memory once
+            // more on one thread.
+            let mut v = Vec::with_capacity(self.len_val);
+            v.par_extend(rayon::iter::repeat_n(0.0f64, self.len_val));
+            v
+        } else {
+            vec![0.0f64; self.len_val]
+        };
         let shared = Shared(values.as_mut_ptr());
         let job = Job {
             tree: self,
@@ -80,6 +85,8 @@ struct Scratch {
     product: Vec<f64>,
     scaled: Vec<f64>,
     local: Vec<usize>,
+    /// `(first index into local, length)` of runs of consecutive rows.
+    runs: Vec<(usize, usize)>,
 }
 
 struct Job<'a> {
@@ -169,14 +176,30 @@ impl Job<'_> {
                     lower_product(product.as_mut(), below, scaled.as_ref(), upd_par);
                 }
             }
+            // Runs of consecutive target rows (d's rows are often a
+            // contiguous stretch of s's): each column subtracts run by run.
+            scratch.runs.clear();
+            for (i, &r) in scratch.local.iter().enumerate() {
+                match scratch.runs.last_mut() {
+                    Some((start, len)) if scratch.local[*start] + *len == r => *len += 1,
+                    _ => scratch.runs.push((i, 1)),
+                }
+            }
             for j in 0..mid {
                 let col = scratch.local[j];
                 let dst = ls.as_mut().col_mut(col).try_as_col_major_mut().unwrap();
                 let dst = dst.as_slice_mut();
                 let src = product.as_ref().col(j).try_as_col_major().unwrap();
                 let src = src.as_slice();
-                for i in j..q {
-                    dst[scratch.local[i]] -= src[i];
+                for &(start, len) in &scratch.runs {
+                    let (from, to) = (start.max(j), start + len);
+                    if from >= to {
+                        continue;
+                    }
+                    let at = scratch.local[from];
+                    for (x, &y) in dst[at..at + (to - from)].iter_mut().zip(&src[from..to]) {
+                        *x -= y;
+                    }
                 }
             }
         }
