@@ -11,6 +11,7 @@ mod export;
 mod fmt;
 mod info;
 mod inspect;
+mod memory;
 mod modes;
 mod progress;
 mod reduce;
@@ -68,6 +69,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    memory::keep_freed_memory();
     // `Cli::parse()` would also build the main command's arguments (with
     // its required MESH) for a subcommand: build only the ones given.
     let matches = Cli::command().get_matches();
