@@ -47,8 +47,8 @@ pub fn restrict(
     }
     let mut col_ptr = Vec::with_capacity(kept + 1);
     col_ptr.push(0);
-    let mut row_idx = Vec::new();
-    let mut val = Vec::new();
+    let mut row_idx = Vec::with_capacity(a.compute_nnz());
+    let mut val = Vec::with_capacity(a.compute_nnz());
     for j in (0..nc).filter(|&j| keep[j]) {
         for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
             if keep[i] {

@@ -101,8 +101,11 @@ pub fn run(a: ModesArgs) -> Result<()> {
             &mut on_progress,
         )?
     } else {
-        let k = eigen::restrict(asm.stiffness.as_ref(), &keep)?;
-        let m = eigen::restrict(mass.as_ref(), &keep)?;
+        let (k, m) = rayon::join(
+            || eigen::restrict(asm.stiffness.as_ref(), &keep),
+            || eigen::restrict(mass.as_ref(), &keep),
+        );
+        let (k, m) = (k?, m?);
         eigen::solve(k.as_ref(), m.as_ref(), &options, &mut on_progress)?
     };
     let t_eigen = t2.elapsed().as_secs_f64();
