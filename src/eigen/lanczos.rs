@@ -222,14 +222,17 @@ pub(crate) fn run(
     if p_max + b > n {
         return Err(EigenError::Capacity);
     }
+    // The two largest arrays of the iteration, zeroed (their fresh pages
+    // faulted in) on two threads.
+    let (v, mv) = rayon::join(|| Mat::zeros(n, p_max + b), || Mat::zeros(n, p_max + b));
     let mut st = State {
         m,
         factor,
         cfg,
         n,
         b,
-        v: Mat::zeros(n, p_max + b),
-        mv: Mat::zeros(n, p_max + b),
+        v,
+        mv,
         h: Mat::zeros(p_max + b, p_max + b),
         locked: 0,
         rng: SplitMix64::new(cfg.seed),
