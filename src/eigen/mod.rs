@@ -54,9 +54,9 @@
 //!    last returned eigenvalue; the number of negative pivots is the number
 //!    of eigenvalues below σ' and must equal the number returned below σ'.
 //!    As soon as the wanted Ritz values are accurate (estimates ≤ 1e-2, λ to
-//!    ≲ 1e-4) σ' is predicted and the `LDLᵀ` runs on a second thread during
-//!    the last Lanczos cycles, whose triangular solves use one core (when two
-//!    factors fit in half the available memory); it is redone at the final σ'
+//!    ≲ 1e-4) σ' is predicted and the `LDLᵀ` runs in a thread pool of its
+//!    own during the last Lanczos cycles, which share the cores with it (when
+//!    two factors fit in half the available memory); it is redone at the final σ'
 //!    only if the prediction does not prove the result. With a cutoff
 //!    `λ_max` the count at `λ_max` is made first, fixes the number of wanted
 //!    modes and is reused as the check.
@@ -79,8 +79,10 @@
 //! eigenvalue).
 //! These figures are from an earlier solver (faer's sequential solve). With
 //! the tree-parallel solves of `supernodal` the eigen phase took 6.0, 6.4
-//! and 6.9 s at b = 8, 12 and 16 (89, 121 and 145 columns), so `b = 8`
-//! stays.
+//! and 6.9 s at b = 8, 12 and 16 (89, 121 and 145 columns); with the
+//! multifrontal forward pass (0.095 s per 8-column solve instead of 0.135 s)
+//! the whole `eigen_bench` run took 5.7–6.0, 6.6–6.9 and 7.3–8.0 s, so
+//! `b = 8` stays.
 //!
 //! The results are deterministic for a given input and thread count: seeded
 //! start blocks, fixed-order reductions, faer's deterministic

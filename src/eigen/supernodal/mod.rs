@@ -24,7 +24,9 @@
 //!   disjoint subtrees are independent: the children of a supernode are
 //!   factored in parallel (`rayon`), each small subtree (below
 //!   [`TASK_FLOPS`]) sequentially in postorder ([`Tree::visit`]). The
-//!   solves (`solve.rs`) go up the tree and down again the same way.
+//!   solves (`solve.rs`) go up the tree (multifrontal: each supernode
+//!   passes a contribution block to its parent) and down again the same
+//!   way, reading every entry of `L` once per pass.
 //! * The arithmetic of a supernode does not depend on the schedule: the
 //!   descendants are applied in ascending order, and the dense kernels run on
 //!   one thread except for the few largest supernodes near the root (the top
