@@ -185,14 +185,15 @@ impl ConstrainedModel {
         rows.truncate(3 * n);
         let t_nodal = RowMap::from_rows(nz, &rows);
         drop(rows);
+        // K_z and M_z side by side (each is one sequential pass).
         let (stiffness, mass) = if t_nodal.is_identity() {
             // Free body without interfaces: T = I, so K_z = K and M_z = M
             // (the congruence would reproduce them entry by entry).
-            (assembly.stiffness.clone(), assembly.mass())
+            rayon::join(|| assembly.stiffness.clone(), || assembly.mass())
         } else {
-            (
-                congruence(assembly.stiffness.as_ref(), &t_nodal),
-                congruence(assembly.mass().as_ref(), &t_nodal),
+            rayon::join(
+                || congruence(assembly.stiffness.as_ref(), &t_nodal),
+                || congruence(assembly.mass().as_ref(), &t_nodal),
             )
         };
         let model = ConstrainedModel {
