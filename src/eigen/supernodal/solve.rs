@@ -38,12 +38,12 @@ use faer::linalg::triangular_solve::{
     solve_unit_upper_triangular_in_place, solve_upper_triangular_in_place,
 };
 use faer::{Accum, Mat, MatMut, MatRef, Par};
-
-/// Columns per pass of a solve: beyond this the dense products are
-/// compute-bound anyway, and the contribution blocks would outgrow the
-/// factor's row pattern by too much.
-const SOLVE_COLUMNS: usize = 32;
 use std::convert::Infallible;
+
+/// Columns per pass of a solve. Beyond this the dense products are bound by
+/// arithmetic, not by reading `L`, so more passes cost little, while the
+/// contribution blocks (`k` times the row pattern of `L`) keep growing.
+const SOLVE_COLUMNS: usize = 32;
 
 /// The work block `W` (k columns, column stride `ld`), written by disjoint
 /// supernodes.
