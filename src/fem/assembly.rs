@@ -229,7 +229,12 @@ pub fn assemble(mesh: &Mesh, materials: &MaterialAssignment) -> Result<Assembly,
     let pattern = NodePattern::of_mesh(mesh);
     let colours = colour_elements(mesh, RUN);
     let refs: Vec<Reference> = mesh.blocks.iter().map(|b| Reference::new(b.kind)).collect();
-    let mut pairs: Vec<PairValues> = vec![[0.0; 10]; pattern.nnz()];
+    // Zeroed by writes, in parallel: the scatter adds into fresh memory, and
+    // `vec![…; n]` would leave its pages to be mapped on the first read (the
+    // shared zero page) and copied on the first write, two faults and a TLB
+    // shootdown per page.
+    let mut pairs: Vec<PairValues> = Vec::with_capacity(pattern.nnz());
+    pairs.par_extend(rayon::iter::repeat_n([0.0; 10], pattern.nnz()));
     let mut volumes: Vec<Vec<f64>> = mesh.blocks.iter().map(|b| vec![0.0; b.len()]).collect();
     let mut inverted: Vec<(u32, u32)> = Vec::new();
     let shared = SharedPairs(pairs.as_mut_ptr());
