@@ -1,19 +1,27 @@
-//! The product of a tall block of the factor with a few right-hand sides,
-//! for the forward solve: `Y = A B`, `A` the `m × c` block `L[P_s, J_s]`,
-//! `B` = `Z[J_s]` with at most a few tens of columns (the contribution block
-//! of `solve.rs`).
+//! Products of a tall block of the factor with a few right-hand sides, for
+//! the solves (`solve.rs`), `A` the `m × c` block `L[P_s, J_s]`:
+//!
+//! * forward, the contribution block `Y = A B`, `B = Z[J_s]` (at most a few
+//!   tens of columns): [`mul_nn`];
+//! * backward, `Y ← Y − Aᵀ X`, `X = X[P_s]` gathered by rows (at most
+//!   [`ROW`] columns): [`sub_mul_tn`].
 //!
 //! With so few columns each entry of `A` takes part in only `k` products,
-//! and a pass over the factor is bound by memory bandwidth. A general matrix
+//! and a pass over the factor is bound by memory traffic. A general matrix
 //! product packs `A` into a buffer first (one more write and read of every
 //! entry): with it the forward pass took 0.070 s on the benchmark beam
-//! against 0.040 s for the backward one, whose transposed product packs the
-//! small operand. This kernel reads `A` once, two columns at a time down
-//! the rows (streams the hardware prefetchers follow), and keeps the `m × 4`
-//! slice of `Y` it updates in the first-level cache: 0.051 s.
+//! (8 columns, two threads) against 0.040 s for the backward one, whose
+//! transposed product packs the small operand. [`mul_nn`] reads `A` once,
+//! two columns at a time down panels of rows (streams the hardware
+//! prefetchers follow), with the panel of `Y` in the first-level cache:
+//! 0.051 s. [`sub_mul_tn`] reads four columns of `A` at a time against rows
+//! of `X` that are one cache line each, eight independent chains of fused
+//! multiply–adds: its products took 0.052 core-seconds per solve against
+//! 0.065 for faer's.
 //!
-//! Every output entry is one chain of fused multiply–adds down the columns
-//! of `A`, so the vectorised and the portable versions give the same bits.
+//! Every output entry is one chain of fused multiply–adds in a fixed order
+//! (down the columns of `A`, or down its rows), so the vectorised and the
+//! portable versions give the same bits.
 
 use faer::{MatMut, MatRef};
 
@@ -24,12 +32,63 @@ pub(super) fn mul_nn(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f
     assert!(a.row_stride() == 1 && y.row_stride() == 1 && m > 0);
     y.fill(0.0);
     #[cfg(target_arch = "x86_64")]
+    let simd =
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma");
+    // Panels of rows whose slice of `Y` stays in the first-level cache while
+    // all columns of `A` go by.
+    for r0 in (0..m).step_by(PANEL) {
+        let rows = PANEL.min(m - r0);
+        let (yp, ap) = (y.as_mut().subrows_mut(r0, rows), a.subrows(r0, rows));
+        #[cfg(target_arch = "x86_64")]
+        if simd {
+            // SAFETY: the CPU has AVX2 and FMA (checked above).
+            unsafe { avx2::mul_nn(yp, ap, b) };
+            continue;
+        }
+        portable_mul_nn(yp, ap, b);
+    }
+}
+
+/// Rows per panel of [`mul_nn`] (a multiple of 4: `256 × 8` entries of `Y`
+/// are 16 KiB).
+const PANEL: usize = 256;
+
+/// Width of the rows of the gathered operand of [`sub_mul_tn`]: two AVX2
+/// registers.
+pub(super) const ROW: usize = 8;
+
+/// `Y ← Y − Aᵀ X` for `A` (`m × c`, contiguous columns) and `X` given by
+/// rows: row `i` is `x[i·ROW..i·ROW + k]` (`k ≤ ROW`, the rest of the row
+/// zero), so that one row of `X` is one cache line. Every `Y[j, t]` is
+/// reduced by one chain of fused multiply–adds `Σ_i A[i, j] X[i, t]` in
+/// row order.
+pub(super) fn sub_mul_tn(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, x: &[f64]) {
+    let (m, c, k) = (a.nrows(), a.ncols(), y.ncols());
+    assert!(y.nrows() == c && k <= ROW && x.len() >= m * ROW && a.row_stride() == 1);
+    #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
         // SAFETY: the CPU has AVX2 and FMA (checked above).
-        unsafe { avx2::mul_nn(y, a, b) };
+        unsafe { avx2::sub_mul_tn(y, a, x) };
         return;
     }
-    portable_mul_nn(y, a, b);
+    portable_sub_mul_tn(y.as_mut(), a, x);
+}
+
+/// [`sub_mul_tn`] in plain arithmetic.
+fn portable_sub_mul_tn(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, x: &[f64]) {
+    let k = y.ncols();
+    for j in 0..a.ncols() {
+        let aj = a.col(j).try_as_col_major().unwrap().as_slice();
+        let mut acc = [0.0f64; ROW];
+        for (i, &v) in aj.iter().enumerate() {
+            for (t, s) in acc.iter_mut().enumerate() {
+                *s = v.mul_add(x[i * ROW + t], *s);
+            }
+        }
+        for (t, &s) in acc.iter().enumerate().take(k) {
+            y[(j, t)] -= s;
+        }
+    }
 }
 
 /// [`mul_nn`] in plain arithmetic (`Y` zero on entry).
@@ -116,6 +175,45 @@ mod avx2 {
             j += jw;
         }
     }
+
+    /// See [`super::sub_mul_tn`]. Four columns of `A` at a time, each with
+    /// the two registers of a row of `X`: eight independent chains.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn sub_mul_tn(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, x: &[f64]) {
+        use super::ROW;
+        let (m, c, k) = (a.nrows(), a.ncols(), y.ncols());
+        let mut j = 0;
+        while j < c {
+            let jw = (c - j).min(4);
+            let cols: [&[f64]; 4] = std::array::from_fn(|q| {
+                a.col(j + q.min(jw - 1))
+                    .try_as_col_major()
+                    .unwrap()
+                    .as_slice()
+            });
+            let mut lo = [_mm256_setzero_pd(); 4];
+            let mut hi = [_mm256_setzero_pd(); 4];
+            for i in 0..m {
+                // SAFETY: row i of X is x[i·ROW..i·ROW + 8] (asserted length).
+                let xr = x[i * ROW..i * ROW + ROW].as_ptr();
+                let (x0, x1) = (_mm256_loadu_pd(xr), _mm256_loadu_pd(xr.add(4)));
+                for q in 0..4 {
+                    let v = _mm256_set1_pd(cols[q][i]);
+                    lo[q] = _mm256_fmadd_pd(v, x0, lo[q]);
+                    hi[q] = _mm256_fmadd_pd(v, x1, hi[q]);
+                }
+            }
+            for q in 0..jw {
+                let mut acc = [0.0f64; ROW];
+                _mm256_storeu_pd(acc.as_mut_ptr(), lo[q]);
+                _mm256_storeu_pd(acc.as_mut_ptr().add(4), hi[q]);
+                for (t, &v) in acc.iter().enumerate().take(k) {
+                    y[(j + q, t)] -= v;
+                }
+            }
+            j += jw;
+        }
+    }
 }
 
 #[cfg(test)]
@@ -134,12 +232,13 @@ mod tests {
         (0..a.ncols()).all(|j| (0..a.nrows()).all(|i| a[(i, j)].to_bits() == b[(i, j)].to_bits()))
     }
 
-    /// The kernel against faer's product, and the vectorised one (where the
-    /// CPU has it) against the portable one bit for bit, for shapes that leave every
-    /// remainder (rows mod 4, columns of `A` mod 2, right-hand sides mod 4),
-    /// on sub-views with padded strides.
+    /// Both kernels against faer's products, and the vectorised ones (where
+    /// the CPU has them) against the portable ones bit for bit, for shapes
+    /// that leave every remainder (rows mod 4 and mod the panel, columns of
+    /// `A` mod 2 and mod 4, right-hand sides mod 4), on sub-views with padded
+    /// strides.
     #[test]
-    fn kernel_equals_the_general_product() {
+    fn kernels_equal_the_general_products() {
         let mut rng = SplitMix64::new(7);
         for &(m, c, k) in &[
             (1, 1, 1),
@@ -159,8 +258,42 @@ mod tests {
             let err = (&y - &r).norm_max();
             assert!(err <= 1e-14 * c as f64, "A B, {m}×{c}×{k}: {err:e}");
             let mut p = Mat::zeros(m, k);
-            portable_mul_nn(p.as_mut(), a, b.as_ref());
+            for r0 in (0..m).step_by(PANEL) {
+                let rows = PANEL.min(m - r0);
+                portable_mul_nn(
+                    p.as_mut().subrows_mut(r0, rows),
+                    a.subrows(r0, rows),
+                    b.as_ref(),
+                );
+            }
             assert!(same_bits(&y, &p), "A B, {m}×{c}×{k}: portable differs");
+
+            // Y − Aᵀ X with X by rows (k ≤ ROW).
+            let k = k.min(ROW);
+            let x = random(&mut rng, m, k);
+            let mut rows = vec![0.0; m * ROW];
+            for i in 0..m {
+                for t in 0..k {
+                    rows[i * ROW + t] = x[(i, t)];
+                }
+            }
+            let y0 = random(&mut rng, c, k);
+            let mut y = y0.clone();
+            sub_mul_tn(y.as_mut(), a, &rows);
+            let mut r = y0.clone();
+            faer::linalg::matmul::matmul(
+                r.as_mut(),
+                Accum::Add,
+                a.transpose(),
+                x.as_ref(),
+                -1.0,
+                Par::Seq,
+            );
+            let err = (&y - &r).norm_max();
+            assert!(err <= 1e-14 * m as f64, "Y − Aᵀ X, {m}×{c}×{k}: {err:e}");
+            let mut p = y0.clone();
+            portable_sub_mul_tn(p.as_mut(), a, &rows);
+            assert!(same_bits(&y, &p), "Y − Aᵀ X, {m}×{c}×{k}: portable differs");
         }
     }
 }

@@ -31,6 +31,7 @@
 //! threads. For a few columns a pass is bound by memory bandwidth, which two
 //! cores share better than one.
 
+use super::kernels::{sub_mul_tn, ROW};
 use super::{work_matrix, FactorKind, Tree, SOLVE_GRAIN};
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::{
@@ -281,21 +282,35 @@ impl Tree {
         }
         if !pattern.is_empty() {
             let np = pattern.len();
-            let mut tmp = work_matrix(&mut scratch.tmp, np, w.k);
-            for j in 0..w.k {
+            let lp = ls.subrows(c, np);
+            if w.k <= ROW {
+                // X[P_s] gathered by rows, one cache line each.
+                scratch.tmp.clear();
+                scratch.tmp.resize(np * ROW, 0.0);
                 for (i, &r) in pattern.iter().enumerate() {
-                    // SAFETY: the rows P_s belong to ancestors of s, finished.
-                    tmp[(i, j)] = unsafe { w.get(r, j) };
+                    for j in 0..w.k {
+                        // SAFETY: the rows P_s belong to ancestors of s, finished.
+                        scratch.tmp[i * ROW + j] = unsafe { w.get(r, j) };
+                    }
                 }
+                sub_mul_tn(xs.as_mut(), lp, &scratch.tmp);
+            } else {
+                let mut tmp = work_matrix(&mut scratch.tmp, np, w.k);
+                for j in 0..w.k {
+                    for (i, &r) in pattern.iter().enumerate() {
+                        // SAFETY: the rows P_s belong to ancestors of s, finished.
+                        tmp[(i, j)] = unsafe { w.get(r, j) };
+                    }
+                }
+                matmul(
+                    xs.as_mut(),
+                    Accum::Add,
+                    lp.transpose(),
+                    tmp.as_ref(),
+                    -1.0,
+                    Par::Seq,
+                );
             }
-            matmul(
-                xs.as_mut(),
-                Accum::Add,
-                ls.subrows(c, np).transpose(),
-                tmp.as_ref(),
-                -1.0,
-                Par::Seq,
-            );
         }
         let top = ls.subrows(0, c);
         match kind {
