@@ -6,12 +6,14 @@
 /// glibc serves blocks above its mmap threshold (at most 32 MB) by `mmap`
 /// and unmaps them when they are freed, so the next large block is faulted
 /// in and zeroed by the kernel again, page by page. The pipeline allocates
-/// and frees hundreds of megabytes per phase (assembly triplets, the
-/// pattern of `K − σM`, factors, the Lanczos basis, residual blocks): on the
-/// 122 760-DOF benchmark beam `ffr-reduce modes` took 5.3·10⁵ page faults and
-/// 1.7 s of system time on two cores. With `mmap` off (`M_MMAP_MAX = 0`)
-/// and the top of the heap returned only beyond 1 GiB (`M_TRIM_THRESHOLD`),
-/// freed blocks are reused; peak memory grows by a few per cent.
+/// and frees hundreds of megabytes per phase (assembly, the pattern of
+/// `K − σM`, factors, the Lanczos basis, residual blocks). With `mmap` off
+/// (`M_MMAP_MAX = 0`) and the top of the heap returned only beyond 1 GiB
+/// (`M_TRIM_THRESHOLD`), freed blocks are reused: on the 122 760-DOF
+/// benchmark beam (`ffr-reduce modes --no-sturm`, three alternating pairs)
+/// page faults went from 5.2·10⁵ to 4.6·10⁵, system time from 1.49 to
+/// 1.34 s and wall time from 5.49 to 5.39 s; peak memory from 2.07 to
+/// 2.16 GiB (with the Sturm check).
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 pub fn keep_freed_memory() {
     extern "C" {
