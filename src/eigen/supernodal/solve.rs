@@ -219,12 +219,17 @@ impl Tree {
         let k = w.k;
         // SAFETY: rows J_s belong to s.
         let mut ws = unsafe { w.rows_mut(b..e) };
-        // The children's rows in J_s (a prefix of each pattern).
-        for &ch in self.children(s) {
+        // A child's block, the positions of its rows in J_s ∪ P_s and how
+        // many of them lie in J_s (a prefix: the pattern is ascending).
+        let child = |ch: usize| {
             let rel = &self.rel[self.row_ptr[ch]..self.row_ptr[ch + 1]];
             let inside = rel.partition_point(|&r| (r as usize) < c);
             // SAFETY: the child is finished.
-            let uc = unsafe { u.block(self, ch) };
+            (unsafe { u.block(self, ch) }, rel, inside)
+        };
+        // The children's rows in J_s.
+        for &ch in self.children(s) {
+            let (uc, rel, inside) = child(ch);
             for j in 0..k {
                 for (i, &r) in rel[..inside].iter().enumerate() {
                     ws[(r as usize, j)] -= uc[(i, j)];
@@ -246,10 +251,7 @@ impl Tree {
         super::kernels::mul_nn(us.as_mut(), ls.subrows(c, np), ws.as_ref());
         // The children's rows in P_s.
         for &ch in self.children(s) {
-            let rel = &self.rel[self.row_ptr[ch]..self.row_ptr[ch + 1]];
-            let inside = rel.partition_point(|&r| (r as usize) < c);
-            // SAFETY: the child is finished.
-            let uc = unsafe { u.block(self, ch) };
+            let (uc, rel, inside) = child(ch);
             for j in 0..k {
                 for (i, &r) in rel.iter().enumerate().skip(inside) {
                     us[(r as usize - c, j)] += uc[(i, j)];
