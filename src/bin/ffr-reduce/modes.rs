@@ -106,6 +106,10 @@ pub fn run(a: ModesArgs) -> Result<()> {
             || eigen::restrict(mass.as_ref(), &keep),
         );
         let (k, m) = (k?, m?);
+        // The full matrices are not needed any more: their memory is reused
+        // by the solver instead of fresh pages (≈ 0.3 GB on the benchmark
+        // beam).
+        drop((asm, mass));
         eigen::solve(k.as_ref(), m.as_ref(), &options, &mut on_progress)?
     };
     let t_eigen = t2.elapsed().as_secs_f64();
