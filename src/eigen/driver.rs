@@ -78,19 +78,23 @@ pub(crate) fn validate(
             )));
         }
     }
+    // The first bad column of K, else of M (columns checked in parallel).
     for (name, a) in [("K", k), ("M", m)] {
-        for j in 0..n {
+        use rayon::prelude::*;
+        let bad = (0..n).into_par_iter().find_first(|&j| {
+            a.val_of_col(j).iter().any(|v| !v.is_finite())
+                || a.row_idx_of_col_raw(j).iter().any(|&i| i >= n)
+        });
+        if let Some(j) = bad {
             if a.val_of_col(j).iter().any(|v| !v.is_finite()) {
                 return Err(EigenError::NonFinite {
                     matrix: name,
                     column: j,
                 });
             }
-            if a.row_idx_of_col_raw(j).iter().any(|&i| i >= n) {
-                return Err(EigenError::Dimension(format!(
-                    "{name} has a row index out of range in column {j}"
-                )));
-            }
+            return Err(EigenError::Dimension(format!(
+                "{name} has a row index out of range in column {j}"
+            )));
         }
     }
     Ok(())
@@ -139,16 +143,25 @@ pub(crate) fn solve(
     let start = Instant::now();
     validate(k, m, options)?;
     let n = k.nrows();
-    let mut ratios = Vec::with_capacity(n);
-    for j in 0..n {
-        let mj = diag(m, j);
-        if mj.is_nan() || mj <= 0.0 {
-            return Err(EigenError::MassNotPositive { dof: j, value: mj });
+    let mut ratios = {
+        use rayon::prelude::*;
+        let not_positive = |mj: f64| mj.is_nan() || mj <= 0.0;
+        if let Some(j) = (0..n)
+            .into_par_iter()
+            .find_first(|&j| not_positive(diag(m, j)))
+        {
+            return Err(EigenError::MassNotPositive {
+                dof: j,
+                value: diag(m, j),
+            });
         }
-        ratios.push(diag(k, j) / mj);
-    }
-    ratios.sort_by(f64::total_cmp);
-    let lambda_diag = ratios[n / 2].abs().max(f64::MIN_POSITIVE);
+        (0..n)
+            .into_par_iter()
+            .map(|j| diag(k, j) / diag(m, j))
+            .collect::<Vec<f64>>()
+    };
+    let (_, &mut median, _) = ratios.select_nth_unstable_by(n / 2, f64::total_cmp);
+    let lambda_diag = median.abs().max(f64::MIN_POSITIVE);
     let mut stats = EigenStats {
         lambda_diag,
         ..Default::default()
