@@ -256,7 +256,10 @@ pub(crate) fn solve(
     let concurrent = options.sturm_check
         && options.shift.is_none()
         && known_count.is_none()
-        && room_for_second_factor(&pencil);
+        && room_for_sturm_count(
+            &pencil,
+            n * (lanczos::preferred_basis(nev0, b, n, cfg.max_basis) + b),
+        );
     let pencil = &pencil;
     std::thread::scope(|scope| {
         let mut pending = None;
@@ -275,13 +278,13 @@ pub(crate) fn solve(
             stats.ritz_seconds += t.elapsed().as_secs_f64();
             out
         } else {
-            // The Sturm factorisation of a predicted σ' runs on a second thread
+            // The Sturm count at a predicted σ' runs on a second thread
             // during the last Lanczos cycles (when memory allows, see
-            // `room_for_second_factor`; the prediction is made in `lanczos`).
+            // `room_for_sturm_count`; the prediction is made in `lanczos`).
             // It has a thread pool of its own, as large as the iteration's:
             // the system shares the cores between the two (the iteration's
             // products would otherwise queue behind long supernode tasks), and
-            // the factorisation has all of them once the iteration has ended.
+            // the count has all of them once the iteration has ended.
             let mut predict = |shift: f64| {
                 if concurrent && pending.is_none() {
                     pending = Some(scope.spawn(move || {
@@ -448,10 +451,13 @@ pub(crate) fn solve(
 /// they were (see [`super::solve_with_rhs`]).
 pub(crate) type ExtraRhs<'a> = (MatMut<'a, f64>, &'a mut bool);
 
-/// Whether a second factor fits comfortably in memory (twice its size below
-/// half of `MemAvailable`), for the concurrent Sturm factorisation.
-fn room_for_second_factor(pencil: &Pencil) -> bool {
-    let need = 2.0 * 8.0 * pencil.factor_nnz() as f64;
+/// Whether the Sturm count fits comfortably in memory beside the iteration:
+/// the iteration's factor, its basis `V` and `M V` (`basis` entries each),
+/// and the count's estimate ([`Pencil::negatives_memory`]) below 80 % of
+/// `MemAvailable` (read before the iteration allocates).
+fn room_for_sturm_count(pencil: &Pencil, basis: usize) -> bool {
+    let need = 8.0 * (pencil.factor_nnz() + 2 * basis) as f64
+        + pencil.negatives_memory(rayon::current_num_threads());
     let available = std::fs::read_to_string("/proc/meminfo").ok().and_then(|s| {
         s.lines()
             .find(|l| l.starts_with("MemAvailable:"))
@@ -461,7 +467,7 @@ fn room_for_second_factor(pencil: &Pencil) -> bool {
                     .and_then(|v| v.parse::<f64>().ok())
             })
     });
-    available.is_some_and(|kb| need < 0.5 * kb * 1024.0)
+    available.is_some_and(|kb| need < 0.8 * kb * 1024.0)
 }
 
 /// Factorises at the shift (automatic or given; an automatic shift whose

@@ -282,6 +282,32 @@ impl Pencil {
         })
     }
 
+    /// The number of negative pivots of the `LDLᵀ` of `K − σM` (the number
+    /// of eigenvalues below σ), counted without keeping the factor
+    /// (multifrontal, `supernodal/inertia.rs`).
+    pub(crate) fn negatives(&self, sigma: f64, par: Par) -> Result<usize, FactorFailure> {
+        self.tree.negatives(&self.k_tree, &self.m_tree, sigma, par)
+    }
+
+    /// An upper bound of the memory (bytes) of [`Pencil::negatives`] on
+    /// `threads` threads.
+    pub(crate) fn negatives_memory(&self, threads: usize) -> f64 {
+        self.tree.negatives_memory(threads)
+    }
+
+    /// [`Pencil::negatives`] with subtrees below `task_flops` as one task,
+    /// and the peak of its memory (bytes).
+    #[cfg(test)]
+    pub(crate) fn tree_negatives(
+        &self,
+        sigma: f64,
+        par: Par,
+        task_flops: f64,
+    ) -> Result<(usize, usize), FactorFailure> {
+        self.tree
+            .negatives_in_tasks(&self.k_tree, &self.m_tree, sigma, par, task_flops)
+    }
+
     #[cfg(test)]
     pub(crate) fn tree(&self) -> &Tree {
         &self.tree
@@ -401,6 +427,7 @@ impl Factor<'_> {
     }
 
     /// Number of negative pivots of an `LDLᵀ` factorisation (0 for `LLᵀ`).
+    #[cfg(test)]
     pub(crate) fn negative_pivots(&self) -> usize {
         match self.kind {
             FactorKind::Llt => 0,
@@ -530,6 +557,11 @@ mod tests {
                 })
                 .count();
             assert_eq!(f.negative_pivots(), exact, "sigma {sigma}");
+            assert_eq!(
+                p.negatives(sigma, Par::Seq).unwrap(),
+                exact,
+                "sigma {sigma}"
+            );
         }
         assert!(p.factor(0.5, FactorKind::Llt, Par::Seq).is_err());
         let f = p.factor(-0.1, FactorKind::Llt, Par::Seq).unwrap();

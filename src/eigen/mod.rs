@@ -56,8 +56,9 @@
 //!    As soon as the wanted Ritz values are accurate (estimates ≤ 1e-2, λ to
 //!    ≲ 1e-4) σ' is predicted and the `LDLᵀ` runs in a thread pool of its
 //!    own during the last Lanczos cycles, which share the cores with it (when
-//!    two factors fit in half the available memory); it is redone at the final σ'
-//!    only if the prediction does not prove the result. With a cutoff
+//!    it fits: it keeps no factor, only the update matrices of a
+//!    multifrontal sweep); it is redone at the final σ' only if the
+//!    prediction does not prove the result. With a cutoff
 //!    `λ_max` the count at `λ_max` is made first, fixes the number of wanted
 //!    modes and is reused as the check.
 //!
@@ -226,7 +227,7 @@ pub struct EigenStats {
     pub restart_seconds: f64,
     /// Rayleigh–Ritz and true residuals.
     pub ritz_seconds: f64,
-    /// Sturm factorisations.
+    /// Sturm counts (`LDLᵀ` without a stored factor).
     pub sturm_seconds: f64,
     pub total_seconds: f64,
     /// Solved with the dense fallback (tiny problems only).

@@ -14,13 +14,17 @@
 //! a window; both ends are counted and the verdict is
 //! `ν(σ'_hi) − ν(σ'_lo) = #{returned λ in [σ'_lo, σ'_hi)}`.
 //!
-//! The `LDLᵀ` reuses the symbolic factorisation of the solver. Inside
+//! The count is an `LDLᵀ` on the solver's symbolic structure that keeps no
+//! factor (multifrontal, `supernodal/inertia.rs`): it holds the update
+//! matrices of the tree instead of a second factor (on the 122k-DOF
+//! benchmark beam 117 MB instead of 550 MB, on the 829k-DOF beam 1.5 GB
+//! instead of 8.7 GB), so it fits beside the iteration's factor. Inside
 //! [`super::solve`] it usually runs concurrently with the end of the Lanczos
 //! iteration, at a σ' predicted from converging Ritz values; a count at any
 //! σ' above the last returned eigenvalue that equals the number returned
 //! below σ' is a proof, so the prediction only has to be good, not exact.
 
-use super::factor::{FactorFailure, FactorKind, Pencil};
+use super::factor::{FactorFailure, Pencil};
 use super::{diag, validate, EigenError, EigenOptions, Progress};
 use faer::sparse::SparseColMatRef;
 use faer::Par;
@@ -60,8 +64,8 @@ pub(crate) fn negatives_near(
 ) -> Result<(f64, usize), EigenError> {
     let mut s = shift;
     for _ in 0..4 {
-        match pencil.factor(s, FactorKind::Ldlt, par) {
-            Ok(f) => return Ok((s, f.negative_pivots())),
+        match pencil.negatives(s, par) {
+            Ok(count) => return Ok((s, count)),
             Err(FactorFailure::ZeroPivot) | Err(FactorFailure::NotPositiveDefinite) => {
                 s += 1e-9 * s.abs().max(f64::MIN_POSITIVE);
             }
@@ -219,8 +223,8 @@ pub fn count_below(
         )));
     }
     let pencil = Pencil::new(k, m)?;
-    match pencil.factor(sigma, FactorKind::Ldlt, Par::rayon(0)) {
-        Ok(f) => Ok(f.negative_pivots()),
+    match pencil.negatives(sigma, Par::rayon(0)) {
+        Ok(count) => Ok(count),
         Err(_) => Err(EigenError::Factorisation {
             shift: sigma,
             message: "zero pivot: σ is (numerically) an eigenvalue".into(),

@@ -26,7 +26,9 @@
 //!   [`TASK_FLOPS`]) sequentially in postorder ([`Tree::visit`]). The
 //!   solves (`solve.rs`) go up the tree (multifrontal: each supernode
 //!   passes a contribution block to its parent) and down again the same
-//!   way, reading every entry of `L` once per pass.
+//!   way, reading every entry of `L` once per pass. The Sturm count
+//!   (`inertia.rs`) is a multifrontal `LDLᵀ` on the same tree that keeps
+//!   no factor.
 //! * The arithmetic of a supernode does not depend on the schedule: the
 //!   descendants are applied in ascending order, and the dense kernels run on
 //!   one thread except for the few largest supernodes near the root (the top
@@ -43,6 +45,7 @@ use super::factor::{FactorFailure, FactorKind};
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use rayon::prelude::*;
 
+mod inertia;
 mod kernels;
 mod numeric;
 mod solve;
@@ -396,7 +399,9 @@ impl Tree {
     }
 
     /// Negative entries of `D` in an `LDLᵀ` factor `values` (the diagonal of
-    /// each supernode's diagonal block): the inertia count of the Sturm check.
+    /// each supernode's diagonal block), the reference of the multifrontal
+    /// count of the Sturm check (`inertia.rs`).
+    #[cfg(test)]
     pub(crate) fn negative_pivots(&self, values: &[f64]) -> usize {
         (0..self.n_supernodes())
             .map(|s| {

@@ -284,7 +284,7 @@ fn lower_product(mut p: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>,
     );
 }
 
-fn zero_upper(mut a: MatMut<'_, f64>) {
+pub(super) fn zero_upper(mut a: MatMut<'_, f64>) {
     for j in 1..a.ncols() {
         for i in 0..j {
             a[(i, j)] = 0.0;

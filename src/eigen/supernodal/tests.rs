@@ -9,7 +9,7 @@ use faer::Par;
 
 /// A 3-D grid of nodes with 3 unknowns each: `K` a block graph Laplacian
 /// (PSD, edge blocks varying from edge to edge), `M` diagonally dominant
-/// with node couplings (SPD). Eigenvalues of the pencil lie in ≈ [0, 10].
+/// with node couplings (SPD). Most eigenvalues of the pencil lie in [0, 20].
 fn grid_pencil(
     nx: usize,
     ny: usize,
@@ -249,4 +249,49 @@ fn failures_are_reported() {
             .negative_pivots(),
         2
     );
+    assert_eq!(p.negatives(2.0, Par::Seq), Err(FactorFailure::ZeroPivot));
+    assert_eq!(p.negatives(2.5, Par::Seq), Ok(2));
+}
+
+/// The multifrontal count (`inertia.rs`) against the pivots of the stored
+/// left-looking factor, across the spectrum, for any schedule; on one
+/// thread its memory is the estimate that decides whether it runs beside
+/// the iteration.
+#[test]
+fn inertia_count_equals_factor_pivots() {
+    let (k, m) = grid_pencil(10, 9, 8);
+    let p = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
+    let mut previous = 0;
+    // 1e3 is above the spectrum (Gershgorin: λ ≤ max row sum of |K| / min of M's).
+    for sigma in [-0.5, 0.2, 1.3, 2.7, 6.0, 20.0, 1e3] {
+        let f = p.factor(sigma, FactorKind::Ldlt, Par::Seq).unwrap();
+        let reference = f.negative_pivots();
+        // The count grows with σ and reaches n above the spectrum.
+        assert!(reference >= previous, "σ {sigma}: {reference} < {previous}");
+        previous = reference;
+        for threads in [1, 2, 3] {
+            for task_flops in [0.0, 1e5, TASK_FLOPS] {
+                let (count, peak) = in_pool(threads, || {
+                    p.tree_negatives(sigma, Par::rayon(threads), task_flops)
+                })
+                .unwrap();
+                assert_eq!(
+                    count, reference,
+                    "σ {sigma}: {threads} threads, tasks {task_flops}"
+                );
+                // Exact on one thread; an estimate on more (measured here:
+                // within 5 % of the one-thread peak).
+                let estimate = p.tree().negatives_memory(threads);
+                if threads == 1 {
+                    assert_eq!(peak as f64, estimate, "tasks {task_flops}");
+                } else {
+                    assert!(
+                        peak as f64 <= estimate,
+                        "{threads} threads, tasks {task_flops}: peak {peak} B, estimate {estimate} B"
+                    );
+                }
+            }
+        }
+    }
+    assert_eq!(previous, k.nrows());
 }
