@@ -11,6 +11,7 @@ use super::{
 };
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, Par};
+use rayon::prelude::*;
 use std::time::Instant;
 
 pub(crate) fn validate(
@@ -80,7 +81,6 @@ pub(crate) fn validate(
     }
     // The first bad column of K, else of M (columns checked in parallel).
     for (name, a) in [("K", k), ("M", m)] {
-        use rayon::prelude::*;
         let bad = (0..n).into_par_iter().find_first(|&j| {
             a.val_of_col(j).iter().any(|v| !v.is_finite())
                 || a.row_idx_of_col_raw(j).iter().any(|&i| i >= n)
@@ -144,7 +144,6 @@ pub(crate) fn solve(
     validate(k, m, options)?;
     let n = k.nrows();
     let mut ratios = {
-        use rayon::prelude::*;
         let not_positive = |mj: f64| mj.is_nan() || mj <= 0.0;
         if let Some(j) = (0..n)
             .into_par_iter()

@@ -31,6 +31,7 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{MatMut, Par, Side};
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// Which numeric factorisation of `A(σ)` to compute.
@@ -94,7 +95,6 @@ fn lower_union(
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
 ) -> (Vec<usize>, Vec<usize>, Vec<f64>, Vec<f64>) {
-    use rayon::prelude::*;
     let n = k.nrows();
     // Sorted distinct rows `i ≥ j` of column `j` into `buf`: a merge when
     // both columns are sorted (as assembled), else a sort.
@@ -289,8 +289,8 @@ impl Pencil {
         self.tree.negatives(&self.k_tree, &self.m_tree, sigma, par)
     }
 
-    /// An upper bound of the memory (bytes) of [`Pencil::negatives`] on
-    /// `threads` threads.
+    /// The memory (bytes) of [`Pencil::negatives`] on `threads` threads:
+    /// exact on one, an estimate on more ([`Tree::negatives_memory`]).
     pub(crate) fn negatives_memory(&self, threads: usize) -> f64 {
         self.tree.negatives_memory(threads)
     }
