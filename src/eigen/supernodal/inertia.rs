@@ -82,13 +82,9 @@ impl Tree {
             live: AtomicUsize::new(0),
             peak: AtomicUsize::new(0),
         };
-        self.visit(
-            &self.subtree_flops,
-            task_flops,
-            true,
-            par.degree() > 1,
-            &|s, scratch: &mut Scratch| job.supernode(s, scratch),
-        )?;
+        self.factor_visit(task_flops, par, &|s, scratch: &mut Scratch| {
+            job.supernode(s, scratch)
+        })?;
         Ok((job.negatives.into_inner(), job.peak.into_inner()))
     }
 
@@ -150,14 +146,7 @@ impl Job<'_> {
         self.hold(working + 8 * p * p);
         let mut update = vec![0.0f64; p * p];
         {
-            let entries = t.a_ptr[s]..t.a_ptr[s + 1];
-            for ((&at, &k), &m) in t.a_dst[entries.clone()]
-                .iter()
-                .zip(&self.k[entries.clone()])
-                .zip(&self.m[entries])
-            {
-                f[at as usize] += k - self.sigma * m;
-            }
+            t.add_entries(s, self.k, self.m, self.sigma, f);
             for &c in t.children(s) {
                 let child = std::mem::take(&mut *lock(&self.updates[c]));
                 let rel = &t.rel[t.row_ptr[c]..t.row_ptr[c + 1]];

@@ -414,6 +414,31 @@ impl Tree {
             .sum()
     }
 
+    /// Adds the entries of `A = K − σM` of supernode `s` (`k`, `m` in tree
+    /// order) to its value block `dst` (the factor's layout).
+    pub(super) fn add_entries(&self, s: usize, k: &[f64], m: &[f64], sigma: f64, dst: &mut [f64]) {
+        let entries = self.a_ptr[s]..self.a_ptr[s + 1];
+        for ((&at, &k), &m) in self.a_dst[entries.clone()]
+            .iter()
+            .zip(&k[entries.clone()])
+            .zip(&m[entries])
+        {
+            dst[at as usize] += k - sigma * m;
+        }
+    }
+
+    /// The upward [`Tree::visit`] of a factorisation: subtrees with fewer
+    /// estimated flops than `task_flops` are one task; parallel when `par`
+    /// has more than one thread.
+    pub(super) fn factor_visit<S: Default, E: Send>(
+        &self,
+        task_flops: f64,
+        par: faer::Par,
+        f: &(dyn Fn(usize, &mut S) -> Result<(), E> + Sync),
+    ) -> Result<(), E> {
+        self.visit(&self.subtree_flops, task_flops, true, par.degree() > 1, f)
+    }
+
     /// Calls `f(s, scratch)` once for every supernode: children before
     /// parents (`upward`) or parents before children. Disjoint subtrees run
     /// in parallel when `parallel`; a subtree whose `work` (per supernode,

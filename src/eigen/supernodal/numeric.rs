@@ -62,13 +62,9 @@ impl Tree {
             kind,
             par,
         };
-        self.visit(
-            &self.subtree_flops,
-            task_flops,
-            true,
-            par.degree() > 1,
-            &|s, scratch: &mut Scratch| job.supernode(s, scratch),
-        )?;
+        self.factor_visit(task_flops, par, &|s, scratch: &mut Scratch| {
+            job.supernode(s, scratch)
+        })?;
         Ok(values)
     }
 }
@@ -117,14 +113,7 @@ impl Job<'_> {
                 t.val_ptr[s + 1] - t.val_ptr[s],
             )
         };
-        let entries = t.a_ptr[s]..t.a_ptr[s + 1];
-        for ((&at, &k), &m) in t.a_dst[entries.clone()]
-            .iter()
-            .zip(&self.k[entries.clone()])
-            .zip(&self.m[entries])
-        {
-            own[at as usize] += k - self.sigma * m;
-        }
+        t.add_entries(s, self.k, self.m, self.sigma, own);
         let mut ls = MatMut::from_column_major_slice_mut(own, nrows, ncols);
         for &d in &t.updates[t.upd_ptr[s]..t.upd_ptr[s + 1]] {
             let d_cols = t.begin[d + 1] - t.begin[d];
