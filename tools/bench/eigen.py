@@ -24,9 +24,10 @@ Methods, all on the same mesh:
    (sigma = 0, ARPACK, tol --eigsh-tol) with a CHOLMOD supernodal Cholesky
    (scikit-sparse) of K: symbolic analysis, numeric factorisation and ARPACK
    timed separately. Runs in a child process so that its peak RSS is its own
-   and so that CHOLMOD can be pointed at OpenBLAS (LD_LIBRARY_PATH) when
-   Debian's libopenblas0-pthread is installed: with Debian's reference BLAS
-   the supernodal kernels are several times slower, which the output says.
+   and so that CHOLMOD can be pointed at OpenBLAS (LD_LIBRARY_PATH):
+   Debian's libopenblas0-pthread, apt-get installed when missing and running
+   as root (--reference-blas skips it). With Debian's reference BLAS the
+   supernodal kernels are several times slower, which the output says.
    The child runs with OPENBLAS_NUM_THREADS=1 (scipy's bundled OpenBLAS,
    ARPACK's small dense work) and gives CHOLMOD's OpenBLAS all cores for the
    factorisation only: two multithreaded OpenBLAS pools spinning against
@@ -130,6 +131,24 @@ def ours(mesh: Path, modes: int, repeat: int = 1, extra=()):
 
 # --- 2. scipy eigsh ---------------------------------------------------------
 
+def apt_install(package: str, purpose: str) -> bool:
+    """apt-get install a Debian package (root only), for `purpose`."""
+    if os.geteuid() != 0 or not shutil.which("apt-get"):
+        print(f"  ({purpose} needs {package}: apt-get install -y {package})")
+        return False
+    print(f"  installing {package} (apt-get) for {purpose} ...", flush=True)
+    env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
+    cmd = ["apt-get", "install", "-y", "-q", "--no-install-recommends", package]
+    r = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    if r.returncode != 0:
+        subprocess.run(["apt-get", "update", "-q"], env=env, capture_output=True)
+        r = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    if r.returncode != 0:
+        print(f"  apt-get install {package} failed:\n{r.stderr[-1500:]}")
+        return False
+    return True
+
+
 def ensure_sksparse() -> bool:
     """Import scikit-sparse, installing it (and libsuitesparse-dev) when missing."""
     try:
@@ -138,19 +157,7 @@ def ensure_sksparse() -> bool:
     except ImportError:
         pass
     if not Path("/usr/include/suitesparse/cholmod.h").exists():
-        if os.geteuid() != 0 or not shutil.which("apt-get"):
-            print("  (scikit-sparse needs libsuitesparse-dev: apt-get install -y libsuitesparse-dev)")
-            return False
-        print("  installing libsuitesparse-dev (apt-get) for scikit-sparse ...", flush=True)
-        env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
-        r = subprocess.run(["apt-get", "install", "-y", "-q", "--no-install-recommends", "libsuitesparse-dev"],
-                           env=env, capture_output=True, text=True)
-        if r.returncode != 0:
-            subprocess.run(["apt-get", "update", "-q"], env=env, capture_output=True)
-            r = subprocess.run(["apt-get", "install", "-y", "-q", "--no-install-recommends", "libsuitesparse-dev"],
-                               env=env, capture_output=True, text=True)
-        if r.returncode != 0:
-            print(f"  apt-get install libsuitesparse-dev failed:\n{r.stderr[-1500:]}")
+        if not apt_install("libsuitesparse-dev", "scikit-sparse"):
             return False
     # SuiteSparse 7 API for scikit-sparse 0.5; Debian bookworm ships 5.x
     spec = "scikit-sparse"
@@ -264,17 +271,23 @@ def scipy_worker(args) -> None:
     print(json.dumps(res))
 
 
-def openblas_dir():
-    for d in OPENBLAS_DIRS:
-        if Path(d, "libblas.so.3").exists():
-            return d
-    return None
+def openblas_dir(install: bool = False):
+    """Debian's OpenBLAS for CHOLMOD, installed (libopenblas0-pthread) when
+    missing and `install`: the reference BLAS would make CHOLMOD several
+    times slower, a weaker reference than a user would have."""
+    def installed():
+        return next((d for d in OPENBLAS_DIRS if Path(d, "libblas.so.3").exists()), None)
+
+    found = installed()
+    if found is None and install and apt_install("libopenblas0-pthread", "CHOLMOD's BLAS"):
+        found = installed()
+    return found
 
 
 def scipy_eigsh(mesh: Path, mtx: Path, modes: int, tol: float, repeat: int = 1, reference_blas: bool = False):
     solver = "cholmod" if ensure_sksparse() else "splu"
     env = dict(os.environ)
-    ob = openblas_dir() if solver == "cholmod" and not reference_blas else None
+    ob = openblas_dir(install=True) if solver == "cholmod" and not reference_blas else None
     if ob:
         env["LD_LIBRARY_PATH"] = ob + (":" + env["LD_LIBRARY_PATH"] if env.get("LD_LIBRARY_PATH") else "")
     env["OPENBLAS_NUM_THREADS"] = "1"  # raised for CHOLMOD's factorisation only (set_blas_threads)
