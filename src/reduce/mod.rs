@@ -128,6 +128,8 @@ impl ReductionReport {
         self.timings.push((stage, seconds));
     }
 
+    /// Records an eigen solve: its summary, and its warnings (a failed
+    /// Sturm check, the solver's own remarks) under the stage's name.
     pub(crate) fn record_eigen(&mut self, stage: &'static str, sol: &EigenSolution) {
         let sturm_passed = sol.sturm.as_ref().map(|s| s.passed);
         if sturm_passed == Some(false) {
@@ -135,6 +137,8 @@ impl ReductionReport {
                 "{stage}: the Sturm check failed; a mode may have been skipped"
             ));
         }
+        self.warnings
+            .extend(sol.stats.warnings.iter().map(|w| format!("{stage}: {w}")));
         self.eigen.push(EigenSummary {
             stage,
             modes: sol.eigenvalues.len(),
@@ -265,4 +269,49 @@ pub fn run(
     report.mean_axis = check;
     report.timing("output", t.elapsed().as_secs_f64());
     Ok(Reduction { basis, report })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eigen::SturmCheck;
+
+    #[test]
+    fn eigen_warnings_reach_the_report() {
+        let solution = |passed: bool, warnings: Vec<String>| EigenSolution {
+            eigenvalues: vec![4.0],
+            modes: Mat::zeros(3, 1),
+            residuals: vec![2e-8],
+            residual_floors: vec![3e-8],
+            rigid: vec![false],
+            sturm: Some(SturmCheck {
+                shift: 4.1,
+                negatives: usize::from(passed),
+                expected: 1,
+                passed,
+                lower: None,
+            }),
+            stats: EigenStats {
+                warnings,
+                ..Default::default()
+            },
+        };
+        let mut report = ReductionReport::default();
+        report.record_eigen("modal", &solution(true, vec![]));
+        assert!(report.warnings.is_empty());
+        report.record_eigen(
+            "modal",
+            &solution(true, vec!["residual at rounding level".into()]),
+        );
+        report.record_eigen("fixed-interface modes", &solution(false, vec![]));
+        assert_eq!(
+            report.warnings,
+            [
+                "modal: residual at rounding level",
+                "fixed-interface modes: the Sturm check failed; a mode may have been skipped"
+            ]
+        );
+        assert_eq!(report.eigen.len(), 3);
+        assert_eq!(report.eigen[2].sturm_passed, Some(false));
+    }
 }

@@ -139,6 +139,9 @@ pub fn run(a: ModesArgs) -> Result<()> {
             ));
         }
     }
+    // The solver's own remarks (a Sturm check that could not be made, modes
+    // accepted at the rounding level of their residual).
+    warnings.extend(solution.stats.warnings.iter().cloned());
     let timings = [
         ("read", t_read),
         ("assemble", t_assemble),
