@@ -26,12 +26,9 @@
 //! and only the largest supernodes use threaded dense kernels, so the
 //! arithmetic of a supernode does not depend on the schedule.
 
-use super::numeric::zero_upper;
-use super::{work_matrix, FactorFailure, Tree, PAR_FLOPS, TASK_FLOPS};
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::ldlt;
+use super::numeric::factor_diagonal_block;
+use super::{work_matrix, FactorFailure, FactorKind, Tree, PAR_FLOPS, TASK_FLOPS};
 use faer::linalg::matmul::triangular::{self, BlockStructure};
-use faer::linalg::triangular_solve::solve_unit_lower_triangular_in_place;
 use faer::{Accum, MatMut, Par};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -145,49 +142,34 @@ impl Job<'_> {
         let working = 8 * (nrows * ncols + p * ncols);
         self.hold(working + 8 * p * p);
         let mut update = vec![0.0f64; p * p];
-        {
-            t.add_entries(s, self.k, self.m, self.sigma, f);
-            for &c in t.children(s) {
-                let child = std::mem::take(&mut *lock(&self.updates[c]));
-                let rel = &t.rel[t.row_ptr[c]..t.row_ptr[c + 1]];
-                let pc = rel.len();
-                self.release(8 * pc * pc);
-                for (jj, &cj) in rel.iter().enumerate() {
-                    let src = &child[jj * pc + jj..(jj + 1) * pc];
-                    let (dst, shift) = match cj as usize {
-                        cj if cj < ncols => (&mut f[cj * nrows..(cj + 1) * nrows], 0),
-                        cj => (&mut update[(cj - ncols) * p..(cj - ncols + 1) * p], ncols),
-                    };
-                    for (&ci, &v) in rel[jj..].iter().zip(src) {
-                        dst[ci as usize - shift] += v;
-                    }
+        t.add_entries(s, self.k, self.m, self.sigma, f);
+        for &c in t.children(s) {
+            let child = std::mem::take(&mut *lock(&self.updates[c]));
+            let rel = &t.rel[t.row_ptr[c]..t.row_ptr[c + 1]];
+            let pc = rel.len();
+            self.release(8 * pc * pc);
+            for (jj, &cj) in rel.iter().enumerate() {
+                let src = &child[jj * pc + jj..(jj + 1) * pc];
+                let (dst, shift) = match cj as usize {
+                    cj if cj < ncols => (&mut f[cj * nrows..(cj + 1) * nrows], 0),
+                    cj => (&mut update[(cj - ncols) * p..(cj - ncols + 1) * p], ncols),
+                };
+                for (&ci, &v) in rel[jj..].iter().zip(src) {
+                    dst[ci as usize - shift] += v;
                 }
             }
         }
         let front = MatMut::from_column_major_slice_mut(f, nrows, ncols);
-        let (mut top, mut bot) = front.split_at_row_mut(ncols);
-        let mut mem = MemBuffer::new(ldlt::factor::cholesky_in_place_scratch::<f64>(
-            ncols,
-            par,
-            Default::default(),
-        ));
-        ldlt::factor::cholesky_in_place(
-            top.as_mut(),
-            Default::default(),
-            par,
-            MemStack::new(&mut mem),
-            Default::default(),
-        )
-        .map_err(|_| FactorFailure::ZeroPivot)?;
+        let (top, mut bot) = front.split_at_row_mut(ncols);
+        // L₁₁ D₁ L₁₁ᵀ and W = F₂₁ L₁₁⁻ᵀ in place, then U_s −= (W D⁻¹) Wᵀ
+        // (lower triangle).
+        let top = factor_diagonal_block(top, bot.as_mut(), FactorKind::Ldlt, par)?;
         let negatives = (0..ncols).filter(|&j| top[(j, j)] < 0.0).count();
         self.negatives.fetch_add(negatives, Ordering::Relaxed);
         if p == 0 {
             self.release(working);
             return Ok(());
         }
-        zero_upper(top.as_mut());
-        // W = F₂₁ L₁₁⁻ᵀ in place, then U_s −= (W D⁻¹) Wᵀ (lower triangle).
-        solve_unit_lower_triangular_in_place(top.as_ref(), bot.as_mut().transpose_mut(), par);
         let mut scaled = work_matrix(&mut scratch.scaled, p, ncols);
         for j in 0..ncols {
             let inv = top[(j, j)].recip();

@@ -192,58 +192,68 @@ impl Job<'_> {
                 }
             }
         }
-        let (mut top, mut bot) = ls.split_at_row_mut(ncols);
-        // Dense diagonal block, then the rows below.
-        let mut mem = MemBuffer::new(match self.kind {
-            FactorKind::Llt => {
-                llt::factor::cholesky_in_place_scratch::<f64>(ncols, par, Default::default())
-            }
-            FactorKind::Ldlt => {
-                ldlt::factor::cholesky_in_place_scratch::<f64>(ncols, par, Default::default())
-            }
-        });
-        let stack = MemStack::new(&mut mem);
-        match self.kind {
-            FactorKind::Llt => llt::factor::cholesky_in_place(
-                top.as_mut(),
-                Default::default(),
-                par,
-                stack,
-                Default::default(),
-            )
-            .map(drop)
-            .map_err(|_| FactorFailure::NotPositiveDefinite)?,
-            FactorKind::Ldlt => ldlt::factor::cholesky_in_place(
-                top.as_mut(),
-                Default::default(),
-                par,
-                stack,
-                Default::default(),
-            )
-            .map(drop)
-            .map_err(|_| FactorFailure::ZeroPivot)?,
-        }
-        zero_upper(top.as_mut());
-        match self.kind {
-            FactorKind::Llt => {
-                solve_lower_triangular_in_place(top.as_ref(), bot.as_mut().transpose_mut(), par)
-            }
-            FactorKind::Ldlt => {
-                solve_unit_lower_triangular_in_place(
-                    top.as_ref(),
-                    bot.as_mut().transpose_mut(),
-                    par,
-                );
-                for j in 0..ncols {
-                    let inv = top[(j, j)].recip();
-                    for i in 0..bot.nrows() {
-                        bot[(i, j)] *= inv;
-                    }
+        let (top, mut bot) = ls.split_at_row_mut(ncols);
+        let top = factor_diagonal_block(top, bot.as_mut(), self.kind, par)?;
+        if self.kind == FactorKind::Ldlt {
+            for j in 0..ncols {
+                let inv = top[(j, j)].recip();
+                for i in 0..bot.nrows() {
+                    bot[(i, j)] *= inv;
                 }
             }
         }
         Ok(())
     }
+}
+
+/// Factors the dense diagonal block `top` of a supernode in place (`L Lᵀ`,
+/// or `L D Lᵀ` with `D` on the diagonal and `L` unit lower), zeroes its
+/// upper triangle, and replaces the rows below by `bot L⁻ᵀ` (for `LDLᵀ`
+/// still to be scaled by `D⁻¹`). Returns the factored block.
+pub(super) fn factor_diagonal_block<'a>(
+    mut top: MatMut<'a, f64>,
+    bot: MatMut<'_, f64>,
+    kind: FactorKind,
+    par: Par,
+) -> Result<MatMut<'a, f64>, FactorFailure> {
+    let n = top.nrows();
+    let mut mem = MemBuffer::new(match kind {
+        FactorKind::Llt => {
+            llt::factor::cholesky_in_place_scratch::<f64>(n, par, Default::default())
+        }
+        FactorKind::Ldlt => {
+            ldlt::factor::cholesky_in_place_scratch::<f64>(n, par, Default::default())
+        }
+    });
+    let stack = MemStack::new(&mut mem);
+    match kind {
+        FactorKind::Llt => llt::factor::cholesky_in_place(
+            top.as_mut(),
+            Default::default(),
+            par,
+            stack,
+            Default::default(),
+        )
+        .map(drop)
+        .map_err(|_| FactorFailure::NotPositiveDefinite)?,
+        FactorKind::Ldlt => ldlt::factor::cholesky_in_place(
+            top.as_mut(),
+            Default::default(),
+            par,
+            stack,
+            Default::default(),
+        )
+        .map(drop)
+        .map_err(|_| FactorFailure::ZeroPivot)?,
+    }
+    zero_upper(top.as_mut());
+    match kind {
+        FactorKind::Llt => solve_lower_triangular_in_place(top.as_ref(), bot.transpose_mut(), par),
+        FactorKind::Ldlt => {
+            solve_unit_lower_triangular_in_place(top.as_ref(), bot.transpose_mut(), par)
+        }
+    }
+    Ok(top)
 }
 
 /// `P = A Bᵀ` for `A` (q × k) whose first `m` rows are the rows of `B`'s
@@ -273,7 +283,7 @@ fn lower_product(mut p: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>,
     );
 }
 
-pub(super) fn zero_upper(mut a: MatMut<'_, f64>) {
+fn zero_upper(mut a: MatMut<'_, f64>) {
     for j in 1..a.ncols() {
         for i in 0..j {
             a[(i, j)] = 0.0;
