@@ -95,6 +95,7 @@ mod deflate;
 mod dense;
 mod driver;
 pub(crate) mod factor;
+mod kernels;
 pub(crate) mod lanczos;
 mod ops;
 pub(crate) mod ordering;

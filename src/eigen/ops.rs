@@ -1,6 +1,6 @@
 //! Kernels shared by the eigen solver: symmetric sparse × dense block
-//! products, deterministic parallel Gram products `AᵀB`, and a seeded
-//! pseudo-random generator for start blocks.
+//! products, deterministic parallel Gram products `AᵀB` and tall products
+//! `V C`, and a seeded pseudo-random generator for start blocks.
 //!
 //! All parallel reductions here sum their partial results in a fixed order
 //! that does not depend on the number of threads, so the solver's results are
@@ -20,6 +20,12 @@ const SPMM_ROWS: usize = 2048;
 /// Rows per partial product in [`gram`] (fixed, so the summation order is
 /// independent of the thread count).
 const GRAM_ROWS: usize = 8192;
+/// Rows per task of the tall products `V C` ([`mul`], [`sub_mul`]).
+const TALL_ROWS: usize = 4096;
+/// Tall products with at most this many columns of `C` use the kernel of
+/// `kernels::mul_add_nn`; wider ones are compute-bound and go to faer's
+/// general product.
+const TALL_COLS: usize = 32;
 
 /// `Y = A X` for a symmetric `A` stored with both triangles.
 ///
@@ -189,14 +195,49 @@ pub(crate) fn gram(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
 
 /// `X ← X − V C` (dense, parallel over rows).
 pub(crate) fn sub_mul(x: MatMut<'_, f64>, v: MatRef<'_, f64>, c: MatRef<'_, f64>, par: Par) {
-    matmul(x, Accum::Add, v, c, -1.0, par);
+    if is_tall(x.as_ref(), v, c) {
+        // X + V (−C): the negation is exact.
+        tall_mul_add(x, v, (-c).as_ref(), par);
+    } else {
+        matmul(x, Accum::Add, v, c, -1.0, par);
+    }
 }
 
 /// `V C` into a new matrix.
 pub(crate) fn mul(v: MatRef<'_, f64>, c: MatRef<'_, f64>, par: Par) -> Mat<f64> {
     let mut out = Mat::zeros(v.nrows(), c.ncols());
-    matmul(out.as_mut(), Accum::Replace, v, c, 1.0, par);
+    if is_tall(out.as_ref(), v, c) {
+        tall_mul_add(out.as_mut(), v, c, par);
+    } else {
+        matmul(out.as_mut(), Accum::Replace, v, c, 1.0, par);
+    }
     out
+}
+
+/// Whether `X (+)= V C` is a tall product with few columns, on contiguous
+/// columns: bound by reading `V`, which faer's general product does at
+/// about 40 % of the memory bandwidth for this shape (it packs `V`).
+fn is_tall(x: MatRef<'_, f64>, v: MatRef<'_, f64>, c: MatRef<'_, f64>) -> bool {
+    v.nrows() >= 2 * TALL_ROWS
+        && c.ncols() <= TALL_COLS
+        && v.row_stride() == 1
+        && x.row_stride() == 1
+}
+
+/// `X ← X + V C`, stretches of [`TALL_ROWS`] rows in parallel, each by
+/// `kernels::mul_add_nn`: every entry is one chain of fused multiply–adds
+/// in column order, so the result does not depend on the thread count.
+fn tall_mul_add(x: MatMut<'_, f64>, v: MatRef<'_, f64>, c: MatRef<'_, f64>, par: Par) {
+    if par.degree() <= 1 {
+        super::kernels::mul_add_nn(x, v, c);
+        return;
+    }
+    x.par_row_chunks_mut(TALL_ROWS)
+        .enumerate()
+        .for_each(|(t, xs)| {
+            let rows = v.subrows(t * TALL_ROWS, xs.nrows());
+            super::kernels::mul_add_nn(xs, rows, c);
+        });
 }
 
 /// Euclidean norms of the columns of `x` (sequential sums: deterministic).
@@ -287,5 +328,56 @@ mod tests {
         let g = gram(x.as_ref(), y.as_ref());
         let g_ref = x.transpose() * &y;
         assert!((&g - &g_ref).norm_max() < 1e-9 * g_ref.norm_max());
+    }
+
+    /// The tall products `V C` and `X − V C` (the kernel path, and faer's
+    /// for a wide `C`) equal the general product, and give the same bits on
+    /// one, two and three threads.
+    #[test]
+    fn tall_products_match_and_do_not_depend_on_threads() {
+        let mut rng = SplitMix64::new(11);
+        let n = 2 * TALL_ROWS + 1237;
+        let mut big = Mat::zeros(n + 5, 40);
+        rng.fill(big.as_mut());
+        for (p, k) in [(37, 8), (40, 3), (23, TALL_COLS), (16, TALL_COLS + 5)] {
+            let v = big.as_ref().submatrix(5, 0, n, p);
+            let mut c = Mat::zeros(p, k);
+            rng.fill(c.as_mut());
+            let mut x0 = Mat::zeros(n, k);
+            rng.fill(x0.as_mut());
+            let runs: Vec<(Mat<f64>, Mat<f64>)> = [1, 2, 3]
+                .iter()
+                .map(|&threads| {
+                    let pool = rayon::ThreadPoolBuilder::new()
+                        .num_threads(threads)
+                        .build()
+                        .unwrap();
+                    pool.install(|| {
+                        let par = if threads == 1 {
+                            Par::Seq
+                        } else {
+                            Par::rayon(threads)
+                        };
+                        let mut x = x0.clone();
+                        sub_mul(x.as_mut(), v, c.as_ref(), par);
+                        (mul(v, c.as_ref(), par), x)
+                    })
+                })
+                .collect();
+            let vc = v * &c;
+            let (y, x) = &runs[0];
+            let scale = p as f64 * 1e-15;
+            assert!((y - &vc).norm_max() < scale, "V C, {p}×{k}");
+            assert!((x - (&x0 - &vc)).norm_max() < scale, "X − V C, {p}×{k}");
+            for (yt, xt) in &runs[1..] {
+                let same = |a: &Mat<f64>, b: &Mat<f64>| {
+                    (0..k).all(|j| (0..n).all(|i| a[(i, j)].to_bits() == b[(i, j)].to_bits()))
+                };
+                assert!(
+                    same(y, yt) && same(x, xt),
+                    "thread count changed the bits, {p}×{k}"
+                );
+            }
+        }
     }
 }

@@ -46,7 +46,6 @@ use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use rayon::prelude::*;
 
 mod inertia;
-mod kernels;
 mod numeric;
 mod solve;
 #[cfg(test)]

@@ -31,8 +31,8 @@
 //! threads. For a few columns a pass is bound by memory bandwidth, which two
 //! cores share better than one.
 
-use super::kernels::{sub_mul_tn, ROW};
 use super::{work_matrix, FactorKind, Tree, SOLVE_GRAIN};
+use crate::eigen::kernels::{self, sub_mul_tn, ROW};
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_unit_lower_triangular_in_place,
@@ -248,7 +248,7 @@ impl Tree {
         }
         // SAFETY: the block of s is written by s only.
         let mut us = unsafe { u.block_mut(self, s) };
-        super::kernels::mul_nn(us.as_mut(), ls.subrows(c, np), ws.as_ref());
+        kernels::mul_nn(us.as_mut(), ls.subrows(c, np), ws.as_ref());
         // The children's rows in P_s.
         for &ch in self.children(s) {
             let (uc, rel, inside) = child(ch);

@@ -1,36 +1,51 @@
-//! Products of a tall block of the factor with a few right-hand sides, for
-//! the solves (`solve.rs`), `A` the `m × c` block `L[P_s, J_s]`:
+//! Products of a tall matrix `A` (`m × c`, contiguous columns) with a few
+//! columns, bound by the memory traffic of `A`:
 //!
-//! * forward, the contribution block `Y = A B`, `B = Z[J_s]` (at most a few
-//!   tens of columns): [`mul_nn`];
-//! * backward, `Y ← Y − Aᵀ X`, `X = X[P_s]` gathered by rows (at most
-//!   [`ROW`] columns): [`sub_mul_tn`].
+//! * `Y = A B` and `Y ← Y + A B`, `B` small ([`mul_nn`], [`mul_add_nn`]):
+//!   the solves' contribution blocks `L[P_s, J_s] Z[J_s]` (`supernodal/solve.rs`),
+//!   and the Lanczos basis times a coefficient block, `V C`
+//!   (`ops::mul`, `ops::sub_mul`);
+//! * `Y ← Y − Aᵀ X`, `X` gathered by rows (at most [`ROW`] columns): the
+//!   backward solve ([`sub_mul_tn`]).
 //!
 //! With so few columns each entry of `A` takes part in only `k` products,
-//! and a pass over the factor is bound by memory traffic. A general matrix
+//! and a pass over `A` is bound by memory traffic. A general matrix
 //! product packs `A` into a buffer first (one more write and read of every
 //! entry): with it the forward pass took 0.070 s on the benchmark beam
 //! (8 columns, two threads) against 0.040 s for the backward one, whose
 //! transposed product packs the small operand. [`mul_nn`] reads `A` once,
 //! two columns at a time down panels of rows (streams the hardware
 //! prefetchers follow), with the panel of `Y` in the first-level cache:
-//! 0.051 s. [`sub_mul_tn`] reads four columns of `A` at a time against rows
+//! 0.051 s. For `W ← W − V C` with the 122 760 × 96 basis and 8 columns it
+//! ran at 12 GB/s on two threads against 4.8 GB/s for faer's product.
+//! [`sub_mul_tn`] reads four columns of `A` at a time against rows
 //! of `X` that are one cache line each, eight independent chains of fused
 //! multiply–adds: its products took 0.052 core-seconds per solve against
 //! 0.065 for faer's.
 //!
 //! Every output entry is one chain of fused multiply–adds in a fixed order
 //! (down the columns of `A`, or down its rows), so the vectorised and the
-//! portable versions give the same bits.
+//! portable versions give the same bits, and a product split by rows gives
+//! the same bits as the whole.
 
 use faer::{MatMut, MatRef};
 
 /// `Y = A B` (`Y` overwritten).
 pub(super) fn mul_nn(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>) {
+    y.fill(0.0);
+    mul_add_nn(y, a, b);
+}
+
+/// `Y ← Y + A B`: each entry `Y[i, t] + Σ_j A[i, j] B[j, t]` is one chain of
+/// fused multiply–adds in ascending `j`. `A` and `Y` need contiguous
+/// columns (row stride 1).
+pub(super) fn mul_add_nn(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>) {
     let (m, c, k) = (a.nrows(), a.ncols(), b.ncols());
     assert!(b.nrows() == c && y.nrows() == m && y.ncols() == k);
-    assert!(a.row_stride() == 1 && y.row_stride() == 1 && m > 0);
-    y.fill(0.0);
+    assert!(a.row_stride() == 1 && y.row_stride() == 1);
+    if m == 0 {
+        return;
+    }
     #[cfg(target_arch = "x86_64")]
     let simd =
         std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma");
@@ -42,14 +57,14 @@ pub(super) fn mul_nn(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f
         #[cfg(target_arch = "x86_64")]
         if simd {
             // SAFETY: the CPU has AVX2 and FMA (checked above).
-            unsafe { avx2::mul_nn(yp, ap, b) };
+            unsafe { avx2::mul_add_nn(yp, ap, b) };
             continue;
         }
-        portable_mul_nn(yp, ap, b);
+        portable_mul_add_nn(yp, ap, b);
     }
 }
 
-/// Rows per panel of [`mul_nn`] (a multiple of 4: `256 × 8` entries of `Y`
+/// Rows per panel of [`mul_add_nn`] (a multiple of 4: `256 × 8` entries of `Y`
 /// are 16 KiB).
 const PANEL: usize = 256;
 
@@ -91,8 +106,8 @@ fn portable_sub_mul_tn(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, x: &[f64]) {
     }
 }
 
-/// [`mul_nn`] in plain arithmetic (`Y` zero on entry).
-fn portable_mul_nn(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>) {
+/// [`mul_add_nn`] in plain arithmetic.
+fn portable_mul_add_nn(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>) {
     let (c, k) = (a.ncols(), b.ncols());
     for j in 0..c {
         let aj = a.col(j).try_as_col_major().unwrap().as_slice();
@@ -116,11 +131,15 @@ mod avx2 {
     use faer::{MatMut, MatRef};
     use std::arch::x86_64::*;
 
-    /// See [`super::mul_nn`]; `Y` is zero on entry. Columns of `A` two at a
+    /// See [`super::mul_add_nn`]. Columns of `A` two at a
     /// time, right-hand sides four at a time, rows four at a time (the last
     /// `m mod 4` rows by scalar fused multiply–adds, the same chain).
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn mul_nn(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>) {
+    pub(super) unsafe fn mul_add_nn(
+        mut y: MatMut<'_, f64>,
+        a: MatRef<'_, f64>,
+        b: MatRef<'_, f64>,
+    ) {
         let (m, c, k) = (a.nrows(), a.ncols(), b.ncols());
         let m4 = m / 4 * 4;
         let mut j = 0;
@@ -247,6 +266,7 @@ mod tests {
             (16, 4, 4),
             (37, 11, 8),
             (130, 17, 13),
+            (517, 9, 8),
         ] {
             let big = random(&mut rng, m + 3, c + 1);
             let a = big.as_ref().submatrix(2, 1, m, c);
@@ -260,13 +280,36 @@ mod tests {
             let mut p = Mat::zeros(m, k);
             for r0 in (0..m).step_by(PANEL) {
                 let rows = PANEL.min(m - r0);
-                portable_mul_nn(
+                portable_mul_add_nn(
                     p.as_mut().subrows_mut(r0, rows),
                     a.subrows(r0, rows),
                     b.as_ref(),
                 );
             }
             assert!(same_bits(&y, &p), "A B, {m}×{c}×{k}: portable differs");
+
+            // Y + A B, whole and split at an arbitrary row (the parallel
+            // products of `ops` split by rows).
+            let y0 = random(&mut rng, m, k);
+            let mut y = y0.clone();
+            mul_add_nn(y.as_mut(), a, b.as_ref());
+            let mut r = y0.clone();
+            faer::linalg::matmul::matmul(r.as_mut(), Accum::Add, a, b.as_ref(), 1.0, Par::Seq);
+            let err = (&y - &r).norm_max();
+            assert!(err <= 1e-14 * c as f64, "Y + A B, {m}×{c}×{k}: {err:e}");
+            let cut = m / 3;
+            let mut split = y0.clone();
+            mul_add_nn(
+                split.as_mut().subrows_mut(0, cut),
+                a.subrows(0, cut),
+                b.as_ref(),
+            );
+            mul_add_nn(
+                split.as_mut().subrows_mut(cut, m - cut),
+                a.subrows(cut, m - cut),
+                b.as_ref(),
+            );
+            assert!(same_bits(&y, &split), "Y + A B, {m}×{c}×{k}: split differs");
 
             // Y − Aᵀ X with X by rows (k ≤ ROW).
             let k = k.min(ROW);
