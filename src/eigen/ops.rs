@@ -215,8 +215,9 @@ pub(crate) fn mul(v: MatRef<'_, f64>, c: MatRef<'_, f64>, par: Par) -> Mat<f64> 
 }
 
 /// Whether `X (+)= V C` is a tall product with few columns, on contiguous
-/// columns: bound by reading `V`, which faer's general product does at
-/// about 40 % of the memory bandwidth for this shape (it packs `V`).
+/// columns: bound by reading `V`. For this shape faer's general product
+/// reached 4.3–5.0 GB/s against 9.9–12.7 GB/s for the kernel (122 760 rows,
+/// 32–160 columns of `V`, 8 of `C`, two threads).
 fn is_tall(x: MatRef<'_, f64>, v: MatRef<'_, f64>, c: MatRef<'_, f64>) -> bool {
     v.nrows() >= 2 * TALL_ROWS
         && c.ncols() <= TALL_COLS
