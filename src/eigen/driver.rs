@@ -184,6 +184,7 @@ pub(crate) fn solve(
         let (shift, nu) = sturm::negatives_near(&pencil, lmax, par)?;
         stats.factorisations += 1;
         stats.sturm_seconds += t.elapsed().as_secs_f64();
+        stats.sturm_count_seconds += t.elapsed().as_secs_f64();
         progress(Progress::SturmCount {
             shift,
             negatives: nu,
@@ -287,13 +288,16 @@ pub(crate) fn solve(
             let mut predict = |shift: f64| {
                 if concurrent && pending.is_none() {
                     pending = Some(scope.spawn(move || {
+                        let t = Instant::now();
                         let threads = rayon::current_num_threads();
-                        match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
-                            Ok(pool) => pool.install(|| {
-                                sturm::negatives_near(pencil, shift, Par::rayon(threads))
-                            }),
-                            Err(_) => sturm::negatives_near(pencil, shift, Par::Seq),
-                        }
+                        let count =
+                            match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+                                Ok(pool) => pool.install(|| {
+                                    sturm::negatives_near(pencil, shift, Par::rayon(threads))
+                                }),
+                                Err(_) => sturm::negatives_near(pencil, shift, Par::Seq),
+                            };
+                        (count, t.elapsed().as_secs_f64())
                     }));
                 }
             };
@@ -368,10 +372,11 @@ pub(crate) fn solve(
                 .iter()
                 .cloned()
                 .fold(f64::NEG_INFINITY, f64::max);
-            let predicted = pending
-                .take()
-                .and_then(|h| h.join().ok())
-                .and_then(|r| r.ok());
+            let joined = pending.take().and_then(|h| h.join().ok());
+            if let Some((_, seconds)) = &joined {
+                stats.sturm_count_seconds += seconds;
+            }
+            let predicted = joined.and_then(|(count, _)| count.ok());
             let concurrent_verdict = predicted
                 .filter(|&(shift, _)| shift > last && !window)
                 .and_then(|(shift, nu)| {
@@ -398,16 +403,21 @@ pub(crate) fn solve(
                         factorisations: 0,
                     })
                 }
-                None => sturm::check_with(
-                    pencil,
-                    &eigenvalues,
-                    next,
-                    window,
-                    reuse,
-                    floor,
-                    par,
-                    &mut |p| progress(p),
-                ),
+                None => {
+                    let t = Instant::now();
+                    let check = sturm::check_with(
+                        pencil,
+                        &eigenvalues,
+                        next,
+                        window,
+                        reuse,
+                        floor,
+                        par,
+                        &mut |p| progress(p),
+                    );
+                    stats.sturm_count_seconds += t.elapsed().as_secs_f64();
+                    check
+                }
             };
             stats.sturm_seconds += t.elapsed().as_secs_f64();
             match check {

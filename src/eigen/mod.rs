@@ -228,8 +228,14 @@ pub struct EigenStats {
     pub restart_seconds: f64,
     /// Rayleigh–Ritz and true residuals.
     pub ritz_seconds: f64,
-    /// Sturm counts (`LDLᵀ` without a stored factor).
+    /// Time the solve spent on the Sturm check outside the iteration: the
+    /// cutoff count, the wait for a count running beside the iteration, and
+    /// any count made after it.
     pub sturm_seconds: f64,
+    /// Wall time of the Sturm counts themselves (`LDLᵀ` without a stored
+    /// factor), wherever they ran: beside the iteration it shares the cores
+    /// with it and is mostly not in [`EigenStats::sturm_seconds`].
+    pub sturm_count_seconds: f64,
     pub total_seconds: f64,
     /// Solved with the dense fallback (tiny problems only).
     pub dense: bool,

@@ -244,9 +244,12 @@ def test_json_and_table_agree(condition, ffr_bin, meshes):
         assert "clamped (fixed)" in proc.stdout
     else:
         assert "free-free" in proc.stdout
+    # The count's own time is reported, and is zero without a count.
+    assert js["timings"]["eigen_phases"]["sturm_count"] > 0.0
     # --no-sturm: the same modes, no check
     js2 = er.run_modes(ffr_bin, path, *opts, "--no-sturm")
     assert js2["sturm"] is None
+    assert js2["timings"]["eigen_phases"]["sturm_count"] == 0.0
     np.testing.assert_allclose(_eigs(js2["modes"]), _eigs(js["modes"]), rtol=1e-10)
 
 

@@ -390,8 +390,14 @@ def main():
     rows.append(("ours: ffr-reduce modes, whole command (wall)", o["wall"], "wall"))
     rows.append(("ours:   read + assemble", tm["read"] + tm["assemble"], "eigen"))
     rows.append(("ours:   eigen phase", tm["eigen"], "eigen"))
+    labels = {"factor": "factor (LLT, numeric)", "sturm": "sturm (after the iteration)"}
     for k in ("symbolic", "factor", "solve", "orthogonalisation", "rayleigh_ritz", "sturm"):
-        rows.append((f"ours:     {k}{' (LLT, numeric)' if k == 'factor' else ''}", ph[k], "eigen"))
+        rows.append((f"ours:     {labels.get(k, k)}", ph[k], "eigen"))
+    if "sturm_count" in ph:
+        # Beside the iteration the count shares the cores with it: its own
+        # wall time is mostly hidden in the phases above.
+        rows.append(("ours:     sturm count, its own wall time (beside the iteration)",
+                     ph["sturm_count"], "eigen"))
     # A second run without the Sturm check (not for --big: too long).
     o_ns = o if args.big else ours(mesh, args.modes, args.repeat, extra=("--no-sturm",))
     tm_ns, ph_ns = o_ns["json"]["timings"], o_ns["json"]["timings"]["eigen_phases"]

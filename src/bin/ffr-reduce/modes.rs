@@ -265,8 +265,8 @@ fn print_table(
             .collect();
         writeln!(o, "time        {}", phases.join(", "))?;
         writeln!(o,
-            "eigen       symbolic {:.3} s, factor {:.3} s, solves {:.3} s, orthogonalisation {:.3} s, Rayleigh-Ritz {:.3} s, Sturm {:.3} s; σ = {:.3e}, block {}, {} cycles, {} factorisations",
-            st.symbolic_seconds, st.factor_seconds, st.solve_seconds, st.ortho_seconds, st.ritz_seconds, st.sturm_seconds,
+            "eigen       symbolic {:.3} s, factor {:.3} s, solves {:.3} s, orthogonalisation {:.3} s, Rayleigh-Ritz {:.3} s, Sturm {:.3} s (count {:.3} s); σ = {:.3e}, block {}, {} cycles, {} factorisations",
+            st.symbolic_seconds, st.factor_seconds, st.solve_seconds, st.ortho_seconds, st.ritz_seconds, st.sturm_seconds, st.sturm_count_seconds,
             st.shift, st.block_size, st.cycles, st.factorisations
         )?;
         writeln!(
@@ -318,7 +318,7 @@ fn print_json(
         "eigen_phases".into(),
         json!({"symbolic": st.symbolic_seconds, "factor": st.factor_seconds, "solve": st.solve_seconds,
                "orthogonalisation": st.ortho_seconds, "rayleigh_ritz": st.ritz_seconds, "sturm": st.sturm_seconds,
-               "block_solves": st.block_solves, "rhs_solved": st.rhs_solved, "cycles": st.cycles}),
+               "sturm_count": st.sturm_count_seconds, "block_solves": st.block_solves, "rhs_solved": st.rhs_solved, "cycles": st.cycles}),
     );
     let out = json!({
         "file": a.mesh.mesh.display().to_string(),
