@@ -5,6 +5,7 @@ closed pipe without a panic."""
 
 import json
 import os
+import re
 import shutil
 import subprocess
 
@@ -164,3 +165,34 @@ def test_verbose_adds_the_eigen_solves(ffr_bin, tmp_path):
     assert "eigen " not in plain
     line = [x for x in verbose.splitlines() if x.startswith("eigen ")]
     assert len(line) == 1 and "modal: 8 modes" in line[0] and "Sturm passed" in line[0], verbose
+
+
+LOG_LINE = re.compile(r"^\[\s*(\d+\.\d\d) s\] ([a-z]+): (.+)$")
+
+
+def _progress_log(stderr: str) -> list[tuple[float, str, str]]:
+    """(seconds, phase, message) of the progress lines on stderr."""
+    return [(float(m[1]), m[2], m[3]) for m in map(LOG_LINE.match, stderr.splitlines()) if m]
+
+
+def test_verbose_logs_progress_when_stderr_is_not_a_terminal(ffr_bin, tmp_path):
+    """-v with stderr captured (not a terminal): one timestamped line per
+    progress message, in time order, in the solver's own words (not a dump of
+    the event); none without -v or with -q."""
+    mesh = ffr.REPO / "meshes" / "beam_tet10.msh"
+    out = tmp_path / "a.ffrb"
+    log = _progress_log(ffr.run(ffr_bin, mesh, "--no-config", "-n", "2", "-o", out, "-v").stderr)
+    times = [t for t, _, _ in log]
+    assert times and times == sorted(times), log
+    phases = [p for _, p, _ in log]
+    assert phases[0] == "read" and {"assemble", "reduce", "body"} <= set(phases), log
+    text = "\n".join(m for _, _, m in log)
+    for words in ("modal: factorised K", "modal: Lanczos cycle", "modal: Sturm count at"):
+        assert words in text, text
+    assert "{" not in text, text
+    modes = _progress_log(ffr.run(ffr_bin, "modes", mesh, "-n", "2", "-v").stderr)
+    assert [p for _, p, _ in modes] == ["eigen"] * len(modes) and len(modes) >= 3, modes
+    assert any(m.startswith("Sturm count at") for _, _, m in modes), modes
+    for flags in ([], ["-v", "-q"]):
+        proc = ffr.run(ffr_bin, mesh, "--no-config", "-n", "2", "-o", tmp_path / "b.ffrb", *flags)
+        assert _progress_log(proc.stderr) == [], proc.stderr

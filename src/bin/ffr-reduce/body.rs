@@ -125,7 +125,7 @@ pub fn run(a: BodyArgs) -> Result<()> {
     let (mesh, config, asm, reduction) = prepare_with(r, config)?;
     let source = BodySource::from_mesh_file(&r.mesh, recorded)?;
     let mut rep = reduction.report;
-    let spinner = crate::progress::Spinner::new(!r.quiet, "body");
+    let spinner = crate::progress::Spinner::new(!r.quiet, r.verbose, "body");
     spinner.message("invariants");
     let t = Instant::now();
     let elements = config

@@ -69,6 +69,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    progress::start_clock();
     memory::keep_freed_memory();
     // `Cli::parse()` would also build the main command's arguments (with
     // its required MESH) for a subcommand: build only the ones given.

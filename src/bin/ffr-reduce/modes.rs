@@ -40,7 +40,8 @@ pub struct ModesArgs {
     /// Print nothing but the result (no progress, no warnings).
     #[arg(short, long)]
     pub quiet: bool,
-    /// Also print the time of each phase.
+    /// Also print the time of each phase; when stderr is not a terminal,
+    /// log the progress there with timestamps.
     #[arg(short, long)]
     pub verbose: bool,
 }
@@ -90,7 +91,7 @@ pub fn run(a: ModesArgs) -> Result<()> {
         rigid_modes: free.then(|| eigen::rigid_body_modes(&mesh.nodes)),
         ..EigenOptions::default()
     };
-    let spinner = Spinner::new(!a.quiet, "eigen");
+    let spinner = Spinner::new(!a.quiet, a.verbose, "eigen");
     let mut on_progress = |p: Progress| spinner.message(&describe(&p));
     let t2 = Instant::now();
     let solution = if free {
@@ -160,7 +161,8 @@ pub fn run(a: ModesArgs) -> Result<()> {
     Ok(())
 }
 
-fn describe(p: &Progress) -> String {
+/// One line for a progress event of the eigen solver (spinner and log).
+pub(crate) fn describe(p: &Progress) -> String {
     match p {
         Progress::Analysed {
             dofs, factor_nnz, ..

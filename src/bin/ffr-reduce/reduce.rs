@@ -72,7 +72,8 @@ pub struct ReduceArgs {
     #[arg(short, long)]
     pub quiet: bool,
     /// Also print timings and solver statistics (the main command always
-    /// prints the time of each phase; -v adds the eigen solves).
+    /// prints the time of each phase; -v adds the eigen solves); when stderr
+    /// is not a terminal, log the progress there with timestamps.
     #[arg(short, long)]
     pub verbose: bool,
 }
@@ -203,7 +204,7 @@ pub fn prepare(a: &ReduceArgs) -> Result<(Mesh, Config, Reduction)> {
 /// Also returns the assembly (its `M_s` gives the body's invariants). The
 /// report's timings start with `read` and `assemble`.
 pub fn prepare_with(a: &ReduceArgs, config: Config) -> Result<(Mesh, Config, Assembly, Reduction)> {
-    let spinner = Spinner::new(!a.quiet, "read");
+    let spinner = Spinner::new(!a.quiet, a.verbose, "read");
     spinner.message(&a.mesh.display().to_string());
     let t = Instant::now();
     let mut mesh = Mesh::read(&a.mesh)?;
@@ -225,7 +226,7 @@ pub fn prepare_with(a: &ReduceArgs, config: Config) -> Result<(Mesh, Config, Ass
     let mut on_progress = |p: ReduceProgress| match p {
         ReduceProgress::Stage { stage } => spinner.message(stage),
         ReduceProgress::Eigen { stage, progress } => {
-            spinner.message(&format!("{stage}: {progress:?}"))
+            spinner.message(&format!("{stage}: {}", crate::modes::describe(&progress)))
         }
     };
     let result = reduce::run(&mesh, &asm, &config.reduction(), &mut on_progress);
