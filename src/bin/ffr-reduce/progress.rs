@@ -54,14 +54,13 @@ impl Spinner {
     /// Replaces the message (logs it; an empty one is not logged).
     pub fn message(&self, m: &str) {
         match &self.0 {
-            Display::Off => {}
             Display::Bar(b) => b.set_message(m.to_string()),
             Display::Log(phase) if !m.is_empty() => {
                 let t = START.get_or_init(Instant::now).elapsed().as_secs_f64();
                 let phase = phase.lock().unwrap_or_else(|e| e.into_inner());
                 let _ = writeln!(std::io::stderr(), "[{t:8.2} s] {phase}: {m}");
             }
-            Display::Log(_) => {}
+            _ => {}
         }
     }
 
