@@ -60,6 +60,105 @@ fn result_does_not_depend_on_thread_count() {
     assert_eq!(a.scalar_mass.val(), b.scalar_mass.val());
 }
 
+/// The hex8 box with its elements in a scrambled order (a fixed
+/// permutation), as a mesher without locality might write them.
+fn scrambled_box() -> ffr_reduce::mesh::Mesh {
+    let mut mesh = common::box_hex8([1.0, 0.3, 0.2], [40, 12, 8], [0.0; 3]);
+    let b = &mut mesh.blocks[0];
+    let ne = b.len();
+    // Sorted by a hash of the index: a fixed pseudo-random permutation.
+    let hash = |e: usize| (e as u64 ^ 0x9E37_79B9_7F4A_7C15).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    let mut perm: Vec<usize> = (0..ne).collect();
+    perm.sort_by_key(|&e| hash(e).rotate_left(29).wrapping_mul(0x94D0_49BB_1331_11EB));
+    let nn = b.kind.node_count();
+    let conn = b.connectivity.clone();
+    let (tags, entities) = (b.tags.clone(), b.entities.clone());
+    for (new, &old) in perm.iter().enumerate() {
+        b.connectivity[new * nn..(new + 1) * nn].copy_from_slice(&conn[old * nn..(old + 1) * nn]);
+        b.tags[new] = tags[old];
+        b.entities[new] = entities[old];
+    }
+    mesh
+}
+
+#[test]
+fn colouring_is_a_valid_parallel_schedule_whatever_the_element_order() {
+    use ffr_reduce::fem::pattern::colour_elements;
+    let mesh = scrambled_box();
+    let ne = mesh.blocks[0].len();
+    let run = 64;
+    let c = colour_elements(&mesh, run);
+    // Every element exactly once.
+    let mut seen = vec![0u32; ne];
+    for &e in &c.order[0] {
+        seen[e as usize] += 1;
+    }
+    assert!(seen.iter().all(|&k| k == 1));
+    let runs: usize = c.colours.iter().map(Vec::len).sum();
+    assert_eq!(runs, ne.div_ceil(run));
+    // No node in two runs of one colour.
+    let mut owner = vec![usize::MAX; mesh.nodes.len()];
+    for (ci, colour) in c.colours.iter().enumerate() {
+        owner.fill(usize::MAX);
+        for (ri, &(bi, first, end)) in colour.iter().enumerate() {
+            assert!(first < end && end as usize <= ne);
+            for &e in &c.order[bi as usize][first as usize..end as usize] {
+                for &a in mesh.blocks[bi as usize].element(e as usize) {
+                    assert!(
+                        owner[a] == usize::MAX || owner[a] == ri,
+                        "node {a} in runs {} and {ri} of colour {ci}",
+                        owner[a]
+                    );
+                    owner[a] = ri;
+                }
+            }
+        }
+    }
+    // Parallel work: in mesh order every run of this scrambled mesh meets
+    // every other (one run per colour); in spatial order a run meets only
+    // its neighbours, and most runs share a colour with several others.
+    let colours = c.colours.len();
+    let in_big: usize = c
+        .colours
+        .iter()
+        .filter(|r| r.len() >= 4)
+        .map(Vec::len)
+        .sum();
+    assert!(colours <= 40, "{colours} colours for {runs} runs");
+    assert!(
+        4 * in_big >= 3 * runs,
+        "{in_big} of {runs} runs in colours of ≥ 4 runs"
+    );
+    // Deterministic.
+    assert_eq!(colour_elements(&mesh, run), c);
+}
+
+#[test]
+fn scrambled_element_order_gives_the_same_matrices_to_rounding() {
+    let m = MaterialAssignment::default();
+    let a = fem::assemble(
+        &common::box_hex8([1.0, 0.3, 0.2], [40, 12, 8], [0.0; 3]),
+        &m,
+    )
+    .unwrap();
+    let b = fem::assemble(&scrambled_box(), &m).unwrap();
+    assert_eq!(a.stiffness.col_ptr(), b.stiffness.col_ptr());
+    assert_eq!(a.stiffness.row_idx(), b.stiffness.row_idx());
+    let scale = a.stiffness.val().iter().fold(0.0f64, |s, v| s.max(v.abs()));
+    for (x, y) in a.stiffness.val().iter().zip(b.stiffness.val()) {
+        assert!((x - y).abs() <= 1e-14 * scale, "{x} vs {y}");
+    }
+    let mscale = a
+        .scalar_mass
+        .val()
+        .iter()
+        .fold(0.0f64, |s, v| s.max(v.abs()));
+    for (x, y) in a.scalar_mass.val().iter().zip(b.scalar_mass.val()) {
+        assert!((x - y).abs() <= 1e-14 * mscale, "{x} vs {y}");
+    }
+    assert!((a.volume() - b.volume()).abs() <= 1e-14);
+}
+
 #[test]
 fn vector_mass_is_scalar_mass_kron_identity() {
     let mesh = common::box_hex8([1.0, 0.5, 0.25], [2, 2, 1], [0.0; 3]);

@@ -227,7 +227,7 @@ unsafe impl Sync for SharedPairs {}
 pub fn assemble(mesh: &Mesh, materials: &MaterialAssignment) -> Result<Assembly, FemError> {
     let (table, element_material) = materials.resolve(mesh)?;
     let pattern = NodePattern::of_mesh(mesh);
-    let colours = colour_elements(mesh, RUN);
+    let colouring = colour_elements(mesh, RUN);
     let refs: Vec<Reference> = mesh.blocks.iter().map(|b| Reference::new(b.kind)).collect();
     // Zeroed by writes, in parallel: the scatter adds into fresh memory, and
     // `vec![…; n]` would leave its pages to be mapped on the first read (the
@@ -238,14 +238,15 @@ pub fn assemble(mesh: &Mesh, materials: &MaterialAssignment) -> Result<Assembly,
     let mut volumes: Vec<Vec<f64>> = mesh.blocks.iter().map(|b| vec![0.0; b.len()]).collect();
     let mut inverted: Vec<(u32, u32)> = Vec::new();
     let shared = SharedPairs(pairs.as_mut_ptr());
-    for colour in &colours {
+    for colour in &colouring.colours {
         let results: Vec<Vec<(u32, Option<f64>)>> = colour
             .par_iter()
             .map_init(Scratch::default, |s, &(bi, first, end)| {
                 let block = &mesh.blocks[bi as usize];
                 let r = &refs[bi as usize];
-                (first..end)
-                    .map(|e| {
+                colouring.order[bi as usize][first as usize..end as usize]
+                    .iter()
+                    .map(|&e| {
                         let nodes = block.element(e as usize);
                         s.coords.clear();
                         s.coords.extend(nodes.iter().map(|&a| mesh.nodes[a]));

@@ -7,7 +7,7 @@
 //! pattern follow from positions in the node pattern, so an element needs only
 //! its node-pair positions to scatter all of its `3 × 3` blocks.
 
-use crate::mesh::Mesh;
+use crate::mesh::{ElementBlock, Mesh};
 use faer::sparse::SymbolicSparseColMat;
 use rayon::prelude::*;
 
@@ -139,19 +139,50 @@ impl NodePattern {
     }
 }
 
-/// A run of consecutive elements of one block: `(block, first, end)`.
+/// A run of elements of one block: `(block, start, end)`, the elements
+/// `order[block][start..end]` of a [`Colouring`].
 pub type ElementRun = (u32, u32, u32);
 
-/// Greedy colouring of runs of `run` consecutive elements so that two runs of
-/// one colour share no node.
+/// Runs of elements in colours such that two runs of one colour share no
+/// node: the runs of a colour can be assembled in parallel, each writing
+/// its own entries.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Colouring {
+    /// The element indices of each block in spatial order (see
+    /// [`colour_elements`]).
+    pub order: Vec<Vec<u32>>,
+    /// The runs of each colour.
+    pub colours: Vec<Vec<ElementRun>>,
+}
+
+/// Greedy colouring of runs of `run` elements so that two runs of one
+/// colour share no node.
 ///
-/// Runs are visited in mesh order, each given the lowest colour none of its
-/// nodes has yet: deterministic. Runs keep the cache locality of the mesh's
-/// element order (consecutive elements share nodes and so matrix columns),
-/// which an element-by-element colouring would destroy; with gmsh's
-/// locality-preserving numbering a few tens of colours result. Returns the
-/// runs of each colour.
-pub fn colour_elements(mesh: &Mesh, run: usize) -> Vec<Vec<ElementRun>> {
+/// The elements of each block are first put in Morton (Z-curve) order of
+/// their centroids, on a 2²¹ grid per axis over the bounding box of the
+/// nodes (ties by element index: deterministic). A run is then a compact
+/// cluster of elements, which keeps the cache locality of the scatter
+/// (neighbouring elements share nodes and so matrix columns) and meets only
+/// the few runs around it. Gmsh's own element order has no such locality:
+/// on the 25 141-element benchmark beam its runs of 64 needed 340 colours
+/// of one or two runs, so the assembly ran on one thread.
+///
+/// Runs are then visited in that order, each given the lowest colour none
+/// of its nodes has yet. Returns the order and the runs of each colour.
+pub fn colour_elements(mesh: &Mesh, run: usize) -> Colouring {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in &mesh.nodes {
+        for i in 0..3 {
+            lo[i] = lo[i].min(p[i]);
+            hi[i] = hi[i].max(p[i]);
+        }
+    }
+    let order: Vec<Vec<u32>> = mesh
+        .blocks
+        .iter()
+        .map(|b| spatial_order(mesh, b, lo, hi))
+        .collect();
     let n = mesh.nodes.len();
     let run = run.max(1);
     let mut words = 2usize;
@@ -162,9 +193,13 @@ pub fn colour_elements(mesh: &Mesh, run: usize) -> Vec<Vec<ElementRun>> {
         for (bi, b) in mesh.blocks.iter().enumerate() {
             for first in (0..b.len()).step_by(run) {
                 let end = (first + run).min(b.len());
-                let nodes = &b.connectivity[first * b.kind.node_count()..end * b.kind.node_count()];
+                let nodes = || {
+                    order[bi][first..end]
+                        .iter()
+                        .flat_map(|&e| b.element(e as usize))
+                };
                 mask.iter_mut().for_each(|m| *m = 0);
-                for &a in nodes {
+                for &a in nodes() {
                     for (m, u) in mask.iter_mut().zip(&used[a * words..(a + 1) * words]) {
                         *m |= u;
                     }
@@ -174,7 +209,7 @@ pub fn colour_elements(mesh: &Mesh, run: usize) -> Vec<Vec<ElementRun>> {
                     continue 'retry;
                 };
                 let c = 64 * w + mask[w].trailing_ones() as usize;
-                for &a in nodes {
+                for &a in nodes() {
                     used[a * words + c / 64] |= 1u64 << (c % 64);
                 }
                 if colours.len() <= c {
@@ -183,8 +218,55 @@ pub fn colour_elements(mesh: &Mesh, run: usize) -> Vec<Vec<ElementRun>> {
                 colours[c].push((bi as u32, first as u32, end as u32));
             }
         }
-        return colours;
+        return Colouring { order, colours };
     }
+}
+
+/// The elements of block `b` sorted by the Morton code of their centroids
+/// in the box `lo..hi`.
+fn spatial_order(mesh: &Mesh, b: &ElementBlock, lo: [f64; 3], hi: [f64; 3]) -> Vec<u32> {
+    const CELLS: f64 = ((1u64 << 21) - 1) as f64;
+    let scale: [f64; 3] = std::array::from_fn(|i| {
+        let extent = hi[i] - lo[i];
+        if extent > 0.0 {
+            CELLS / extent
+        } else {
+            0.0
+        }
+    });
+    let mut keyed: Vec<(u64, u32)> = (0..b.len())
+        .into_par_iter()
+        .map(|e| {
+            let nodes = b.element(e);
+            let mut c = [0.0f64; 3];
+            for &a in nodes {
+                for (ci, x) in c.iter_mut().zip(mesh.nodes[a]) {
+                    *ci += x;
+                }
+            }
+            let cell = |i: usize| {
+                // `as` saturates (NaN → 0), so any coordinate gives a cell.
+                ((c[i] / nodes.len() as f64 - lo[i]) * scale[i]).clamp(0.0, CELLS) as u64
+            };
+            (morton(cell(0), cell(1), cell(2)), e as u32)
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    keyed.into_iter().map(|(_, e)| e).collect()
+}
+
+/// Interleaves the low 21 bits of `x`, `y`, `z` (`x` in bit 0).
+fn morton(x: u64, y: u64, z: u64) -> u64 {
+    fn spread(v: u64) -> u64 {
+        let mut v = v & 0x1f_ffff;
+        v = (v | v << 32) & 0x001f_0000_0000_ffff;
+        v = (v | v << 16) & 0x001f_0000_ff00_00ff;
+        v = (v | v << 8) & 0x100f_00f0_0f00_f00f;
+        v = (v | v << 4) & 0x10c3_0c30_c30c_30c3;
+        v = (v | v << 2) & 0x1249_2492_4924_9249;
+        v
+    }
+    spread(x) | spread(y) << 1 | spread(z) << 2
 }
 
 impl NodePattern {
