@@ -209,3 +209,69 @@ fn components_count_disconnected_parts() {
         component[..offset].iter().all(|&c| c == 0) && component[offset..].iter().all(|&c| c == 1)
     );
 }
+
+#[test]
+fn vector_patterns_match_their_definition_with_a_node_of_no_element() {
+    use faer::sparse::SymbolicSparseColMatRef;
+    let mut mesh = common::box_hex8([1.0, 0.5, 0.25], [30, 4, 3], [0.0; 3]);
+    // A node no element uses: an empty column in every pattern.
+    mesh.nodes.insert(7, [5.0, 5.0, 5.0]);
+    mesh.node_tags.push(mesh.node_tags.len() as u64 + 1);
+    for a in &mut mesh.blocks[0].connectivity {
+        if *a >= 7 {
+            *a += 1;
+        }
+    }
+    let asm = fem::assemble(&mesh, &MaterialAssignment::default()).unwrap();
+    let p = &asm.pattern;
+    assert!(p.rows(7).is_empty());
+    // The definitions, built column by column.
+    let (mut vec_ptr, mut vec_rows) = (vec![0usize], Vec::new());
+    let (mut kron_ptr, mut kron_rows) = (vec![0usize], Vec::new());
+    for j in 0..p.n {
+        for c in 0..3 {
+            for &i in p.rows(j) {
+                vec_rows.extend([3 * i, 3 * i + 1, 3 * i + 2]);
+                kron_rows.push(3 * i + c);
+            }
+            vec_ptr.push(vec_rows.len());
+            kron_ptr.push(kron_rows.len());
+        }
+    }
+    let k = asm.stiffness.symbolic();
+    assert_eq!(k.col_ptr(), &vec_ptr[..]);
+    assert_eq!(k.row_idx(), &vec_rows[..]);
+    let m = asm.mass();
+    assert_eq!(m.symbolic().col_ptr(), &kron_ptr[..]);
+    assert_eq!(m.symbolic().row_idx(), &kron_rows[..]);
+    // faer's own checks of a valid pattern (sorted, unique, in range).
+    let n3 = 3 * p.n;
+    SymbolicSparseColMatRef::new_checked(n3, n3, k.col_ptr(), None, k.row_idx());
+    SymbolicSparseColMatRef::new_checked(n3, n3, &kron_ptr, None, &kron_rows);
+    // Values: M = M_s ⊗ I₃ entry by entry, K symmetric.
+    let ms = asm.scalar_mass.as_ref();
+    for j in 0..p.n {
+        for c in 0..3 {
+            let col = 3 * j + c;
+            let range = m.symbolic().col_range(col);
+            for (&r, &v) in m.symbolic().row_idx()[range.clone()]
+                .iter()
+                .zip(&m.val()[range])
+            {
+                assert_eq!(v, ms.get(r / 3, j).copied().unwrap());
+            }
+        }
+    }
+    let kd = asm.stiffness.as_ref().to_dense();
+    for d in 21..24 {
+        assert_eq!(kd.col(d).norm_l2(), 0.0);
+    }
+    for i in 0..n3 {
+        for j in 0..i {
+            // Symmetric to rounding (a node's own 3 × 3 block is summed
+            // in two orders).
+            let scale = (kd[(i, i)] * kd[(j, j)]).abs().sqrt();
+            assert!((kd[(i, j)] - kd[(j, i)]).abs() <= 1e-14 * scale, "K[{i}, {j}]");
+        }
+    }
+}

@@ -56,16 +56,16 @@ impl Assembly {
     /// The vector consistent mass `M = M_s ⊗ I₃` (3n × 3n), with its own pattern
     /// (only the `c = c'` component couplings are stored).
     pub fn mass(&self) -> SparseColMat<usize, f64> {
-        let symbolic = self.pattern.kron_identity_symbolic();
         let ms = self.scalar_mass.val();
-        let mut val = Vec::with_capacity(3 * ms.len());
-        for j in 0..self.pattern.n {
-            let col = &ms[self.pattern.col_ptr[j]..self.pattern.col_ptr[j + 1]];
-            for _c in 0..3 {
-                val.extend_from_slice(col);
+        let mut val = vec![0.0; 3 * ms.len()];
+        let p = &self.pattern;
+        p.par_columns(3, &mut val, |j, out| {
+            let col = &ms[p.col_ptr[j]..p.col_ptr[j + 1]];
+            for part in out.chunks_exact_mut(col.len()) {
+                part.copy_from_slice(col);
             }
-        }
-        SparseColMat::new(symbolic, val)
+        });
+        SparseColMat::new(p.kron_identity_symbolic(), val)
     }
 }
 
@@ -316,14 +316,21 @@ fn scatter(pattern: &NodePattern, nodes: &[usize], s: &Scratch, shared: SharedPa
 /// The value arrays of `K` (vector pattern, column-major) and `M_s` (node
 /// pattern) from the assembled pair values.
 fn split_pairs(pattern: &NodePattern, pairs: &[PairValues]) -> (Vec<f64>, Vec<f64>) {
-    let mut k = Vec::with_capacity(9 * pairs.len());
-    for j in 0..pattern.n {
+    let mut k = vec![0.0; 9 * pairs.len()];
+    pattern.par_columns(9, &mut k, |j, out| {
         let column = &pairs[pattern.col_ptr[j]..pattern.col_ptr[j + 1]];
-        for c in 0..3 {
-            for v in column {
-                k.extend_from_slice(&[v[c], v[3 + c], v[6 + c]]);
+        for (c, part) in out.chunks_exact_mut(3 * column.len()).enumerate() {
+            for (v, x) in column.iter().zip(part.chunks_exact_mut(3)) {
+                x.copy_from_slice(&[v[c], v[3 + c], v[6 + c]]);
             }
         }
-    }
-    (k, pairs.iter().map(|v| v[9]).collect())
+    });
+    let mut ms = vec![0.0; pairs.len()];
+    pattern.par_columns(1, &mut ms, |j, out| {
+        let column = &pairs[pattern.col_ptr[j]..pattern.col_ptr[j + 1]];
+        for (v, x) in column.iter().zip(out) {
+            *x = v[9];
+        }
+    });
+    (k, ms)
 }

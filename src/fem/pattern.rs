@@ -95,47 +95,136 @@ impl NodePattern {
 
     /// The scalar pattern as a faer symbolic matrix (n × n).
     pub fn scalar_symbolic(&self) -> SymbolicSparseColMat<usize> {
-        SymbolicSparseColMat::new_checked(
-            self.n,
-            self.n,
-            self.col_ptr.clone(),
-            None,
-            self.row_idx.clone(),
-        )
+        // SAFETY: `col_ptr` is non-decreasing from 0 to `nnz`, and the rows
+        // of each column are sorted, unique and below `n` (built so by
+        // `of_mesh`; checked in debug builds).
+        debug_assert!(self.is_valid());
+        unsafe {
+            SymbolicSparseColMat::new_unchecked(
+                self.n,
+                self.n,
+                self.col_ptr.clone(),
+                None,
+                self.row_idx.clone(),
+            )
+        }
     }
 
     /// The vector pattern `pattern ⊗ 1₃ₓ₃` as a faer symbolic matrix (3n × 3n).
     pub fn vector_symbolic(&self) -> SymbolicSparseColMat<usize> {
-        let n = self.n;
-        let mut col_ptr = Vec::with_capacity(3 * n + 1);
-        let mut row_idx = Vec::with_capacity(9 * self.nnz());
-        col_ptr.push(0);
-        for j in 0..n {
-            let rows = &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]];
-            for _c in 0..3 {
-                for &i in rows {
-                    row_idx.extend_from_slice(&[3 * i, 3 * i + 1, 3 * i + 2]);
+        let mut row_idx = vec![0usize; 9 * self.nnz()];
+        self.par_columns(9, &mut row_idx, |j, out| {
+            let rows = self.rows(j);
+            for (c, col) in out.chunks_exact_mut(3 * rows.len()).enumerate() {
+                debug_assert!(c < 3);
+                for (&i, r) in rows.iter().zip(col.chunks_exact_mut(3)) {
+                    r.copy_from_slice(&[3 * i, 3 * i + 1, 3 * i + 2]);
                 }
-                col_ptr.push(row_idx.len());
             }
+        });
+        // SAFETY: the node pattern's rows are sorted, unique and below `n`,
+        // so those of every vector column (`3i + r`, `r` = 0, 1, 2 for each
+        // `i` in turn) are sorted, unique and below `3n`.
+        debug_assert!(self.is_valid());
+        unsafe {
+            SymbolicSparseColMat::new_unchecked(
+                3 * self.n,
+                3 * self.n,
+                self.vector_col_ptr(3),
+                None,
+                row_idx,
+            )
         }
-        SymbolicSparseColMat::new_checked(3 * n, 3 * n, col_ptr, None, row_idx)
     }
 
     /// The pattern of `M_s ⊗ I₃` (3n × 3n): column `3j + c` holds rows `3i + c`.
     pub fn kron_identity_symbolic(&self) -> SymbolicSparseColMat<usize> {
-        let n = self.n;
-        let mut col_ptr = Vec::with_capacity(3 * n + 1);
-        let mut row_idx = Vec::with_capacity(3 * self.nnz());
+        let mut row_idx = vec![0usize; 3 * self.nnz()];
+        self.par_columns(3, &mut row_idx, |j, out| {
+            let rows = self.rows(j);
+            for (c, col) in out.chunks_exact_mut(rows.len()).enumerate() {
+                for (&i, r) in rows.iter().zip(col) {
+                    *r = 3 * i + c;
+                }
+            }
+        });
+        // SAFETY: as for `vector_symbolic`, with one row `3i + c` per `i`.
+        debug_assert!(self.is_valid());
+        unsafe {
+            SymbolicSparseColMat::new_unchecked(
+                3 * self.n,
+                3 * self.n,
+                self.vector_col_ptr(1),
+                None,
+                row_idx,
+            )
+        }
+    }
+
+    /// The rows of node column `j`.
+    #[inline]
+    pub fn rows(&self, j: usize) -> &[usize] {
+        &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]]
+    }
+
+    /// Column pointers of a 3n × 3n pattern whose column `3j + c` holds
+    /// `per_row` rows for each row of node column `j`.
+    fn vector_col_ptr(&self, per_row: usize) -> Vec<usize> {
+        let mut col_ptr = Vec::with_capacity(3 * self.n + 1);
         col_ptr.push(0);
-        for j in 0..n {
-            let rows = &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]];
-            for c in 0..3 {
-                row_idx.extend(rows.iter().map(|&i| 3 * i + c));
-                col_ptr.push(row_idx.len());
+        for j in 0..self.n {
+            let len = per_row * (self.col_ptr[j + 1] - self.col_ptr[j]);
+            for _c in 0..3 {
+                col_ptr.push(col_ptr.last().copied().unwrap_or(0) + len);
             }
         }
-        SymbolicSparseColMat::new_checked(3 * n, 3 * n, col_ptr, None, row_idx)
+        col_ptr
+    }
+
+    /// Whether the pattern is a valid compressed-column pattern with sorted,
+    /// unique rows.
+    fn is_valid(&self) -> bool {
+        self.col_ptr.len() == self.n + 1
+            && self.col_ptr[0] == 0
+            && self.col_ptr[self.n] == self.row_idx.len()
+            && (0..self.n).all(|j| {
+                let rows = self.rows(j);
+                rows.windows(2).all(|w| w[0] < w[1]) && rows.iter().all(|&i| i < self.n)
+            })
+    }
+
+    /// Fills `out` (`width · nnz` entries, node column `j` owning
+    /// `width · col_ptr[j] .. width · col_ptr[j + 1]`) in parallel, calling
+    /// `fill(j, part)` on the part of each node column that has entries (a
+    /// node of no element has none). Each entry is written by one call, so
+    /// the result does not depend on the schedule.
+    pub fn par_columns<T: Send>(
+        &self,
+        width: usize,
+        out: &mut [T],
+        fill: impl Fn(usize, &mut [T]) + Sync,
+    ) {
+        /// Node columns per task.
+        const NODES: usize = 2048;
+        assert_eq!(out.len(), width * self.nnz());
+        let mut tasks = Vec::with_capacity(self.n.div_ceil(NODES));
+        let mut rest = out;
+        for j0 in (0..self.n).step_by(NODES) {
+            let j1 = (j0 + NODES).min(self.n);
+            let (head, tail) = rest.split_at_mut(width * (self.col_ptr[j1] - self.col_ptr[j0]));
+            tasks.push((j0, j1, head));
+            rest = tail;
+        }
+        tasks.into_par_iter().for_each(|(j0, j1, mut part)| {
+            for j in j0..j1 {
+                let (head, tail) =
+                    part.split_at_mut(width * (self.col_ptr[j + 1] - self.col_ptr[j]));
+                if !head.is_empty() {
+                    fill(j, head);
+                }
+                part = tail;
+            }
+        });
     }
 }
 
