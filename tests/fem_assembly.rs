@@ -271,7 +271,10 @@ fn vector_patterns_match_their_definition_with_a_node_of_no_element() {
             // Symmetric to rounding (a node's own 3 × 3 block is summed
             // in two orders).
             let scale = (kd[(i, i)] * kd[(j, j)]).abs().sqrt();
-            assert!((kd[(i, j)] - kd[(j, i)]).abs() <= 1e-14 * scale, "K[{i}, {j}]");
+            assert!(
+                (kd[(i, j)] - kd[(j, i)]).abs() <= 1e-14 * scale,
+                "K[{i}, {j}]"
+            );
         }
     }
 }

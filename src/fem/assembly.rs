@@ -14,11 +14,11 @@
 //! element's default quadrature rule ([`quadrature::default_stiffness_degree`],
 //! [`quadrature::default_mass_degree`]), exact for undistorted elements.
 //!
-//! Elements are coloured so that no two elements of one colour share a node;
-//! the colours are assembled one after the other, the elements of a colour in
-//! parallel, each writing its own disjoint entries. The summation order of
-//! every entry is therefore fixed: the result does not depend on the number of
-//! threads.
+//! Runs of elements in spatial order are coloured so that no two runs of one
+//! colour share a node ([`colour_elements`]); the colours are assembled one
+//! after the other, the runs of a colour in parallel, each writing its own
+//! disjoint entries. The summation order of every entry is therefore fixed:
+//! the result does not depend on the number of threads.
 
 use super::element;
 use super::material::{Material, MaterialAssignment};

@@ -387,3 +387,32 @@ impl NodePattern {
         (component, count)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::morton;
+
+    /// Bit `b` of `x`, `y`, `z` lands in bit `3b`, `3b + 1`, `3b + 2`.
+    #[test]
+    fn morton_interleaves_the_bits() {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        for _ in 0..1000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let (x, y, z) = (
+                state & 0x1f_ffff,
+                (state >> 21) & 0x1f_ffff,
+                (state >> 42) & 0x1f_ffff,
+            );
+            let mut expected = 0u64;
+            for b in 0..21 {
+                expected |= ((x >> b) & 1) << (3 * b);
+                expected |= ((y >> b) & 1) << (3 * b + 1);
+                expected |= ((z >> b) & 1) << (3 * b + 2);
+            }
+            assert_eq!(morton(x, y, z), expected, "{x} {y} {z}");
+        }
+        assert_eq!(morton(0x1f_ffff, 0x1f_ffff, 0x1f_ffff), (1u64 << 63) - 1);
+    }
+}
