@@ -122,19 +122,9 @@ impl NodePattern {
                 }
             }
         });
-        // SAFETY: the node pattern's rows are sorted, unique and below `n`,
-        // so those of every vector column (`3i + r`, `r` = 0, 1, 2 for each
-        // `i` in turn) are sorted, unique and below `3n`.
-        debug_assert!(self.is_valid());
-        unsafe {
-            SymbolicSparseColMat::new_unchecked(
-                3 * self.n,
-                3 * self.n,
-                self.vector_col_ptr(3),
-                None,
-                row_idx,
-            )
-        }
+        // The rows of every vector column, `3i + r` (r = 0, 1, 2) for each
+        // `i` of the node column in turn, are sorted, unique and below 3n.
+        self.vector_pattern(3, row_idx)
     }
 
     /// The pattern of `M_s ⊗ I₃` (3n × 3n): column `3j + c` holds rows `3i + c`.
@@ -148,17 +138,8 @@ impl NodePattern {
                 }
             }
         });
-        // SAFETY: as for `vector_symbolic`, with one row `3i + c` per `i`.
-        debug_assert!(self.is_valid());
-        unsafe {
-            SymbolicSparseColMat::new_unchecked(
-                3 * self.n,
-                3 * self.n,
-                self.vector_col_ptr(1),
-                None,
-                row_idx,
-            )
-        }
+        // One row `3i + c` per `i`: sorted, unique and below 3n.
+        self.vector_pattern(1, row_idx)
     }
 
     /// The rows of node column `j`.
@@ -167,9 +148,11 @@ impl NodePattern {
         &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]]
     }
 
-    /// Column pointers of a 3n × 3n pattern whose column `3j + c` holds
-    /// `per_row` rows for each row of node column `j`.
-    fn vector_col_ptr(&self, per_row: usize) -> Vec<usize> {
+    /// The 3n × 3n pattern whose column `3j + c` holds `per_row` rows for
+    /// each row of node column `j`, given its row indices (sorted, unique
+    /// and below 3n in each column when the node pattern's are, which the
+    /// callers' constructions guarantee).
+    fn vector_pattern(&self, per_row: usize, row_idx: Vec<usize>) -> SymbolicSparseColMat<usize> {
         let mut col_ptr = Vec::with_capacity(3 * self.n + 1);
         col_ptr.push(0);
         for j in 0..self.n {
@@ -178,7 +161,13 @@ impl NodePattern {
                 col_ptr.push(col_ptr.last().copied().unwrap_or(0) + len);
             }
         }
-        col_ptr
+        debug_assert!(self.is_valid());
+        debug_assert_eq!(col_ptr[3 * self.n], row_idx.len());
+        // SAFETY: `col_ptr` runs from 0 to `row_idx.len()`, non-decreasing;
+        // the rows of each column are sorted, unique and in range (above).
+        unsafe {
+            SymbolicSparseColMat::new_unchecked(3 * self.n, 3 * self.n, col_ptr, None, row_idx)
+        }
     }
 
     /// Whether the pattern is a valid compressed-column pattern with sorted,
@@ -259,14 +248,7 @@ pub struct Colouring {
 /// Runs are then visited in that order, each given the lowest colour none
 /// of its nodes has yet. Returns the order and the runs of each colour.
 pub fn colour_elements(mesh: &Mesh, run: usize) -> Colouring {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in &mesh.nodes {
-        for i in 0..3 {
-            lo[i] = lo[i].min(p[i]);
-            hi[i] = hi[i].max(p[i]);
-        }
-    }
+    let (lo, hi) = mesh.bounding_box();
     let order: Vec<Vec<u32>> = mesh
         .blocks
         .iter()
