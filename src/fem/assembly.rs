@@ -106,6 +106,8 @@ impl Reference {
     }
 }
 
+/// Nodes of the largest element (hex27).
+const MAX_NODES: usize = 27;
 /// Elements per colouring run (see [`colour_elements`]).
 const RUN: usize = 64;
 
@@ -295,15 +297,33 @@ pub fn assemble(mesh: &Mesh, materials: &MaterialAssignment) -> Result<Assembly,
 }
 
 /// Adds one element's matrices into the pair values.
+///
+/// The element's nodes are visited in increasing order, so that the rows of
+/// each of its columns are found by one forward walk through the column
+/// (sorted rows) instead of a binary search per node pair.
 fn scatter(pattern: &NodePattern, nodes: &[usize], s: &Scratch, shared: SharedPairs) {
     let nn = nodes.len();
+    let mut by_node = [0usize; MAX_NODES];
+    let by_node = &mut by_node[..nn];
+    for (k, a) in by_node.iter_mut().enumerate() {
+        *a = k;
+    }
+    by_node.sort_unstable_by_key(|&a| (nodes[a], a));
     for (b, &j) in nodes.iter().enumerate() {
-        for (a, &i) in nodes.iter().enumerate() {
-            let p = pattern
-                .position(i, j)
-                .expect("element node pairs are in the pattern");
-            // SAFETY: see `SharedPairs`; `p < nnz` because `(i, j)` is in the pattern.
-            let v = unsafe { &mut *shared.0.add(p) };
+        let lo = pattern.col_ptr[j];
+        let rows = pattern.rows(j);
+        let mut k = 0;
+        for &a in by_node.iter() {
+            let i = nodes[a];
+            // Every node pair of an element is in the pattern, so the walk
+            // stops inside the column.
+            while rows[k] < i {
+                k += 1;
+            }
+            debug_assert_eq!(rows[k], i);
+            // SAFETY: see `SharedPairs`; `lo + k < nnz` because `rows[k]`
+            // is an entry of column `j`.
+            let v = unsafe { &mut *shared.0.add(lo + k) };
             let kb = &s.ke[a * nn + b];
             for (x, y) in v.iter_mut().zip(kb) {
                 *x += y;
