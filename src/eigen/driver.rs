@@ -122,10 +122,14 @@ fn components(k: SparseColMatRef<'_, usize, f64>) -> usize {
         x
     }
     for j in 0..n {
+        // The root of j, kept up to date through the column.
+        let mut b = find(&mut parent, j);
         for &i in k.row_idx_of_col_raw(j) {
-            let (a, b) = (find(&mut parent, i), find(&mut parent, j));
+            let a = find(&mut parent, i);
             if a != b {
-                parent[a.max(b)] = a.min(b);
+                let root = a.min(b);
+                parent[a.max(b)] = root;
+                b = root;
             }
         }
     }
@@ -167,7 +171,13 @@ pub(crate) fn solve(
     };
     let par = Par::rayon(0);
 
-    let pencil = Pencil::with_ordering(k, m, options.ordering)?;
+    // The part count (a sequential union–find over K) runs beside the
+    // analysis, which leaves a core idle in faer's symbolic factorisation.
+    let (pencil, parts) = rayon::join(
+        || Pencil::with_ordering(k, m, options.ordering),
+        || components(k),
+    );
+    let pencil = pencil?;
     stats.ordering = pencil.ordering;
     stats.symbolic_seconds = pencil.symbolic_seconds;
     stats.factor_nnz = pencil.factor_nnz();
@@ -222,7 +232,7 @@ pub(crate) fn solve(
     // (up to MAX_RIGID_BLOCK) so that the first block captures the whole
     // rigid eigenspace (a block Krylov space holds at most b copies of an
     // eigenvalue).
-    let rigid_guess = 6 * components(k);
+    let rigid_guess = 6 * parts;
     let b = options
         .block_size
         .max(rigid_guess.min(MAX_RIGID_BLOCK))
