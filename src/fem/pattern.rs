@@ -187,7 +187,7 @@ impl NodePattern {
     /// `fill(j, part)` on the part of each node column that has entries (a
     /// node of no element has none). Each entry is written by one call, so
     /// the result does not depend on the schedule.
-    pub fn par_columns<T: Send>(
+    pub(crate) fn par_columns<T: Send>(
         &self,
         width: usize,
         out: &mut [T],
@@ -357,7 +357,7 @@ impl NodePattern {
             component[start] = count;
             stack.push(start);
             while let Some(j) = stack.pop() {
-                for &i in &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]] {
+                for &i in self.rows(j) {
                     if component[i] == usize::MAX {
                         component[i] = count;
                         stack.push(i);
