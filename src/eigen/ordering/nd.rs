@@ -8,7 +8,7 @@
 //! halves are ordered in parallel (`rayon::join`); the result does not
 //! depend on the thread count (each half is a pure function of its graph).
 
-use super::separator::{bisect, Graph, SEP};
+use super::separator::{separator, Graph, SEP};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::amd;
 use faer::sparse::SymbolicSparseColMatRef;
@@ -40,7 +40,7 @@ fn dissect(g: &Graph, ids: &[usize], depth: u64) -> Vec<usize> {
         }
         return out;
     }
-    let side = bisect(g, depth.wrapping_mul(0x2545_F491_4F6C_DD1D));
+    let side = separator(g, depth.wrapping_mul(0x2545_F491_4F6C_DD1D));
     let mut parts: [Vec<usize>; 3] = Default::default();
     for (v, &s) in side.iter().enumerate() {
         parts[s as usize].push(v);

@@ -21,10 +21,20 @@
 //!    lightest balanced state. At most 8 passes per level (10 on the
 //!    coarsest), fewer when a pass does not lighten the separator; a pass
 //!    stops after `clamp(|S|, 20, 100)` moves without improvement.
+//! 4. **Tries:** graphs of at least [`TRIES_MIN`] vertices are bisected
+//!    [`TRIES`] times with different seeds (different matchings and initial
+//!    regions), in parallel, and the lightest separator is kept (ties: the
+//!    better balance, then the first try), as METIS does with `nseps`. On
+//!    the benchmark beams the second try cuts the factorisation flops by
+//!    3.7 % (122k DOF: 5.75e10 → 5.54e10) and 5.4 % (829k DOF: 3.21e12 →
+//!    3.04e12), and nnz(L) by 2 %, for about a quarter more ordering work.
+//!    Four tries gain 11 % and 10 %, but cost more ordering time than they
+//!    save on the smaller beam.
 //!
 //! Everything is deterministic: no thread-dependent choice, ties broken by
 //! index or by a fixed hash.
 
+use rayon::prelude::*;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -187,8 +197,42 @@ fn coarsen(g: &Graph, max_vwgt: u64, seed: u64) -> (Graph, Vec<usize>) {
     )
 }
 
-/// A vertex separator of a connected graph with at least two vertices:
-/// `side[v]` is 0, 1 or [`SEP`]; no edge joins side 0 and side 1.
+/// Bisections tried per graph of at least [`TRIES_MIN`] vertices.
+const TRIES: u64 = 2;
+/// Smaller graphs are bisected once.
+const TRIES_MIN: usize = 1000;
+
+/// The lightest of [`TRIES`] vertex separators of a connected graph with at
+/// least two vertices (one below [`TRIES_MIN`] vertices): `side[v]` is 0, 1
+/// or [`SEP`]; no edge joins side 0 and side 1. Try `t` uses the seed
+/// `seed + t·φ` (φ the 64-bit golden ratio), so the first try is
+/// [`bisect`]`(g, seed)`.
+pub(super) fn separator(g: &Graph, seed: u64) -> Vec<u8> {
+    let tries = if g.n() >= TRIES_MIN { TRIES } else { 1 };
+    let sides: Vec<Vec<u8>> = (0..tries)
+        .into_par_iter()
+        .map(|t| bisect(g, seed.wrapping_add(t.wrapping_mul(0x9E37_79B9_7F4A_7C15))))
+        .collect();
+    let best = lightest(g, &sides);
+    sides
+        .into_iter()
+        .nth(best)
+        .unwrap_or_else(|| vec![0; g.n()])
+}
+
+/// Index of the lightest separator (ties: the smaller imbalance, then the
+/// first).
+fn lightest(g: &Graph, sides: &[Vec<u8>]) -> usize {
+    (0..sides.len())
+        .min_by_key(|&t| {
+            let pw = weights(g, &sides[t]);
+            (pw[2], pw[0].abs_diff(pw[1]))
+        })
+        .unwrap_or(0)
+}
+
+/// A vertex separator of a connected graph with at least two vertices, by
+/// one multilevel bisection (steps 1–3 of the module documentation).
 pub(super) fn bisect(g: &Graph, seed: u64) -> Vec<u8> {
     let total: u64 = g.vwgt.iter().sum();
     let coarsen_to = (g.n() / 8).clamp(40, 100);

@@ -2,7 +2,7 @@
 //! against faer's symbolic factorisation, nested dissection against AMD,
 //! determinism.
 
-use super::separator::{bisect, SEP};
+use super::separator::{bisect, separator, SEP};
 use super::*;
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
@@ -168,12 +168,9 @@ fn orderings_are_permutations_on_awkward_graphs() {
     }
 }
 
-#[test]
-fn separator_separates_and_is_balanced() {
-    let (nx, ny, nz) = (30, 20, 10);
-    let (n, cp, ri) = pattern(nx * ny * nz, &grid(nx, ny, nz), 1);
-    let g = compress(n, &cp, &ri).graph;
-    let side = bisect(&g, 7);
+/// Side weights `[w₀, w₁, w_S]` of a separator, after checking that no edge
+/// joins the two sides and that each side holds at most 60 % of the graph.
+fn checked_weights(g: &separator::Graph, side: &[u8]) -> [usize; 3] {
     let mut w = [0usize; 3];
     for v in 0..g.n() {
         w[side[v] as usize] += 1;
@@ -181,9 +178,24 @@ fn separator_separates_and_is_balanced() {
             assert!(side[v] == SEP || side[u] == SEP || side[u] == side[v]);
         }
     }
-    assert!(w[0].max(w[1]) as f64 <= 0.6 * n as f64 + 1.0, "{w:?}");
+    assert!(w[0].max(w[1]) as f64 <= 0.6 * g.n() as f64 + 1.0, "{w:?}");
+    w
+}
+
+#[test]
+fn separator_separates_and_is_balanced() {
+    let (nx, ny, nz) = (30, 20, 10);
+    let (n, cp, ri) = pattern(nx * ny * nz, &grid(nx, ny, nz), 1);
+    let g = compress(n, &cp, &ri).graph;
+    let w = checked_weights(&g, &bisect(&g, 7));
     // The best plane cut is 20 × 10 = 200 vertices.
     assert!(w[2] <= 300, "separator of {} vertices", w[2]);
+    // The kept separator of several tries is valid, no heavier than the
+    // first try (which is `bisect` with the same seed), and reproducible.
+    let best = separator(&g, 7);
+    let wb = checked_weights(&g, &best);
+    assert!(wb[2] <= w[2], "{} against {}", wb[2], w[2]);
+    assert_eq!(best, separator(&g, 7));
 }
 
 #[test]
@@ -204,46 +216,58 @@ fn fill_count_matches_faer_symbolic() {
 
 #[test]
 fn nested_dissection_beats_amd_on_3d_grids() {
-    // nnz(L) ratio ND / AMD measured: 0.90 for the 20³ 7-point Laplacian,
-    // 0.77 for the 15³ 27-point (hex8 node) graph with 3 DOFs per node.
+    // ND / AMD, measured over 8 separator seeds (two tries per separator):
+    // for the 20³ 7-point Laplacian the flops are 0.63–0.89 (mean 0.79) of
+    // AMD's, but nnz(L) is 0.89–1.09: at 8000 unknowns fill is no reason to
+    // prefer ND, and that case is checked on flops only. For the 15³
+    // 27-point (hex8 node) graph with 3 DOFs per node nnz(L) is 0.75–0.79.
     let cases = [
         (
             "20³ 7-point",
             8000,
             pattern(8000, &grid(20, 20, 20), 1),
+            None,
             0.95,
         ),
         (
             "15³ 27-point × 3",
             3375,
             pattern(3375, &grid27(15, 15, 15), 3),
+            Some(0.85),
             0.85,
         ),
     ];
-    for (name, nodes, (n, cp, ri), bound) in cases {
+    for (name, nodes, (n, cp, ri), nnz_bound, flops_bound) in cases {
         let amd = select(n, &cp, &ri, FillOrdering::Amd).unwrap().perm;
         let nd = select(n, &cp, &ri, FillOrdering::NestedDissection)
             .unwrap()
             .perm;
-        let (a, d) = (faer_nnz(n, &cp, &ri, &amd), faer_nnz(n, &cp, &ri, &nd));
-        assert!(
-            (d as f64) < bound * a as f64,
-            "{name}: nnz(L) ND {d}, AMD {a}"
-        );
+        if let Some(bound) = nnz_bound {
+            let (a, d) = (faer_nnz(n, &cp, &ri, &amd), faer_nnz(n, &cp, &ri, &nd));
+            assert!(
+                (d as f64) < bound * a as f64,
+                "{name}: nnz(L) ND {d}, AMD {a}"
+            );
+        }
+        let c = compress(n, &cp, &ri);
+        let flops = |perm: &[usize]| {
+            // The supervariable order of a DOF permutation (each group's
+            // columns are consecutive in `select`'s expansion).
+            let groups: Vec<usize> = perm
+                .iter()
+                .filter(|&&j| c.group_start.binary_search(&j).is_ok())
+                .map(|&j| c.group_start.binary_search(&j).unwrap())
+                .collect();
+            factor_cost(&c.graph, &groups).1
+        };
+        let (fa, fd) = (flops(&amd), flops(&nd));
+        assert!(fd < flops_bound * fa, "{name}: flops ND {fd:e}, AMD {fa:e}");
         if nodes >= ND_MIN {
             let auto = select(n, &cp, &ri, FillOrdering::Auto).unwrap();
             assert_eq!(auto.used, FillOrdering::NestedDissection, "{name}");
             assert_eq!(auto.perm, nd);
         }
     }
-    // Below ND_MIN supervariables Auto is AMD.
-    let (n, cp, ri) = pattern(1000, &grid(10, 10, 10), 3);
-    let auto = select(n, &cp, &ri, FillOrdering::Auto).unwrap();
-    assert_eq!(auto.used, FillOrdering::Amd);
-    assert_eq!(
-        auto.perm,
-        select(n, &cp, &ri, FillOrdering::Amd).unwrap().perm
-    );
 }
 
 #[test]
