@@ -101,7 +101,7 @@ pub enum Damping {
     Rayleigh {
         /// Mass coefficient α [1/s].
         alpha: f64,
-        /// Stiffness coefficient β [s].
+        /// Stiffness coefficient β \[s\].
         beta: f64,
     },
 }
@@ -135,7 +135,7 @@ pub struct Config {
     pub method: Method,
     /// Number of (normal) modes; see [`ReductionConfig::modes`].
     pub modes: Option<usize>,
-    /// Frequency cutoff [Hz].
+    /// Frequency cutoff \[Hz\].
     pub fmax: Option<f64>,
     /// Orthonormalise Craig–Bampton / Guyan bases.
     pub orthonormalize: bool,

@@ -5,7 +5,8 @@
 #   1. installs CalculiX (`ccx`, Debian package calculix-ccx) if it is missing,
 #   2. creates / updates the Python venv tools/.venv from tools/requirements.txt
 #      (reinstalls only when the requirements file changed),
-#   3. cargo build --release, cargo test --release (all Rust tests),
+#   3. cargo build --release, cargo test --release (all Rust tests), and
+#      cargo doc with warnings as errors,
 #   4. pytest tests/python with FFR_REDUCE_BIN=target/release/ffr-reduce.
 # Exits non-zero on the first failure.
 set -euo pipefail
@@ -89,6 +90,9 @@ cargo build --release
 
 step "cargo test --release"
 cargo test --release
+
+step "cargo doc (warnings are errors: no broken links in the API documentation)"
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --release
 
 # --- 4. Python tests ---------------------------------------------------------
 export FFR_REDUCE_BIN="$ROOT/target/release/ffr-reduce"

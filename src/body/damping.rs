@@ -35,7 +35,7 @@ pub enum Damping {
     Rayleigh {
         /// Mass-proportional coefficient α [1/s].
         alpha: f64,
-        /// Stiffness-proportional coefficient β [s].
+        /// Stiffness-proportional coefficient β \[s\].
         beta: f64,
     },
 }

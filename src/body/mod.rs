@@ -8,7 +8,7 @@
 //! * [`Body::from_basis`] — the body of a [`crate::reduce::ReducedBasis`]:
 //!   invariants, interfaces, optional full mode shapes with the element
 //!   connectivity, and the header metadata.
-//! * [`file`] — [`Body::save`] / [`Body::load`]: the safetensors layout
+//! * [`file`](mod@file) — [`Body::save`] / [`Body::load`]: the safetensors layout
 //!   (tensor names and shapes are documented there).
 //! * [`export`] — SID (SIMPACK / MBSim standard input data), MBDyn modal
 //!   `.fem`, gmsh `.msh` and VTK `.vtu` mode-shape views, JSON.

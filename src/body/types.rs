@@ -12,7 +12,7 @@ use faer::{Mat, MatRef};
 /// component of the basis, all in the body frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Invariants {
-    /// `m = 1ᵀ M_s 1` [kg].
+    /// `m = 1ᵀ M_s 1` \[kg\].
     pub mass: f64,
     /// `s̄ = ∫ρ ū₀ dV`, `s̄_k = x_kᵀ M_s 1` [kg m].
     pub first_moment: [f64; 3],
@@ -49,7 +49,7 @@ impl Invariants {
         &self.i_kl[3 * k + l]
     }
 
-    /// Centre of mass `c = s̄ / m` in the body frame [m].
+    /// Centre of mass `c = s̄ / m` in the body frame \[m\].
     pub fn center_of_mass(&self) -> [f64; 3] {
         let m = self.mass;
         [
@@ -114,7 +114,7 @@ pub struct Interface {
     pub name: String,
     /// RBE2 or RBE3.
     pub coupling: Coupling,
-    /// Master node position in the body frame [m].
+    /// Master node position in the body frame \[m\].
     pub position: [f64; 3],
     /// Translation of the master per modal coordinate (3 × m), body axes.
     pub translation: Mat<f64>,
@@ -176,7 +176,7 @@ pub struct FullModes {
     /// Volume elements by kind ([`ElementKind::ALL`] order), node indices
     /// into `node_tags`; may be empty (no drawing possible).
     pub elements: Vec<ElementSet>,
-    /// HRZ-lumped nodal masses [kg]: `M_s,ii · m / Σ_j M_s,jj`,
+    /// HRZ-lumped nodal masses \[kg\]: `M_s,ii · m / Σ_j M_s,jj`,
     /// positive and summing to the total mass (for exports to codes that
     /// take lumped masses, e.g. MBDyn).
     pub lumped_mass: Vec<f64>,
@@ -240,12 +240,12 @@ impl Body {
         self.invariants.mode_count()
     }
 
-    /// Total mass [kg].
+    /// Total mass \[kg\].
     pub fn mass(&self) -> f64 {
         self.invariants.mass
     }
 
-    /// Centre of mass in the body frame [m].
+    /// Centre of mass in the body frame \[m\].
     pub fn center_of_mass(&self) -> [f64; 3] {
         self.invariants.center_of_mass()
     }

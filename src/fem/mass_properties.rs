@@ -18,11 +18,11 @@ use faer::sparse::SparseColMat;
 /// Mass, centre of mass and inertia tensor of a body.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MassProperties {
-    /// Total mass `m` [kg].
+    /// Total mass `m` \[kg\].
     pub mass: f64,
     /// First moment `s̄ = ∫ρ x dV` [kg m].
     pub first_moment: [f64; 3],
-    /// Centre of mass `c = s̄ / m` [m].
+    /// Centre of mass `c = s̄ / m` \[m\].
     pub center_of_mass: [f64; 3],
     /// Second moments about the origin `I_kl = ∫ρ x_k x_l dV` [kg m²].
     pub second_moments: [[f64; 3]; 3],

@@ -6,7 +6,7 @@ use crate::mesh::Mesh;
 /// Isotropic linear elastic material, SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {
-    /// Young's modulus `E` [Pa].
+    /// Young's modulus `E` \[Pa\].
     pub youngs_modulus: f64,
     /// Poisson's ratio `ν` [-], in (−1, 0.5).
     pub poisson_ratio: f64,

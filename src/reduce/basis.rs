@@ -10,7 +10,7 @@ use faer::Mat;
 /// expressed in mesh coordinates (a proper rotation).
 #[derive(Clone, Debug, PartialEq)]
 pub struct BodyFrame {
-    /// Origin of the body frame in mesh coordinates [m].
+    /// Origin of the body frame in mesh coordinates \[m\].
     pub origin: [f64; 3],
     /// Rows: the unit body axes x̄, ȳ, z̄ in mesh coordinates.
     pub axes: [[f64; 3]; 3],
@@ -62,7 +62,7 @@ pub enum ModeKind {
 /// One basis vector's table entry.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModeInfo {
-    /// Frequency [Hz]: `√(k_ii / m_ii) / 2π` of the reduced matrices, which
+    /// Frequency \[Hz\]: `√(k_ii / m_ii) / 2π` of the reduced matrices, which
     /// for an orthonormalised basis is the reduced eigenfrequency.
     pub frequency_hz: f64,
     /// What the vector is.
@@ -85,7 +85,7 @@ pub struct InterfaceShapes {
     pub name: String,
     /// RBE2 or RBE3.
     pub coupling: Coupling,
-    /// Master node position in the body frame [m].
+    /// Master node position in the body frame \[m\].
     pub position: [f64; 3],
     /// Master translation per basis vector, body axes (3 × m) [m per unit q_f].
     pub translation: Mat<f64>,
@@ -98,7 +98,7 @@ pub struct InterfaceShapes {
 pub struct ReducedBasis {
     /// The body frame.
     pub frame: BodyFrame,
-    /// Undeformed nodal positions in the body frame (mesh node order) [m].
+    /// Undeformed nodal positions in the body frame (mesh node order) \[m\].
     pub nodes: Vec<[f64; 3]>,
     /// Gmsh tag of each node.
     pub node_tags: Vec<u64>,

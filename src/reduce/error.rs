@@ -42,9 +42,9 @@ pub enum ReduceError {
     BelowCutoff {
         /// "elastic mode" or "fixed-interface normal mode".
         what: &'static str,
-        /// The cutoff [Hz].
+        /// The cutoff \[Hz\].
         fmax: f64,
-        /// The lowest such frequency [Hz], when it could be computed.
+        /// The lowest such frequency \[Hz\], when it could be computed.
         lowest_hz: Option<f64>,
     },
     /// The eigen solver failed.

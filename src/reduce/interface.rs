@@ -49,7 +49,7 @@ pub struct InterfaceGeometry {
     pub weights: Vec<f64>,
     /// How the weights were obtained.
     pub weight_kind: WeightKind,
-    /// Master node position, mesh frame [m].
+    /// Master node position, mesh frame \[m\].
     pub master: [f64; 3],
 }
 

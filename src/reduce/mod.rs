@@ -90,11 +90,11 @@ pub struct InterfaceReport {
     pub nodes: usize,
     /// Weights: "area", "length" or "equal".
     pub weights: &'static str,
-    /// Sum of the weights (area [m²], length [m] or node count).
+    /// Sum of the weights (area \[m²\], length \[m\] or node count).
     pub measure: f64,
-    /// Master node, mesh frame [m].
+    /// Master node, mesh frame \[m\].
     pub master_mesh: [f64; 3],
-    /// Master node, body frame [m].
+    /// Master node, body frame \[m\].
     pub master_body: [f64; 3],
 }
 
@@ -111,9 +111,9 @@ pub struct ReductionReport {
     pub interfaces: Vec<InterfaceReport>,
     /// Eigen solves.
     pub eigen: Vec<EigenSummary>,
-    /// Craig–Bampton fixed-interface normal-mode frequencies [Hz].
+    /// Craig–Bampton fixed-interface normal-mode frequencies \[Hz\].
     pub normal_mode_hz: Vec<f64>,
-    /// Free body: the rigid-body frequencies that were dropped [Hz] (≈ 0).
+    /// Free body: the rigid-body frequencies that were dropped \[Hz\] (≈ 0).
     pub dropped_rigid_hz: Vec<f64>,
     /// Mean-axis residuals of the final basis.
     pub mean_axis: MeanAxisCheck,

@@ -18,7 +18,7 @@
 //! with `q_f = z`, the deformation coordinates that the interfaces and the
 //! reference condition leave (the master rows give the interface shapes).
 //!
-//! Then `K_z = Tᵀ K T`, `M_z = Tᵀ M T` ([`super::sparse::congruence`]);
+//! Then `K_z = Tᵀ K T`, `M_z = Tᵀ M T` (`sparse::congruence`);
 //! when `T = I` (free reference, no interfaces) `K` and `M` are taken as
 //! they are. A
 //! master node carries no mass or stiffness of its own: `M = M_s ⊗ I₃` and

@@ -91,7 +91,7 @@ pub struct ReductionConfig {
     /// [`DEFAULT_MODES`]; `None` with `fmax`: all modes below the cutoff.
     /// With both, the count is an upper bound.
     pub modes: Option<usize>,
-    /// Frequency cutoff [Hz] of the (normal) modes.
+    /// Frequency cutoff \[Hz\] of the (normal) modes.
     pub fmax: Option<f64>,
     /// Craig–Bampton / Guyan: solve the reduced eigenproblem so that the
     /// final basis is M-orthonormal and K-diagonal.

@@ -1,9 +1,9 @@
 //! Printing to standard output without panicking.
 //!
-//! Every command writes through [`stdout`] (the locked standard output) with
+//! Every command writes through [`stdout`](crate::out::stdout) (the locked standard output) with
 //! `writeln!(..)?`, so a failed write is an error like any other instead of
 //! the panic of `println!`. A closed pipe (`ffr-reduce info --json M | head
-//! -1`) is not a failure of the command: [`is_broken_pipe`] lets `main` end
+//! -1`) is not a failure of the command: [`is_broken_pipe`](crate::out::is_broken_pipe) lets `main` end
 //! quietly with success.
 
 use std::io;
