@@ -21,15 +21,16 @@
 //!    lightest balanced state. At most 8 passes per level (10 on the
 //!    coarsest), fewer when a pass does not lighten the separator; a pass
 //!    stops after `clamp(|S|, 20, 100)` moves without improvement.
-//! 4. **Tries:** graphs of at least [`TRIES_MIN`] vertices are bisected
-//!    [`TRIES`] times with different seeds (different matchings and initial
-//!    regions), in parallel, and the lightest separator is kept (ties: the
-//!    better balance, then the first try), as METIS does with `nseps`. On
-//!    the benchmark beams the second try cuts the factorisation flops by
-//!    3.7 % (122k DOF: 5.75e10 → 5.54e10) and 5.4 % (829k DOF: 3.21e12 →
-//!    3.04e12), and nnz(L) by 2 %, for about a quarter more ordering work.
-//!    Four tries gain 11 % and 10 %, but cost more ordering time than they
-//!    save on the smaller beam.
+//! 4. **Tries:** parts of at least [`TRIES_MIN`] vertices below the top
+//!    level of the dissection (`nd.rs`) are bisected [`TRIES`] times with
+//!    different seeds (different matchings and initial regions), in
+//!    parallel, and the lightest separator is kept (ties: the better
+//!    balance, then the first try), as METIS does with `nseps`. On the
+//!    benchmark beams this cuts the factorisation flops by 4.1 % (122k DOF:
+//!    5.75e10 → 5.52e10) and 5.4 % (829k DOF: 3.21e12 → 3.04e12), and
+//!    nnz(L) by 2 %, for about a fifth more ordering work. Four tries gain
+//!    11 % and 10 %, but cost more ordering time than they save on the
+//!    smaller beam.
 //!
 //! Everything is deterministic: no thread-dependent choice, ties broken by
 //! index or by a fixed hash.
