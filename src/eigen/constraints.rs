@@ -154,13 +154,8 @@ mod tests {
     #[test]
     fn restrict_matches_the_definition_across_chunks() {
         let n = 3 * RESTRICT_CHUNK + 123;
-        let mut state = 0x9E37_79B9_7F4A_7C15u64;
-        let mut next = move |m: usize| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state % m as u64) as usize
-        };
+        let mut rng = crate::eigen::ops::SplitMix64::new(5);
+        let mut next = move |m: usize| (rng.next_u64() % m as u64) as usize;
         let mut col_ptr = vec![0usize];
         let (mut row_idx, mut val) = (Vec::new(), Vec::new());
         for j in 0..n {
