@@ -95,11 +95,11 @@ pub fn restrict(
             }
         }
     });
+    debug_assert!(row_idx.iter().all(|&i| i < kept));
     // SAFETY: `col_ptr` has `kept + 1` entries, non-decreasing from 0 to
     // `row_idx.len()`; every row index is `new_index` of a kept row, below
     // `kept`. Rows may be unsorted (as in the input), which faer's symbolic
     // type allows (`new_unsorted_checked` checks only these two facts).
-    debug_assert!(row_idx.iter().all(|&i| i < kept));
     let symbolic =
         unsafe { SymbolicSparseColMat::new_unchecked(kept, kept, col_ptr, None, row_idx) };
     Ok(SparseColMat::new(symbolic, val))

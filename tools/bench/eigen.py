@@ -26,7 +26,9 @@ Methods, all on the same mesh:
    timed separately. Runs in a child process so that its peak RSS is its own
    and so that CHOLMOD can be pointed at OpenBLAS (LD_LIBRARY_PATH):
    Debian's libopenblas0-pthread, apt-get installed when missing and running
-   as root (--reference-blas skips it). With Debian's reference BLAS the
+   as root (--reference-blas puts Debian's reference BLAS,
+   /usr/lib/x86_64-linux-gnu/blas, first instead, even where the
+   alternatives point libblas.so.3 at OpenBLAS). With the reference BLAS the
    supernodal kernels are several times slower, which the output says.
    The child runs with OPENBLAS_NUM_THREADS=1 (scipy's bundled OpenBLAS,
    ARPACK's small dense work) and gives CHOLMOD's OpenBLAS all cores for the
@@ -271,6 +273,9 @@ def scipy_worker(args) -> None:
     print(json.dumps(res))
 
 
+REFERENCE_BLAS_DIR = "/usr/lib/x86_64-linux-gnu/blas"
+
+
 def openblas_dir(install: bool = False):
     """Debian's OpenBLAS for CHOLMOD, installed (libopenblas0-pthread) when
     missing and `install`: the reference BLAS would make CHOLMOD several
@@ -288,6 +293,10 @@ def scipy_eigsh(mesh: Path, mtx: Path, modes: int, tol: float, repeat: int = 1, 
     solver = "cholmod" if ensure_sksparse() else "splu"
     env = dict(os.environ)
     ob = openblas_dir(install=True) if solver == "cholmod" and not reference_blas else None
+    if solver == "cholmod" and reference_blas:
+        # Debian's reference BLAS, also when the alternatives point
+        # libblas.so.3 at OpenBLAS (its directory first on the search path).
+        ob = REFERENCE_BLAS_DIR if Path(REFERENCE_BLAS_DIR, "libblas.so.3").exists() else None
     if ob:
         env["LD_LIBRARY_PATH"] = ob + (":" + env["LD_LIBRARY_PATH"] if env.get("LD_LIBRARY_PATH") else "")
     env["OPENBLAS_NUM_THREADS"] = "1"  # raised for CHOLMOD's factorisation only (set_blas_threads)
@@ -351,7 +360,7 @@ def main():
     ap.add_argument("--no-ccx", action="store_true", help="skip CalculiX")
     ap.add_argument("--no-build", action="store_true", help="do not run cargo build --release first")
     ap.add_argument("--reference-blas", action="store_true",
-                    help="leave CHOLMOD on the system's default BLAS (Debian: reference BLAS), "
+                    help="run CHOLMOD on Debian's reference BLAS (/usr/lib/x86_64-linux-gnu/blas), "
                          "the configuration of the issue's reference figures")
     ap.add_argument("--cache", type=Path, default=None, help="mesh cache directory (default: target/bench-meshes)")
     # internal: the scipy child process
