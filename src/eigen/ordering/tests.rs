@@ -216,11 +216,12 @@ fn fill_count_matches_faer_symbolic() {
 
 #[test]
 fn nested_dissection_beats_amd_on_3d_grids() {
-    // ND / AMD, measured over 8 separator seeds (two tries per separator):
-    // for the 20³ 7-point Laplacian the flops are 0.63–0.89 (mean 0.79) of
-    // AMD's, but nnz(L) is 0.89–1.09: at 8000 unknowns fill is no reason to
-    // prefer ND, and that case is checked on flops only. For the 15³
-    // 27-point (hex8 node) graph with 3 DOFs per node nnz(L) is 0.75–0.79.
+    // ND / AMD, measured over 8 seeds of the dissection: for the 20³
+    // 7-point Laplacian the flops are 0.67–0.90 (mean 0.81) of AMD's, but
+    // nnz(L) is 0.91–1.09: at 8000 unknowns fill is no reason to prefer ND
+    // (below 0.95 for one seed of the 8, the one in use), and that case is
+    // checked on flops only. For the 15³ 27-point (hex8 node) graph with 3
+    // DOFs per node nnz(L) is 0.76–0.83 and the flops 0.47–0.59.
     let cases = [
         (
             "20³ 7-point",
