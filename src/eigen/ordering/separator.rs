@@ -225,11 +225,15 @@ pub(super) fn separator(g: &Graph, seed: u64) -> Vec<u8> {
 /// first).
 fn lightest(g: &Graph, sides: &[Vec<u8>]) -> usize {
     (0..sides.len())
-        .min_by_key(|&t| {
-            let pw = weights(g, &sides[t]);
-            (pw[2], pw[0].abs_diff(pw[1]))
-        })
+        .min_by_key(|&t| rank(g, &sides[t]))
         .unwrap_or(0)
+}
+
+/// How separators are compared: separator weight, then imbalance (smaller
+/// is better).
+fn rank(g: &Graph, side: &[u8]) -> (u64, u64) {
+    let pw = weights(g, side);
+    (pw[2], pw[0].abs_diff(pw[1]))
 }
 
 /// A vertex separator of a connected graph with at least two vertices, by
@@ -301,7 +305,7 @@ fn initial(g: &Graph, total: u64, trials: usize, seed: u64) -> Vec<u8> {
     }
     let mut starts = vec![start];
     starts.extend((0..trials).map(|t| (hash(t, seed) % n as u64) as usize));
-    let mut best: Option<(u64, u64, Vec<u8>)> = None;
+    let mut best: Option<((u64, u64), Vec<u8>)> = None;
     for &s in &starts {
         let mut side = vec![1u8; n];
         let mut queue = vec![s];
@@ -328,13 +332,12 @@ fn initial(g: &Graph, total: u64, trials: usize, seed: u64) -> Vec<u8> {
             }
         }
         refine(g, &mut side, total, 10);
-        let pw = weights(g, &side);
-        let key = (pw[2], pw[0].abs_diff(pw[1]));
-        if best.as_ref().is_none_or(|b| key < (b.0, b.1)) {
-            best = Some((key.0, key.1, side));
+        let key = rank(g, &side);
+        if best.as_ref().is_none_or(|b| key < b.0) {
+            best = Some((key, side));
         }
     }
-    best.map(|b| b.2).unwrap_or_else(|| vec![0; n])
+    best.map(|b| b.1).unwrap_or_else(|| vec![0; n])
 }
 
 fn weights(g: &Graph, side: &[u8]) -> [u64; 3] {

@@ -256,8 +256,7 @@ fn nested_dissection_beats_amd_on_3d_grids() {
             // columns are consecutive in `select`'s expansion).
             let groups: Vec<usize> = perm
                 .iter()
-                .filter(|&&j| c.group_start.binary_search(&j).is_ok())
-                .map(|&j| c.group_start.binary_search(&j).unwrap())
+                .filter_map(|&j| c.group_start.binary_search(&j).ok())
                 .collect();
             factor_cost(&c.graph, &groups).1
         };
@@ -269,6 +268,14 @@ fn nested_dissection_beats_amd_on_3d_grids() {
             assert_eq!(auto.perm, nd);
         }
     }
+    // Below ND_MIN supervariables Auto is AMD.
+    let (n, cp, ri) = pattern(1000, &grid(10, 10, 10), 3);
+    let auto = select(n, &cp, &ri, FillOrdering::Auto).unwrap();
+    assert_eq!(auto.used, FillOrdering::Amd);
+    assert_eq!(
+        auto.perm,
+        select(n, &cp, &ri, FillOrdering::Amd).unwrap().perm
+    );
 }
 
 #[test]
