@@ -292,11 +292,14 @@ def openblas_dir(install: bool = False):
 def scipy_eigsh(mesh: Path, mtx: Path, modes: int, tol: float, repeat: int = 1, reference_blas: bool = False):
     solver = "cholmod" if ensure_sksparse() else "splu"
     env = dict(os.environ)
-    ob = openblas_dir(install=True) if solver == "cholmod" and not reference_blas else None
+    # The BLAS directory put first on CHOLMOD's search path: Debian's
+    # reference BLAS with --reference-blas (also when the alternatives point
+    # libblas.so.3 at OpenBLAS), else OpenBLAS.
+    ob = None
     if solver == "cholmod" and reference_blas:
-        # Debian's reference BLAS, also when the alternatives point
-        # libblas.so.3 at OpenBLAS (its directory first on the search path).
         ob = REFERENCE_BLAS_DIR if Path(REFERENCE_BLAS_DIR, "libblas.so.3").exists() else None
+    elif solver == "cholmod":
+        ob = openblas_dir(install=True)
     if ob:
         env["LD_LIBRARY_PATH"] = ob + (":" + env["LD_LIBRARY_PATH"] if env.get("LD_LIBRARY_PATH") else "")
     env["OPENBLAS_NUM_THREADS"] = "1"  # raised for CHOLMOD's factorisation only (set_blas_threads)
