@@ -16,7 +16,15 @@
 //! transposed product packs the small operand. [`mul_nn`] reads `A` once,
 //! two columns at a time down panels of rows (streams the hardware
 //! prefetchers follow), with the panel of `Y` in the first-level cache:
-//! 0.051 s. For `W ← W − V C` with the 122 760 × 96 basis and 8 columns it
+//! 0.051 s. For eight right-hand sides (the Lanczos block) it reads four
+//! columns at a time in a single pass with all eight in flight: two passes of
+//! four right-hand sides read `A` twice, the second time from the cache,
+//! while the memory stands idle. On solve-shaped blocks (24–192 columns,
+//! 150–1500 rows, 600 MB, one thread) that took the product from 4.2–6.9 to
+//! 8.6–9.9 GB/s (the backward kernel: 8–12 GB/s), and the forward pass of
+//! the benchmark beam from 0.061–0.068 to 0.056–0.058 s (two threads; it
+//! also holds the extend-add and the diagonal solves). For `W ← W − V C`
+//! with the 122 760 × 96 basis and 8 columns it
 //! ran at 12 GB/s on two threads against 4.8 GB/s for faer's product.
 //! [`sub_mul_tn`] reads four columns of `A` at a time against rows
 //! of `X` that are one cache line each, eight independent chains of fused
@@ -142,7 +150,13 @@ mod avx2 {
     ) {
         let (m, c, k) = (a.nrows(), a.ncols(), b.ncols());
         let m4 = m / 4 * 4;
+        // Eight right-hand sides (the Lanczos block): four columns of `A`
+        // at a time in one pass, then the rest below.
         let mut j = 0;
+        if k == WIDE {
+            j = c / 4 * 4;
+            wide(y.as_mut(), a.subcols(0, j), b.subrows(0, j));
+        }
         while j < c {
             let jw = (c - j).min(2);
             let a0 = a.col(j).try_as_col_major().unwrap().as_slice();
@@ -192,6 +206,53 @@ mod avx2 {
                 t0 += tw;
             }
             j += jw;
+        }
+    }
+
+    /// Right-hand sides of the one-pass kernel [`wide`].
+    const WIDE: usize = 8;
+
+    /// `Y ← Y + A B` for [`WIDE`] right-hand sides and `c` a multiple of 4:
+    /// four columns of `A` at a time, all right-hand sides in one pass down
+    /// the rows, so that `A` is read once, as four streams (two passes of
+    /// four right-hand sides each read it twice, the second time from the
+    /// cache, and leave the memory idle meanwhile: 1.4× slower on solve-sized
+    /// blocks). Each entry's chain of fused multiply–adds is in ascending
+    /// column order, as in the rest of [`mul_add_nn`].
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn wide(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>) {
+        let (m, c) = (a.nrows(), a.ncols());
+        debug_assert!(c % 4 == 0 && b.ncols() == WIDE);
+        let m4 = m / 4 * 4;
+        let p: [*mut f64; WIDE] = std::array::from_fn(|t| y.as_mut().col_mut(t).as_ptr_mut());
+        for j in (0..c).step_by(4) {
+            let pa: [*const f64; 4] = std::array::from_fn(|q| a.col(j + q).as_ptr());
+            let bs: [[f64; WIDE]; 4] =
+                std::array::from_fn(|q| std::array::from_fn(|t| b[(j + q, t)]));
+            let bv: [[__m256d; WIDE]; 4] =
+                std::array::from_fn(|q| std::array::from_fn(|t| _mm256_set1_pd(bs[q][t])));
+            let mut i = 0;
+            while i < m4 {
+                // SAFETY: i + 4 ≤ m rows of contiguous columns of A and Y.
+                let x: [__m256d; 4] = std::array::from_fn(|q| _mm256_loadu_pd(pa[q].add(i)));
+                for t in 0..WIDE {
+                    let mut acc = _mm256_loadu_pd(p[t].add(i));
+                    for q in 0..4 {
+                        acc = _mm256_fmadd_pd(x[q], bv[q][t], acc);
+                    }
+                    _mm256_storeu_pd(p[t].add(i), acc);
+                }
+                i += 4;
+            }
+            for i in m4..m {
+                for t in 0..WIDE {
+                    let mut acc = *p[t].add(i);
+                    for q in 0..4 {
+                        acc = (*pa[q].add(i)).mul_add(bs[q][t], acc);
+                    }
+                    *p[t].add(i) = acc;
+                }
+            }
         }
     }
 
@@ -267,6 +328,9 @@ mod tests {
             (37, 11, 8),
             (130, 17, 13),
             (517, 9, 8),
+            (5, 4, 8),
+            (263, 12, 8),
+            (301, 6, 8),
         ] {
             let big = random(&mut rng, m + 3, c + 1);
             let a = big.as_ref().submatrix(2, 1, m, c);
