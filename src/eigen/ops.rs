@@ -163,33 +163,39 @@ fn spmm_rows_impl(
     out: &mut [f64],
     want_abs: bool,
 ) {
-    const G: usize = SPMM_GROUP;
     if want_abs {
-        for (r, out) in out.chunks_exact_mut(2 * G).enumerate() {
-            let j = r0 + r;
-            let mut acc = [0.0f64; 2 * G];
-            for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
-                let xi: &[f64; G] = xt[i * G..i * G + G].try_into().unwrap();
+        spmm_rows_of::<true>(a, xt, r0, out);
+    } else {
+        spmm_rows_of::<false>(a, xt, r0, out);
+    }
+}
+
+/// [`spmm_rows_impl`] with `|A| |X|` (`ABS`) or without.
+#[inline(always)]
+fn spmm_rows_of<const ABS: bool>(
+    a: SparseColMatRef<'_, usize, f64>,
+    xt: &[f64],
+    r0: usize,
+    out: &mut [f64],
+) {
+    const G: usize = SPMM_GROUP;
+    let width = if ABS { 2 * G } else { G };
+    for (r, out) in out.chunks_exact_mut(width).enumerate() {
+        let j = r0 + r;
+        let mut acc = [0.0f64; 2 * G];
+        for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+            let xi: &[f64; G] = xt[i * G..i * G + G].try_into().unwrap();
+            for c in 0..G {
+                acc[c] += v * xi[c];
+            }
+            if ABS {
                 let va = v.abs();
                 for c in 0..G {
-                    acc[c] += v * xi[c];
                     acc[G + c] += va * xi[c].abs();
                 }
             }
-            out.copy_from_slice(&acc);
         }
-    } else {
-        for (r, out) in out.chunks_exact_mut(G).enumerate() {
-            let j = r0 + r;
-            let mut acc = [0.0f64; G];
-            for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
-                let xi: &[f64; G] = xt[i * G..i * G + G].try_into().unwrap();
-                for c in 0..G {
-                    acc[c] += v * xi[c];
-                }
-            }
-            out.copy_from_slice(&acc);
-        }
+        out.copy_from_slice(&acc[..width]);
     }
 }
 
