@@ -17,7 +17,7 @@
 //! The count is an `LDLᵀ` on the solver's symbolic structure that keeps no
 //! factor (multifrontal, `supernodal/inertia.rs`): it holds the update
 //! matrices of the tree instead of a second factor (on the 122k-DOF
-//! benchmark beam 117 MB instead of 550 MB, on the 829k-DOF beam 1.5 GB
+//! benchmark beam 84 MB instead of 550 MB, on the 829k-DOF beam 1.30 GB
 //! instead of 8.7 GB), so it fits beside the iteration's factor. Inside
 //! [`super::solve`] it usually runs concurrently with the end of the Lanczos
 //! iteration, at a σ' predicted from converging Ritz values; a count at any
