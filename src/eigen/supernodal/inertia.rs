@@ -102,14 +102,14 @@ impl Tree {
     /// (each thread works on one path of the tree; the peak is usually
     /// the front of a top separator).
     pub(crate) fn negatives_memory(&self, threads: usize) -> f64 {
-        let square = |s: usize| Panels::new(self.pattern(s).len()).len() as f64;
+        let update = |s: usize| Panels::new(self.pattern(s).len()).len() as f64;
         let (mut live, mut peak) = (0.0f64, 0.0f64);
         // The sequential visit: index order (children before parents).
         for s in 0..self.n_supernodes() {
             let ncols = (self.begin[s + 1] - self.begin[s]) as f64;
             let p = self.pattern(s).len() as f64;
-            peak = peak.max(live + (ncols + 2.0 * p) * ncols + square(s));
-            live += square(s) - self.children(s).iter().map(|&c| square(c)).sum::<f64>();
+            peak = peak.max(live + (ncols + 2.0 * p) * ncols + update(s));
+            live += update(s) - self.children(s).iter().map(|&c| update(c)).sum::<f64>();
         }
         8.0 * peak * threads.max(1) as f64
     }
