@@ -83,6 +83,10 @@ pub enum FillOrdering {
 
 /// Quotient graphs with fewer supervariables are ordered by AMD alone.
 pub(crate) const ND_MIN: usize = 5000;
+/// Patterns with this many lower entries or more are beyond the 32-bit
+/// graphs of the ordering (`separator::Graph`): the entries bound the
+/// vertex count, the total vertex weight and every edge weight.
+const GRAPH_LIMIT: usize = 1 << 31;
 
 /// The chosen permutation and what was measured to choose it.
 pub(crate) struct Ordering {
@@ -109,6 +113,16 @@ pub(crate) fn select(
     row_idx: &[usize],
     choice: FillOrdering,
 ) -> Result<Ordering, EigenError> {
+    if row_idx.len() >= GRAPH_LIMIT {
+        return Err(EigenError::Factorisation {
+            shift: f64::NAN,
+            message: format!(
+                "the matrix has {} stored entries in its lower triangle; the ordering \
+                 handles fewer than 2³¹",
+                row_idx.len()
+            ),
+        });
+    }
     let c = compress(n, col_ptr, row_idx);
     let ng = c.graph.n();
     let (groups, used) = match choice {
@@ -206,20 +220,22 @@ fn compress(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> Compressed {
     // Column g: first the upper neighbours h < g (in increasing h, since h
     // is visited in order), then its lower ones: sorted.
     let mut fill = xadj[..ng].to_vec();
-    let mut adj = vec![0usize; xadj[ng]];
+    let mut adj = vec![0u32; xadj[ng]];
     for (h, row) in lower.iter().enumerate() {
         for &g in row {
-            adj[fill[g]] = h;
+            adj[fill[g]] = h as u32;
             fill[g] += 1;
         }
     }
     for (g, row) in lower.iter().enumerate() {
-        adj[fill[g]..fill[g] + row.len()].copy_from_slice(row);
+        for (a, &h) in adj[fill[g]..fill[g] + row.len()].iter_mut().zip(row) {
+            *a = h as u32;
+        }
     }
     let vwgt = (0..ng)
-        .map(|g| (group_start[g + 1] - group_start[g]) as u64)
+        .map(|g| (group_start[g + 1] - group_start[g]) as u32)
         .collect();
-    let ewgt = vec![1u64; adj.len()];
+    let ewgt = vec![1u32; adj.len()];
     Compressed {
         group_start,
         graph: Graph {
@@ -240,7 +256,7 @@ fn amd_order(g: &Graph) -> Result<Vec<usize>, EigenError> {
     let mut q_idx = Vec::with_capacity(g.adj.len() / 2 + ng);
     for v in 0..ng {
         q_idx.push(v);
-        q_idx.extend(g.neighbours(v).iter().filter(|&&u| u > v));
+        q_idx.extend(g.nbrs(v).filter(|&u| u > v));
         q_ptr.push(q_idx.len());
     }
     let q = unsafe { SymbolicSparseColMatRef::new_unchecked(ng, ng, &q_ptr, None, &q_idx) };
@@ -281,7 +297,7 @@ fn factor_cost(g: &Graph, perm: &[usize]) -> (f64, f64) {
     let mut parent = vec![NONE; n];
     let mut ancestor = vec![NONE; n];
     for (k, &v) in perm.iter().enumerate() {
-        for &u in g.neighbours(v) {
+        for u in g.nbrs(v) {
             let mut i = iperm[u];
             while i != NONE && i < k {
                 let next = ancestor[i];
@@ -298,8 +314,8 @@ fn factor_cost(g: &Graph, perm: &[usize]) -> (f64, f64) {
     mark.fill(NONE);
     for k in 0..n {
         mark[k] = k;
-        let w = g.vwgt[perm[k]];
-        for &u in g.neighbours(perm[k]) {
+        let w = g.w(perm[k]);
+        for u in g.nbrs(perm[k]) {
             let mut i = iperm[u];
             if i > k {
                 continue;

@@ -94,7 +94,7 @@ fn components(g: &Graph) -> Vec<Vec<usize>> {
         while head < comp.len() {
             let v = comp[head];
             head += 1;
-            for &u in g.neighbours(v) {
+            for u in g.nbrs(v) {
                 if !seen[u] {
                     seen[u] = true;
                     comp.push(u);
@@ -120,7 +120,7 @@ pub(super) fn leaf(g: &Graph) -> Vec<usize> {
     let mut row_idx = Vec::with_capacity(g.adj.len() + n);
     for v in 0..n {
         row_idx.push(v);
-        row_idx.extend_from_slice(g.neighbours(v));
+        row_idx.extend(g.nbrs(v));
         col_ptr.push(row_idx.len());
     }
     let a = unsafe { SymbolicSparseColMatRef::new_unchecked(n, n, &col_ptr, None, &row_idx) };

@@ -174,7 +174,7 @@ fn checked_weights(g: &separator::Graph, side: &[u8]) -> [usize; 3] {
     let mut w = [0usize; 3];
     for v in 0..g.n() {
         w[side[v] as usize] += 1;
-        for &u in g.neighbours(v) {
+        for u in g.nbrs(v) {
             assert!(side[v] == SEP || side[u] == SEP || side[u] == side[v]);
         }
     }
