@@ -4,7 +4,7 @@
 
 use super::factor::Factor;
 use super::lanczos::{Config, Counters, PURIFY_RATIO};
-use super::ops::{col_norms, gram, mul, sub_mul, sym_spmm, SplitMix64};
+use super::ops::{col_norms, copy, gram, mul, sub_mul, sym_spmm, SplitMix64};
 use super::ritz::sym_eig;
 use super::{classify_rigid, EigenError};
 use faer::sparse::SparseColMatRef;
@@ -119,12 +119,14 @@ impl State<'_> {
         let good: Vec<usize> = (0..b)
             .filter(|&i| eval[i] > (1e-10 * scale).powi(2))
             .collect();
-        let mut u = Mat::zeros(self.n, b);
-        u.as_mut().subcols_mut(0, good.len()).copy_from(mul(
-            w.as_ref(),
-            lowdin(&evec, &eval, &good).as_ref(),
-            par,
-        ));
+        let product = mul(w.as_ref(), lowdin(&evec, &eval, &good).as_ref(), par);
+        let mut u = if good.len() == b {
+            product
+        } else {
+            let mut u = Mat::zeros(self.n, b);
+            u.as_mut().subcols_mut(0, good.len()).copy_from(product);
+            u
+        };
         self.c.ortho_seconds += t.elapsed().as_secs_f64();
         if good.len() < b {
             // Invariant subspace reached: continue with random directions.
@@ -190,8 +192,12 @@ impl State<'_> {
                 self.h[(p + j, p + i)] = s;
             }
         }
-        self.v.as_mut().subcols_mut(q, b).copy_from(&vn);
-        self.mv.as_mut().subcols_mut(q, b).copy_from(&mvn);
+        copy(self.v.as_mut().subcols_mut(q, b), vn.as_ref(), self.cfg.par);
+        copy(
+            self.mv.as_mut().subcols_mut(q, b),
+            mvn.as_ref(),
+            self.cfg.par,
+        );
         for j in 0..b {
             for i in 0..b {
                 self.h[(q + i, p + j)] = bmat[(i, j)];

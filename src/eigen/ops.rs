@@ -269,6 +269,22 @@ pub(crate) fn mul(v: MatRef<'_, f64>, c: MatRef<'_, f64>, par: Par) -> Mat<f64> 
     out
 }
 
+/// `X ← Y`, stretches of [`TALL_ROWS`] rows in parallel (a sequential copy
+/// of one Lanczos block into the basis took 1.5 ms on the benchmark beam).
+pub(crate) fn copy(x: MatMut<'_, f64>, y: MatRef<'_, f64>, par: Par) {
+    if par.degree() <= 1 || x.nrows() < 2 * TALL_ROWS {
+        let mut x = x;
+        x.copy_from(y);
+        return;
+    }
+    x.par_row_chunks_mut(TALL_ROWS)
+        .enumerate()
+        .for_each(|(t, mut xs)| {
+            let rows = xs.nrows();
+            xs.copy_from(y.subrows(t * TALL_ROWS, rows));
+        });
+}
+
 /// Whether `X (+)= V C` is a tall product with few columns, on contiguous
 /// columns: bound by reading `V`. For this shape faer's general product
 /// reached 4.3–5.0 GB/s against 9.9–12.7 GB/s for the kernel (122 760 rows,

@@ -38,7 +38,9 @@ use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_unit_lower_triangular_in_place,
     solve_unit_upper_triangular_in_place, solve_upper_triangular_in_place,
 };
+use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{Accum, Mat, MatMut, MatRef, Par};
+use rayon::prelude::*;
 use std::convert::Infallible;
 
 /// Columns per pass of a solve. Beyond this the dense products are bound by
@@ -161,13 +163,14 @@ impl Tree {
             }
             return;
         }
-        let mut w = Mat::from_fn(n, k, |i, j| x[(self.perm[i], j)]);
+        let parallel = par.degree() > 1;
+        let mut w = Mat::zeros(n, k);
+        permute_columns(w.as_mut(), x.rb(), |i| (self.perm[i], i), parallel);
         let block = Block {
             ptr: w.as_ptr_mut(),
             ld: w.col_stride().unsigned_abs(),
             k,
         };
-        let parallel = par.degree() > 1;
         // The buffer of the contribution blocks is kept between solves (its
         // pages are faulted in once); every block is written before it is
         // read.
@@ -196,11 +199,7 @@ impl Tree {
             Ok(())
         };
         let Ok(()) = self.visit(&self.subtree_nnz, grain, false, parallel, &down);
-        for j in 0..k {
-            for i in 0..n {
-                x[(self.perm[i], j)] = w[(i, j)];
-            }
-        }
+        permute_columns(x, w.as_ref(), |i| (i, self.perm[i]), parallel);
     }
 
     /// The value block of supernode `s` (`(ncols + |P_s|) × ncols`).
@@ -318,6 +317,48 @@ impl Tree {
         match kind {
             FactorKind::Llt => solve_upper_triangular_in_place(top.transpose(), xs, Par::Seq),
             FactorKind::Ldlt => solve_unit_upper_triangular_in_place(top.transpose(), xs, Par::Seq),
+        }
+    }
+}
+
+/// `dst[to, j] = src[from, j]` for the pairs `(from, to) = pair(i)`,
+/// `i < n` (a permutation of the rows, gathered or scattered), column by
+/// column and in parallel over the columns: the random accesses of one
+/// column stay within it (the rows of the solves' `P X` and `Pᵀ W`, which
+/// took 10 ms a solve on one thread with indexed access on the benchmark
+/// beam). Pure copies: the same bits on any number of threads.
+fn permute_columns(
+    dst: MatMut<'_, f64>,
+    src: MatRef<'_, f64>,
+    pair: impl Fn(usize) -> (usize, usize) + Sync,
+    parallel: bool,
+) {
+    let n = dst.nrows();
+    let column = |j: usize, mut d: faer::ColMut<'_, f64>| {
+        let s = src.col(j);
+        match (s.try_as_col_major(), d.rb_mut().try_as_col_major_mut()) {
+            (Some(s), Some(d)) => {
+                let (s, d) = (s.as_slice(), d.as_slice_mut());
+                for i in 0..n {
+                    let (from, to) = pair(i);
+                    d[to] = s[from];
+                }
+            }
+            _ => {
+                for i in 0..n {
+                    let (from, to) = pair(i);
+                    d[to] = s[from];
+                }
+            }
+        }
+    };
+    if parallel {
+        dst.par_col_iter_mut()
+            .enumerate()
+            .for_each(|(j, d)| column(j, d));
+    } else {
+        for (j, d) in dst.col_iter_mut().enumerate() {
+            column(j, d);
         }
     }
 }
