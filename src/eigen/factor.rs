@@ -6,9 +6,10 @@
 //!   in which the factorisation scatters them into its supernodes, so
 //!   `A(σ)` for any σ is formed on the fly, `k − σ m`.
 //! * The symbolic factorisation (fill-reducing ordering, elimination tree,
-//!   supernodes: faer's) is computed once and reused for every shift, by the
-//!   Cholesky `LLᵀ` of an SPD shift and by the `LDLᵀ` of an interior shift
-//!   or of a Sturm count.
+//!   supernodes: faer's analysis of the quotient graph of supervariables,
+//!   expanded, `supernodal/structure.rs`) is computed once and reused for
+//!   every shift, by the Cholesky `LLᵀ` of an SPD shift and by the `LDLᵀ` of
+//!   an interior shift or of a Sturm count.
 //! * The numeric factorisations and the triangular solves run on that
 //!   structure, in faer's storage layout, with the subtrees of the
 //!   elimination tree in parallel (`supernodal`): faer's own numeric
@@ -21,16 +22,23 @@
 //!   below σ (M SPD).
 
 use super::ordering::{self, FillOrdering};
-use super::supernodal::{Entries, Tree};
+use super::supernodal::{Entries, Structure, Tree, RELAX};
 use super::EigenError;
+#[cfg(test)]
 use faer::perm::PermRef;
+#[cfg(test)]
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw,
     SymmetricOrdering,
 };
+#[cfg(test)]
 use faer::sparse::linalg::SupernodalThreshold;
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{MatMut, Par, Side};
+use faer::sparse::SparseColMatRef;
+#[cfg(test)]
+use faer::sparse::SymbolicSparseColMatRef;
+#[cfg(test)]
+use faer::Side;
+use faer::{MatMut, Par};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -54,7 +62,11 @@ pub(crate) struct Pencil {
     /// factorisation of the tests).
     #[cfg(test)]
     original: (Vec<usize>, Vec<usize>, Vec<f64>, Vec<f64>),
-    symbolic: SymbolicCholesky<usize>,
+    /// faer's analysis of the whole pattern, when the structure is its
+    /// (`Pencil::with_faer_analysis`: faer's numeric factorisation and solve
+    /// are the references of the tests).
+    #[cfg(test)]
+    faer: Option<SymbolicCholesky<usize>>,
     /// Elimination tree and scatter map for the tree-parallel numeric
     /// factorisation (`supernodal`).
     tree: Tree,
@@ -179,6 +191,55 @@ fn lower_union(
     (col_ptr, row_idx, k_val, m_val)
 }
 
+/// What the analysis keeps besides the structure: faer's symbolic
+/// factorisation in the tests.
+#[cfg(test)]
+type Kept = Option<SymbolicCholesky<usize>>;
+#[cfg(not(test))]
+type Kept = ();
+
+/// How the supernodal structure is computed.
+#[derive(Copy, Clone)]
+enum Analysis {
+    /// On the quotient graph of supervariables, expanded
+    /// ([`Structure::of_quotient`]).
+    Quotient,
+    /// faer's analysis of the whole pattern (the reference of the tests).
+    #[cfg(test)]
+    Faer,
+}
+
+/// The structure of faer's analysis of the whole lower pattern in the order
+/// `perm`, and that analysis.
+#[cfg(test)]
+fn faer_analysis(
+    col_ptr: &[usize],
+    row_idx: &[usize],
+    perm: &[usize],
+    perm_inv: &[usize],
+) -> Result<(Structure, Kept), String> {
+    let n = perm.len();
+    let pattern = unsafe { SymbolicSparseColMatRef::new_unchecked(n, n, col_ptr, None, row_idx) };
+    let params = CholeskySymbolicParams {
+        supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+        ..Default::default()
+    };
+    let symbolic = factorize_symbolic_cholesky(
+        pattern,
+        Side::Lower,
+        SymmetricOrdering::Custom(PermRef::new_checked(perm, perm_inv, n)),
+        params,
+    )
+    .map_err(|e| format!("symbolic analysis failed: {e:?}"))?;
+    let structure = match symbolic.raw() {
+        SymbolicCholeskyRaw::Supernodal(sym) => Structure::of_faer(sym),
+        SymbolicCholeskyRaw::Simplicial(_) => {
+            return Err("the symbolic factor is not supernodal".into())
+        }
+    };
+    Ok((structure, Some(symbolic)))
+}
+
 impl Pencil {
     /// Builds the union pattern and the symbolic factorisation with the
     /// automatic ordering.
@@ -195,32 +256,41 @@ impl Pencil {
         m: SparseColMatRef<'_, usize, f64>,
         choice: FillOrdering,
     ) -> Result<Self, EigenError> {
+        Self::build(k, m, choice, Analysis::Quotient)
+    }
+
+    /// [`Pencil::with_ordering`] (automatic) with the structure of faer's
+    /// analysis of the whole pattern, kept for faer's own factorisation.
+    #[cfg(test)]
+    pub(crate) fn with_faer_analysis(
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+    ) -> Result<Self, EigenError> {
+        Self::build(k, m, FillOrdering::Auto, Analysis::Faer)
+    }
+
+    fn build(
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+        choice: FillOrdering,
+        analysis: Analysis,
+    ) -> Result<Self, EigenError> {
         let start = Instant::now();
         let n = k.nrows();
         let (col_ptr, row_idx, k_val, m_val) = lower_union(k, m);
         let ord = ordering::select(n, &col_ptr, &row_idx, choice)?;
-        let perm_fwd = ord.perm;
         let mut perm_inv = vec![0usize; n];
-        for (new, &old) in perm_fwd.iter().enumerate() {
+        for (new, &old) in ord.perm.iter().enumerate() {
             perm_inv[old] = new;
         }
-        let symbolic_pattern =
-            unsafe { SymbolicSparseColMatRef::new_unchecked(n, n, &col_ptr, None, &row_idx) };
-        let perm = PermRef::new_checked(&perm_fwd, &perm_inv, n);
-        let params = CholeskySymbolicParams {
-            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-            ..Default::default()
-        };
-        // faer's symbolic analysis, and beside it the entries of A bucketed
+        // The supernodal structure, and beside it the entries of A bucketed
         // by permuted column with K and M gathered into that order.
-        let (symbolic, (entries, k_tree, m_tree)) = rayon::join(
-            || {
-                factorize_symbolic_cholesky(
-                    symbolic_pattern,
-                    Side::Lower,
-                    SymmetricOrdering::Custom(perm),
-                    params,
-                )
+        let (analysed, (entries, k_tree, m_tree)) = rayon::join(
+            || match analysis {
+                Analysis::Quotient => Structure::of_quotient(&ord.quotient, Some(&RELAX))
+                    .map(|s| (s, Kept::default())),
+                #[cfg(test)]
+                Analysis::Faer => faer_analysis(&col_ptr, &row_idx, &ord.perm, &perm_inv),
             },
             || {
                 let entries = Entries::new(&perm_inv, &col_ptr, &row_idx);
@@ -229,26 +299,20 @@ impl Pencil {
                 (entries, k_tree, m_tree)
             },
         );
-        let symbolic = symbolic.map_err(|e| EigenError::Factorisation {
-            shift: f64::NAN,
-            message: format!("symbolic analysis failed: {e:?}"),
-        })?;
-        let tree = match symbolic.raw() {
-            SymbolicCholeskyRaw::Supernodal(sym) => Tree::new(sym, entries),
-            SymbolicCholeskyRaw::Simplicial(_) => {
-                Err("the symbolic factor is not supernodal".into())
-            }
-        }
-        .map_err(|message| EigenError::Factorisation {
+        let failed = |message| EigenError::Factorisation {
             shift: f64::NAN,
             message,
-        })?;
+        };
+        #[cfg_attr(not(test), allow(clippy::let_unit_value, unused_variables))]
+        let (structure, faer) = analysed.map_err(failed)?;
+        let tree = Tree::new(structure, entries).map_err(failed)?;
         Ok(Self {
             k_tree,
             m_tree,
             #[cfg(test)]
             original: (col_ptr, row_idx, k_val, m_val),
-            symbolic,
+            #[cfg(test)]
+            faer,
             tree,
             ordering: ord.used,
             symbolic_seconds: start.elapsed().as_secs_f64(),
@@ -257,7 +321,7 @@ impl Pencil {
 
     /// Number of stored entries of the factor `L`.
     pub(crate) fn factor_nnz(&self) -> usize {
-        self.symbolic.len_val()
+        self.tree.len_val()
     }
 
     /// Numeric factorisation of `K − σM` reusing the symbolic structure
@@ -343,15 +407,14 @@ impl Pencil {
             unsafe { SymbolicSparseColMatRef::new_unchecked(n, n, col_ptr, None, row_idx) },
             &a_val,
         );
-        let mut values = vec![0.0f64; self.symbolic.len_val()];
+        let symbolic = self.faer.as_ref().expect("built by with_faer_analysis");
+        let mut values = vec![0.0f64; symbolic.len_val()];
         let par = Par::Seq;
         let ok = match kind {
             FactorKind::Llt => {
-                let req = self
-                    .symbolic
-                    .factorize_numeric_llt_scratch::<f64>(par, Default::default());
+                let req = symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default());
                 let mut mem = MemBuffer::new(req);
-                self.symbolic
+                symbolic
                     .factorize_numeric_llt(
                         &mut values,
                         a,
@@ -364,11 +427,9 @@ impl Pencil {
                     .is_ok()
             }
             FactorKind::Ldlt => {
-                let req = self
-                    .symbolic
-                    .factorize_numeric_ldlt_scratch::<f64>(par, Default::default());
+                let req = symbolic.factorize_numeric_ldlt_scratch::<f64>(par, Default::default());
                 let mut mem = MemBuffer::new(req);
-                self.symbolic
+                symbolic
                     .factorize_numeric_ldlt(
                         &mut values,
                         a,
@@ -406,7 +467,11 @@ impl Factor<'_> {
         use faer::dyn_stack::{MemBuffer, MemStack};
         use faer::sparse::linalg::cholesky::{LdltRef, LltRef};
         use faer::Conj;
-        let symbolic = &self.pencil.symbolic;
+        let symbolic = self
+            .pencil
+            .faer
+            .as_ref()
+            .expect("built by with_faer_analysis");
         let req = symbolic.solve_in_place_scratch::<f64>(x.ncols(), Par::Seq);
         let mut mem = MemBuffer::new(req);
         let stack = MemStack::new(&mut mem);

@@ -94,6 +94,23 @@ pub(crate) struct Ordering {
     pub perm: Vec<usize>,
     /// The ordering used (never `Auto`).
     pub used: FillOrdering,
+    /// The supervariables in the same order, on which the supernodal
+    /// structure is computed (`supernodal::Structure::of_quotient`).
+    pub quotient: Quotient,
+}
+
+/// The quotient graph of the supervariables (runs of consecutive columns
+/// with identical patterns) and their elimination order: `perm` is `order`
+/// with each supervariable expanded into its columns.
+pub(crate) struct Quotient {
+    /// Supervariable `g` is the columns `group_start[g]..group_start[g + 1]`.
+    pub group_start: Vec<usize>,
+    /// `order[new] = old` on the supervariables.
+    pub order: Vec<usize>,
+    /// The lower triangle of the quotient graph with its diagonal (rows
+    /// sorted), in the original numbering of the supervariables.
+    pub col_ptr: Vec<usize>,
+    pub row_idx: Vec<usize>,
 }
 
 /// The quotient graph of columns with identical patterns.
@@ -125,12 +142,14 @@ pub(crate) fn select(
     }
     let c = compress(n, col_ptr, row_idx);
     let ng = c.graph.n();
+    let (q_ptr, q_idx) = lower_pattern(&c.graph);
+    let amd = || amd_order(ng, &q_ptr, &q_idx);
     let (groups, used) = match choice {
-        FillOrdering::Amd => (amd_order(&c.graph)?, FillOrdering::Amd),
+        FillOrdering::Amd => (amd()?, FillOrdering::Amd),
         FillOrdering::NestedDissection => (nd::order(&c.graph), FillOrdering::NestedDissection),
-        FillOrdering::Auto if ng < ND_MIN => (amd_order(&c.graph)?, FillOrdering::Amd),
+        FillOrdering::Auto if ng < ND_MIN => (amd()?, FillOrdering::Amd),
         FillOrdering::Auto => {
-            let (a, d) = rayon::join(|| amd_order(&c.graph), || nd::order(&c.graph));
+            let (a, d) = rayon::join(amd, || nd::order(&c.graph));
             let a = a?;
             let ((_, fa), (_, fd)) =
                 rayon::join(|| factor_cost(&c.graph, &a), || factor_cost(&c.graph, &d));
@@ -145,7 +164,16 @@ pub(crate) fn select(
     for &g in &groups {
         perm.extend(c.group_start[g]..c.group_start[g + 1]);
     }
-    Ok(Ordering { perm, used })
+    Ok(Ordering {
+        perm,
+        used,
+        quotient: Quotient {
+            group_start: c.group_start,
+            order: groups,
+            col_ptr: q_ptr,
+            row_idx: q_idx,
+        },
+    })
 }
 
 /// Consecutive columns `j − 1, j` are merged into one supervariable when
@@ -247,9 +275,8 @@ fn compress(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> Compressed {
     }
 }
 
-/// AMD on the quotient graph: its lower triangle with the diagonal (AMD
-/// symmetrises `A + Aᵀ` itself).
-fn amd_order(g: &Graph) -> Result<Vec<usize>, EigenError> {
+/// The lower triangle of a graph with the diagonal, rows sorted.
+fn lower_pattern(g: &Graph) -> (Vec<usize>, Vec<usize>) {
     let ng = g.n();
     let mut q_ptr = Vec::with_capacity(ng + 1);
     q_ptr.push(0usize);
@@ -259,7 +286,13 @@ fn amd_order(g: &Graph) -> Result<Vec<usize>, EigenError> {
         q_idx.extend(g.nbrs(v).filter(|&u| u > v));
         q_ptr.push(q_idx.len());
     }
-    let q = unsafe { SymbolicSparseColMatRef::new_unchecked(ng, ng, &q_ptr, None, &q_idx) };
+    (q_ptr, q_idx)
+}
+
+/// AMD on the quotient graph, given by its lower triangle with the diagonal
+/// ([`lower_pattern`]; AMD symmetrises `A + Aᵀ` itself).
+fn amd_order(ng: usize, q_ptr: &[usize], q_idx: &[usize]) -> Result<Vec<usize>, EigenError> {
+    let q = unsafe { SymbolicSparseColMatRef::new_unchecked(ng, ng, q_ptr, None, q_idx) };
     let mut perm = vec![0usize; ng];
     let mut perm_inv = vec![0usize; ng];
     let req = amd::order_maybe_unsorted_scratch::<usize>(ng, q_idx.len());

@@ -204,7 +204,10 @@ fn fill_count_matches_faer_symbolic() {
     let c = compress(n, &cp, &ri);
     for choice in [FillOrdering::Amd, FillOrdering::NestedDissection] {
         let groups = match choice {
-            FillOrdering::Amd => amd_order(&c.graph).unwrap(),
+            FillOrdering::Amd => {
+                let (q_ptr, q_idx) = lower_pattern(&c.graph);
+                amd_order(c.graph.n(), &q_ptr, &q_idx).unwrap()
+            }
             _ => nd::order(&c.graph),
         };
         let (nnz, flops) = factor_cost(&c.graph, &groups);

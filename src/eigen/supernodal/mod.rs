@@ -42,12 +42,14 @@
 //! replaces faer's permutation of `A` before every factorisation.
 
 use super::factor::{FactorFailure, FactorKind};
-use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use rayon::prelude::*;
 
 mod inertia;
 mod numeric;
 mod solve;
+mod structure;
+
+pub(crate) use structure::{Structure, RELAX};
 #[cfg(test)]
 mod tests;
 
@@ -167,21 +169,19 @@ pub(crate) struct Tree {
 }
 
 impl Tree {
-    /// Builds the tree of `sym` and the map of the `entries` of `A` (whose
-    /// permuted columns are those of `sym`) into the factor. Fails if an
-    /// entry has no place in the factor (the symbolic structure is not the
-    /// one of this pattern).
-    pub(crate) fn new(
-        sym: &SymbolicSupernodalCholesky<usize>,
-        entries: Entries,
-    ) -> Result<Self, String> {
-        let ns = sym.n_supernodes();
-        let n = sym.nrows();
-        let mut begin = sym.supernode_begin().to_vec();
-        begin.push(n);
-        let row_ptr = sym.col_ptr_for_row_idx()[..=ns].to_vec();
-        let rows = sym.row_idx()[..row_ptr[ns]].to_vec();
-        let val_ptr = sym.col_ptr_for_val()[..=ns].to_vec();
+    /// Builds the tree of the supernodal `structure` and the map of the
+    /// `entries` of `A` (whose permuted columns are those of `structure`)
+    /// into the factor. Fails if an entry has no place in the factor (the
+    /// structure is not one of this pattern).
+    pub(crate) fn new(structure: Structure, entries: Entries) -> Result<Self, String> {
+        let Structure {
+            begin,
+            row_ptr,
+            rows,
+            val_ptr,
+        } = structure;
+        let ns = begin.len() - 1;
+        let n = begin[ns];
         let mut owner = vec![0usize; n];
         for s in 0..ns {
             owner[begin[s]..begin[s + 1]].fill(s);
@@ -383,6 +383,11 @@ impl Tree {
             a_dst,
             len_val,
         })
+    }
+
+    /// Stored entries of the factor.
+    pub(crate) fn len_val(&self) -> usize {
+        self.len_val
     }
 
     fn n_supernodes(&self) -> usize {

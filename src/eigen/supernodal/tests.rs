@@ -113,7 +113,7 @@ fn compare(t: &Tree, ours: &[f64], reference: &[f64]) -> (f64, usize) {
 #[test]
 fn equals_faer_factorisation() {
     let (k, m) = grid_pencil(9, 8, 7);
-    let p = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
+    let p = Pencil::with_faer_analysis(k.as_ref(), m.as_ref()).unwrap();
     // σ < 0, A SPD: the same factor to rounding, LLᵀ and LDLᵀ.
     for kind in [FactorKind::Llt, FactorKind::Ldlt] {
         let reference = p.faer_factor(-0.5, kind).unwrap();
@@ -175,7 +175,7 @@ fn independent_of_threads_and_tasks() {
 fn solves_equal_faer_and_do_not_depend_on_threads() {
     // 3 · 11 · 7 · 5 = 1155 rows: not a multiple of any SIMD width.
     let (k, m) = grid_pencil(11, 7, 5);
-    let p = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
+    let p = Pencil::with_faer_analysis(k.as_ref(), m.as_ref()).unwrap();
     let n = k.nrows();
     for (sigma, kind) in [(-0.5, FactorKind::Llt), (1.3, FactorKind::Ldlt)] {
         let f = p.factor(sigma, kind, Par::Seq).unwrap();
@@ -214,6 +214,36 @@ fn solves_equal_faer_and_do_not_depend_on_threads() {
                 );
             }
         }
+    }
+}
+
+/// The structure computed on the quotient graph (the solver's) factors and
+/// solves like faer's analysis of the whole pattern: the same solutions to
+/// rounding and the same inertia, with a factor of about the same size.
+#[test]
+fn quotient_analysis_solves_like_faers() {
+    let (k, m) = grid_pencil(11, 7, 5);
+    let ours = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
+    let theirs = Pencil::with_faer_analysis(k.as_ref(), m.as_ref()).unwrap();
+    let (a, b) = (ours.factor_nnz(), theirs.factor_nnz());
+    assert!(
+        a.abs_diff(b) as f64 <= 0.05 * b as f64,
+        "{a} against {b} entries"
+    );
+    let n = k.nrows();
+    let rhs = faer::Mat::from_fn(n, 5, |i, j| ((i * 31 + j * 7) % 23) as f64 - 11.0);
+    for (sigma, kind) in [(-0.5, FactorKind::Llt), (1.3, FactorKind::Ldlt)] {
+        let f = ours.factor(sigma, kind, Par::rayon(2)).unwrap();
+        let g = theirs.factor(sigma, kind, Par::rayon(2)).unwrap();
+        assert_eq!(f.negative_pivots(), g.negative_pivots(), "σ {sigma}");
+        let (mut x, mut y) = (rhs.clone(), rhs.clone());
+        f.solve_in_place(x.as_mut(), Par::rayon(2));
+        g.faer_solve_in_place(y.as_mut());
+        let diff = (&x - &y).norm_max();
+        assert!(
+            diff <= 1e-10 * y.norm_max(),
+            "σ {sigma}: differs from faer's by {diff:e}"
+        );
     }
 }
 
