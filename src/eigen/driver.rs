@@ -172,7 +172,8 @@ pub(crate) fn solve(
     let par = Par::rayon(0);
 
     // The part count (a sequential union–find over K) runs beside the
-    // analysis, which leaves a core idle in faer's symbolic factorisation.
+    // analysis, whose sequential stretches (the compression of the pattern,
+    // the supernodal structure, the entries in tree order) leave a core idle.
     let (pencil, parts) = rayon::join(
         || Pencil::with_ordering(k, m, options.ordering),
         || components(k),
