@@ -182,8 +182,11 @@ pub(crate) fn select(
 /// commutative 64-bit hash of the full pattern and the entry counts are
 /// compared. A (astronomically unlikely) hash collision would merge two
 /// columns with different neighbours: that changes the ordering's quality,
-/// never its validity, since the symbolic factorisation is computed on the
-/// true pattern with the expanded permutation.
+/// never its validity. The supernodal structure computed on the quotient
+/// (`supernodal::Structure::of_quotient`) is then the structure of a larger
+/// pattern (each column of a supervariable coupled to every column of its
+/// own and of the neighbouring supervariables), and the fill of a pattern
+/// contains the fill of any pattern inside it: some explicit zeros more.
 fn compress(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> Compressed {
     fn mix(i: usize) -> u64 {
         let mut z = (i as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);

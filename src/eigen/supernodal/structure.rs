@@ -10,7 +10,11 @@
 //! `L` holds the rows of `g` below `d` and all rows of the supervariables in
 //! the structure of `g`. A supernode of the quotient is thus a supernode of
 //! the columns, and the expanded structure is exactly the one of the whole
-//! pattern without amalgamation (test `quotient_structure_is_faers`). On a
+//! pattern without amalgamation (test `quotient_structure_is_faers`). In
+//! general it is the structure of the quotient's expanded pattern (every
+//! column of a supervariable coupled to every column of its own and of the
+//! neighbouring supervariables), which contains the pattern: a valid
+//! structure, with explicit zeros where a supervariable's columns differ. On a
 //! mesh with three unknowns per node the quotient has a ninth of the entries:
 //! the analysis of the benchmark beam took 0.035 s instead of 0.25 s, on the
 //! one stretch of the run that is sequential.
