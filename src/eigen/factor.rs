@@ -62,7 +62,7 @@ pub(crate) struct Pencil {
     /// factorisation of the tests).
     #[cfg(test)]
     original: (Vec<usize>, Vec<usize>, Vec<f64>, Vec<f64>),
-    /// faer's analysis of the whole pattern, when the structure is its
+    /// faer's analysis of the whole pattern, when the structure comes from it
     /// (`Pencil::with_faer_analysis`: faer's numeric factorisation and solve
     /// are the references of the tests).
     #[cfg(test)]
