@@ -25,14 +25,7 @@ use super::ordering::{self, FillOrdering};
 use super::supernodal::{Entries, Structure, Tree, RELAX};
 use super::EigenError;
 #[cfg(test)]
-use faer::perm::PermRef;
-#[cfg(test)]
-use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw,
-    SymmetricOrdering,
-};
-#[cfg(test)]
-use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::cholesky::SymbolicCholesky;
 use faer::sparse::SparseColMatRef;
 #[cfg(test)]
 use faer::sparse::SymbolicSparseColMatRef;
@@ -210,34 +203,15 @@ enum Analysis {
 }
 
 /// The structure of faer's analysis of the whole lower pattern in the order
-/// `perm`, and that analysis.
+/// `perm` (with faer's default amalgamation, [`RELAX`]), and that analysis.
 #[cfg(test)]
 fn faer_analysis(
     col_ptr: &[usize],
     row_idx: &[usize],
     perm: &[usize],
-    perm_inv: &[usize],
 ) -> Result<(Structure, Kept), String> {
-    let n = perm.len();
-    let pattern = unsafe { SymbolicSparseColMatRef::new_unchecked(n, n, col_ptr, None, row_idx) };
-    let params = CholeskySymbolicParams {
-        supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-        ..Default::default()
-    };
-    let symbolic = factorize_symbolic_cholesky(
-        pattern,
-        Side::Lower,
-        SymmetricOrdering::Custom(PermRef::new_checked(perm, perm_inv, n)),
-        params,
-    )
-    .map_err(|e| format!("symbolic analysis failed: {e:?}"))?;
-    let structure = match symbolic.raw() {
-        SymbolicCholeskyRaw::Supernodal(sym) => Structure::of_faer(sym),
-        SymbolicCholeskyRaw::Simplicial(_) => {
-            return Err("the symbolic factor is not supernodal".into())
-        }
-    };
-    Ok((structure, Some(symbolic)))
+    let symbolic = super::supernodal::analyse(perm.len(), col_ptr, row_idx, perm, Some(&RELAX))?;
+    Ok((Structure::of_symbolic(&symbolic)?, Some(symbolic)))
 }
 
 impl Pencil {
@@ -290,7 +264,7 @@ impl Pencil {
                 Analysis::Quotient => Structure::of_quotient(&ord.quotient, Some(&RELAX))
                     .map(|s| (s, Kept::default())),
                 #[cfg(test)]
-                Analysis::Faer => faer_analysis(&col_ptr, &row_idx, &ord.perm, &perm_inv),
+                Analysis::Faer => faer_analysis(&col_ptr, &row_idx, &ord.perm),
             },
             || {
                 let entries = Entries::new(&perm_inv, &col_ptr, &row_idx);

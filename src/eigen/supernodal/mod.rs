@@ -49,6 +49,8 @@ mod numeric;
 mod solve;
 mod structure;
 
+#[cfg(test)]
+pub(crate) use structure::analyse;
 pub(crate) use structure::{Structure, RELAX};
 #[cfg(test)]
 mod tests;

@@ -29,9 +29,9 @@
 
 use crate::eigen::ordering::Quotient;
 use faer::perm::PermRef;
-use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering,
+    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw,
+    SymmetricOrdering,
 };
 use faer::sparse::linalg::{SupernodalThreshold, SymbolicSupernodalParams};
 use faer::sparse::SymbolicSparseColMatRef;
@@ -55,21 +55,56 @@ pub(crate) struct Structure {
     pub val_ptr: Vec<usize>,
 }
 
+/// faer's symbolic analysis of the lower pattern `(col_ptr, row_idx)` (rows
+/// sorted, diagonal included) of an `n × n` matrix in the order `order`
+/// (`order[new] = old`), supernodal, with the amalgamation table `relax`
+/// (`None`: none).
+pub(crate) fn analyse(
+    n: usize,
+    col_ptr: &[usize],
+    row_idx: &[usize],
+    order: &[usize],
+    relax: Option<&[(usize, f64)]>,
+) -> Result<SymbolicCholesky<usize>, String> {
+    let mut inv = vec![0usize; n];
+    for (new, &old) in order.iter().enumerate() {
+        inv[old] = new;
+    }
+    let params = CholeskySymbolicParams {
+        supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+        supernodal_params: SymbolicSupernodalParams { relax },
+        ..Default::default()
+    };
+    // SAFETY: the callers pass sorted rows `i ≥ j` below `n`, diagonal first
+    // (`lower_union`, `ordering::lower_pattern`).
+    let pattern = unsafe { SymbolicSparseColMatRef::new_unchecked(n, n, col_ptr, None, row_idx) };
+    factorize_symbolic_cholesky(
+        pattern,
+        Side::Lower,
+        SymmetricOrdering::Custom(PermRef::new_checked(order, &inv, n)),
+        params,
+    )
+    .map_err(|e| format!("symbolic analysis failed: {e:?}"))
+}
+
 impl Structure {
-    /// The structure of faer's supernodal symbolic factorisation.
-    pub(crate) fn of_faer(sym: &SymbolicSupernodalCholesky<usize>) -> Self {
+    /// The structure of a supernodal symbolic factorisation of faer's.
+    pub(crate) fn of_symbolic(symbolic: &SymbolicCholesky<usize>) -> Result<Self, String> {
+        let SymbolicCholeskyRaw::Supernodal(sym) = symbolic.raw() else {
+            return Err("the symbolic factor is not supernodal".into());
+        };
         let ns = sym.n_supernodes();
         let mut begin = sym.supernode_begin()[..ns].to_vec();
         begin.push(sym.nrows());
         let row_ptr = sym.col_ptr_for_row_idx()[..=ns].to_vec();
         let rows = sym.row_idx()[..row_ptr[ns]].to_vec();
         let val_ptr = sym.col_ptr_for_val()[..=ns].to_vec();
-        Self {
+        Ok(Self {
             begin,
             row_ptr,
             rows,
             val_ptr,
-        }
+        })
     }
 
     /// faer's analysis of the quotient graph in the order `q.order`, with
@@ -81,10 +116,6 @@ impl Structure {
     ) -> Result<Self, String> {
         let ng = q.order.len();
         let n = q.group_start[ng];
-        let mut inv = vec![0usize; ng];
-        for (new, &old) in q.order.iter().enumerate() {
-            inv[old] = new;
-        }
         // The cut-offs in supervariables (at least one).
         let mean = n as f64 / ng.max(1) as f64;
         let table: Option<Vec<(usize, f64)>> = relax.map(|r| {
@@ -99,27 +130,13 @@ impl Structure {
                 })
                 .collect()
         });
-        let params = CholeskySymbolicParams {
-            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-            supernodal_params: SymbolicSupernodalParams {
-                relax: table.as_deref(),
-            },
-            ..Default::default()
-        };
-        // SAFETY: `lower_pattern` gives sorted rows `i ≥ j` below `ng`.
-        let pattern =
-            unsafe { SymbolicSparseColMatRef::new_unchecked(ng, ng, &q.col_ptr, None, &q.row_idx) };
-        let perm = PermRef::new_checked(&q.order, &inv, ng);
-        let symbolic = factorize_symbolic_cholesky(
-            pattern,
-            Side::Lower,
-            SymmetricOrdering::Custom(perm),
-            params,
-        )
-        .map_err(|e| format!("symbolic analysis failed: {e:?}"))?;
-        let SymbolicCholeskyRaw::Supernodal(sym) = symbolic.raw() else {
-            return Err("the symbolic factor is not supernodal".into());
-        };
+        let quotient = Self::of_symbolic(&analyse(
+            ng,
+            &q.col_ptr,
+            &q.row_idx,
+            &q.order,
+            table.as_deref(),
+        )?)?;
         // First column of each supervariable in elimination order, and n.
         let mut first = Vec::with_capacity(ng + 1);
         first.push(0usize);
@@ -127,7 +144,6 @@ impl Structure {
             let size = q.group_start[g + 1] - q.group_start[g];
             first.push(first[first.len() - 1] + size);
         }
-        let quotient = Self::of_faer(sym);
         let ns = quotient.begin.len() - 1;
         let begin: Vec<usize> = quotient.begin.iter().map(|&b| first[b]).collect();
         let mut row_ptr = Vec::with_capacity(ns + 1);
@@ -187,38 +203,6 @@ mod tests {
         (first[nv], col_ptr, row_idx)
     }
 
-    fn faers(
-        n: usize,
-        col_ptr: &[usize],
-        row_idx: &[usize],
-        perm: &[usize],
-        relax: Option<&[(usize, f64)]>,
-    ) -> Structure {
-        let mut inv = vec![0usize; n];
-        for (new, &old) in perm.iter().enumerate() {
-            inv[old] = new;
-        }
-        let pattern =
-            unsafe { SymbolicSparseColMatRef::new_unchecked(n, n, col_ptr, None, row_idx) };
-        let params = CholeskySymbolicParams {
-            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-            supernodal_params: SymbolicSupernodalParams { relax },
-            ..Default::default()
-        };
-        let perm = PermRef::new_checked(perm, &inv, n);
-        let symbolic = factorize_symbolic_cholesky(
-            pattern,
-            Side::Lower,
-            SymmetricOrdering::Custom(perm),
-            params,
-        )
-        .unwrap();
-        match symbolic.raw() {
-            SymbolicCholeskyRaw::Supernodal(sym) => Structure::of_faer(sym),
-            SymbolicCholeskyRaw::Simplicial(_) => unreachable!(),
-        }
-    }
-
     /// Without amalgamation the expanded structure of the quotient is
     /// faer's structure of the whole pattern, entry for entry, for both
     /// orderings and supervariables of several sizes. With it, the two
@@ -236,10 +220,15 @@ mod tests {
                 "{choice:?}"
             );
             let ours = Structure::of_quotient(&ord.quotient, None).unwrap();
-            let theirs = faers(n, &col_ptr, &row_idx, &ord.perm, None);
+            let theirs =
+                Structure::of_symbolic(&analyse(n, &col_ptr, &row_idx, &ord.perm, None).unwrap())
+                    .unwrap();
             assert_eq!(ours, theirs, "{choice:?}");
             let ours = Structure::of_quotient(&ord.quotient, Some(&RELAX)).unwrap();
-            let theirs = faers(n, &col_ptr, &row_idx, &ord.perm, Some(&RELAX));
+            let theirs = Structure::of_symbolic(
+                &analyse(n, &col_ptr, &row_idx, &ord.perm, Some(&RELAX)).unwrap(),
+            )
+            .unwrap();
             let (a, b) = (
                 ours.val_ptr[ours.val_ptr.len() - 1],
                 theirs.val_ptr[theirs.val_ptr.len() - 1],
