@@ -29,24 +29,29 @@
 //!
 //! # Measured
 //!
-//! Exact nnz(L) and flops on the compressed graph (one thread):
+//! Exact nnz(L) and flops on the compressed graph:
 //!
 //! | mesh (DOF)                         | AMD nnz / flops   | ND nnz / flops    |
 //! |------------------------------------|-------------------|-------------------|
-//! | tet10 beam h = 0.01, clamped (122k)| 67.7M / 7.85e10   | 59.1M / 5.75e10   |
-//! | tet10 cube 0.3 m, h = 0.02 (75k)   | 90.8M / 3.31e11   | 58.6M / 1.18e11   |
-//! | hex20 cube 0.3 m, 20³ (107k)       | 245M / 1.38e12    | 179M / 6.32e11    |
-//! | meshes/beam_tet10 (11.7k)          | 1.68M / 3.33e8    | 1.99M / 4.77e8    |
-//! | meshes/bracket_tet10 (9.2k)        | 1.43M / 3.29e8    | 1.50M / 3.45e8    |
-//! | tet10 beam h = 0.02 (19k)          | 3.64M / 1.03e9    | 3.99M / 1.20e9    |
+//! | tet10 beam h = 0.01, clamped (122k)| 67.7M / 7.85e10   | 56.1M / 5.14e10   |
+//! | tet10 cube 0.3 m, h = 0.02 (75k)   | 90.8M / 3.31e11   | 52.6M / 9.17e10   |
+//! | hex20 cube 0.3 m, 20³ (107k)       | 245M / 1.38e12    | 140M / 3.66e11    |
+//! | meshes/beam_tet10 (11.7k)          | 1.68M / 3.33e8    | 1.97M / 4.73e8    |
+//! | meshes/bracket_tet10 (9.2k)        | 1.43M / 3.29e8    | 1.49M / 3.43e8    |
+//! | tet10 beam h = 0.02 (19k)          | 3.64M / 1.03e9    | 3.97M / 1.20e9    |
 //!
-//! (CHOLMOD on the clamped beam's K: AMD 69.4M, METIS 56.8M.) The ordering
-//! took 0.1 s (AMD) and 0.5 s (ND) on one core of a loaded machine.
+//! On the clamped beam's `K`, CHOLMOD's METIS order gives 55.4M / 5.13e10
+//! and its AMD order the same as ours (counted the same way). The ND column
+//! is the one-sided refinement of `separator.rs`; with the two-sided one it
+//! was 58.3M / 5.52e10, 57.9M / 1.14e11 and 169M / 5.69e11 on the first
+//! three meshes. The ordering took 0.15 s (AMD) and 0.9–1.1 s (ND) on one
+//! thread of a loaded machine, 0.5–0.55 s for ND on two.
 //!
 //! `eigen_bench`, 20 modes, 2 threads, AMD and Auto alternating in one run
 //! (`tools/bench/ordering.py`, best of 3 for the beams, load average 2.0–2.3
-//! from other jobs; best of 2 for the cubes, load 2.5–4.7). nnz(L) is
-//! faer's supernodal count (dense diagonal blocks, relaxed supernodes):
+//! from other jobs; best of 2 for the cubes, load 2.5–4.7), with the earlier
+//! two-sided refinement. nnz(L) is faer's supernodal count (dense diagonal
+//! blocks, relaxed supernodes):
 //!
 //! | mesh                     | nnz(L) AMD → ND | symbolic s  | 1st LLᵀ s   | eigen phase s |
 //! |--------------------------|-----------------|-------------|-------------|---------------|

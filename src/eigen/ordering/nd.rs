@@ -8,7 +8,7 @@
 //! halves are ordered in parallel (`rayon::join`); the result does not
 //! depend on the thread count (each half is a pure function of its graph).
 
-use super::separator::{bisect, separator, Graph, SEP};
+use super::separator::{separator, Graph, SEP};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::amd;
 use faer::sparse::SymbolicSparseColMatRef;
@@ -40,15 +40,10 @@ fn dissect(g: &Graph, ids: &[usize], depth: u64) -> Vec<usize> {
         }
         return out;
     }
-    // The whole graph is bisected once: its separator (on slender parts the
-    // cross-section) came out the same from every try on the benchmark
-    // beams, and it is the largest and the only one on the critical path.
-    let seed = depth.wrapping_mul(0x2545_F491_4F6C_DD1D);
-    let side = if depth == 0 {
-        bisect(g, seed)
-    } else {
-        separator(g, seed)
-    };
+    // Every part, the whole graph too, keeps the lightest of the separators
+    // of `separator` (two tries on large parts, in parallel): on a cube the
+    // first try's top separator was a third heavier than the mid-plane.
+    let side = separator(g, depth.wrapping_mul(0x2545_F491_4F6C_DD1D));
     let mut parts: [Vec<usize>; 3] = Default::default();
     for (v, &s) in side.iter().enumerate() {
         parts[s as usize].push(v);

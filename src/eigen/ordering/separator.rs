@@ -13,24 +13,25 @@
 //!    separator. Each trial is refined (step 3) and the lightest kept.
 //! 3. **Refine** while projecting back (a separator vertex of a coarse level
 //!    puts both its fine vertices into the separator — still a separator):
-//!    Fiduccia–Mattheyses passes on the vertex separator. Moving separator
-//!    vertex `v` to side `s` pulls its neighbours on the other side `s̄` into
-//!    the separator: gain `w(v) − Σ_{u ∈ N(v), side(u) = s̄} w(u)`. Moves with
-//!    the best gain are made, negative ones too (up to a limit), under the
-//!    balance bound `w(side) ≤ 0.6 · w(V)`, and the pass is rolled back to its
-//!    lightest balanced state. At most 8 passes per level (10 on the
-//!    coarsest), fewer when a pass does not lighten the separator; a pass
-//!    stops after `clamp(|S|, 20, 100)` moves without improvement.
-//! 4. **Tries:** parts of at least [`TRIES_MIN`] vertices below the top
-//!    level of the dissection (`nd.rs`) are bisected [`TRIES`] times with
-//!    different seeds (different matchings and initial regions), in
-//!    parallel, and the lightest separator is kept (ties: the better
-//!    balance, then the first try), as METIS does with `nseps`. On the
-//!    benchmark beams this cuts the factorisation flops by 4.1 % (122k DOF:
-//!    5.75e10 → 5.52e10) and 5.4 % (829k DOF: 3.21e12 → 3.04e12), and
-//!    nnz(L) by 2 %, for about a fifth more ordering work. Four tries gain
-//!    11 % and 10 %, but cost more ordering time than they save on the
-//!    smaller beam.
+//!    one-sided Fiduccia–Mattheyses passes on the vertex separator ([`refine`],
+//!    METIS's default for orderings). Moving separator vertex `v` to side `s`
+//!    pulls its neighbours on the other side `s̄` into the separator: gain
+//!    `w(v) − Σ_{u ∈ N(v), side(u) = s̄} w(u)`. A pass moves vertices to one
+//!    side only, the best gain first, negative ones too (up to a limit),
+//!    under the balance bound `w(side) ≤ 0.6 · w(V)`, and is rolled back to
+//!    its lightest balanced state; the sides alternate. Up to 16 passes per
+//!    level (20 on the coarsest), until two in a row do not lighten the
+//!    separator; a pass stops after `clamp(|S|, 20, 100)` moves without
+//!    improvement.
+//! 4. **Tries:** parts of at least [`TRIES_MIN`] vertices, the whole graph
+//!    included, are bisected [`TRIES`] times with different seeds (different
+//!    matchings and initial regions), in parallel, and the lightest
+//!    separator is kept (ties: the better balance, then the first try), as
+//!    METIS does with `nseps`. On the benchmark beam the second try cuts the
+//!    factorisation flops by 5 % (5.41e10 → 5.14e10), on the tet10 and hex20
+//!    cubes of `ordering/mod.rs` by 6 % and 10 %. At the top it changed
+//!    nothing on the meshes measured but a 15³ hex8 grid, whose first top
+//!    separator was a third heavier than the mid-plane (flops −18 %).
 //!
 //! Everything is deterministic: no thread-dependent choice, ties broken by
 //! index or by a fixed hash.
@@ -370,19 +371,43 @@ fn weights(g: &Graph, side: &[u8]) -> [u64; 3] {
     pw
 }
 
-/// Fiduccia–Mattheyses passes on a vertex separator (two-sided moves).
+/// One-sided Fiduccia–Mattheyses passes on a vertex separator (METIS's
+/// `FM_2WayNodeRefine1Sided`): each pass moves separator vertices to one
+/// side `s` only, the sides alternating from pass to pass (the lighter one
+/// first), for up to `2 · passes` passes; refinement stops after two passes
+/// in a row (one to each side) that do not lighten the separator.
+///
+/// Moving `v` to `s` pulls its neighbours on `s̄` into the separator, so its
+/// gain is `w(v) − Σ_{u ∈ N(v), side(u) = s̄} w(u)`. With the moves of a pass
+/// all going one way, a vertex that leaves the separator cannot come back in
+/// the same pass, and the only gains that change are those of the separator
+/// neighbours of a vertex pulled in (they lose a neighbour on `s̄`). The best
+/// move is made while it keeps `w(s) ≤ 0.6 · w(V)`, negative gains too, and
+/// the pass is rolled back to its lightest state (ties: the better balance);
+/// it stops after `clamp(|S|, 20, 100)` moves without improvement.
+///
+/// The two-sided passes used before (each vertex to its better side, both
+/// sides in one pass) left 7–56 % more factorisation flops on 3-D solids:
+/// one-sided, 5.52e10 → 5.14e10 on the benchmark beam (METIS: 5.13e10),
+/// 1.14e11 → 9.17e10 and 5.69e11 → 3.66e11 on the tet10 and hex20 cubes of
+/// `ordering/mod.rs`, −11 %, −9 % and −18 % on a hex8 beam, a fine bracket
+/// and a cylinder; +1 % on a thin tet10 plate.
 fn refine(g: &Graph, side: &mut [u8], total: u64, passes: usize) {
     let n = g.n();
     let max_pw = (total * 3).div_ceil(5);
     // ed[v][s]: weight of v's neighbours on side s (kept for separator vertices).
     let mut ed = vec![[0u64; 2]; n];
     let mut stamp = vec![0u32; n];
-    let mut locked = vec![false; n];
-    let mut is_dirty = vec![false; n];
-    let mut dirty = Vec::new();
-    for pass in 0..passes {
+    let mut to = {
+        let pw = weights(g, side);
+        usize::from(pw[1] < pw[0])
+    };
+    let mut idle = 0;
+    for _ in 0..2 * passes {
+        let other = 1 - to;
         let mut pw = weights(g, side);
-        let mut heaps = [BinaryHeap::new(), BinaryHeap::new()];
+        // Entries (gain, vertex, stamp); an entry is current while its stamp is.
+        let mut heap = BinaryHeap::new();
         let mut nsep = 0;
         for v in 0..n {
             if side[v] == SEP {
@@ -394,10 +419,7 @@ fn refine(g: &Graph, side: &mut [u8], total: u64, passes: usize) {
                     }
                 }
                 stamp[v] = stamp[v].wrapping_add(1);
-                for to in 0..2 {
-                    let gain = g.w(v) as i64 - ed[v][1 - to] as i64;
-                    heaps[to].push((gain, Reverse(v), stamp[v]));
-                }
+                heap.push((g.w(v) as i64 - ed[v][other] as i64, Reverse(v), stamp[v]));
             }
         }
         let limit = nsep.clamp(20, 100);
@@ -405,58 +427,25 @@ fn refine(g: &Graph, side: &mut [u8], total: u64, passes: usize) {
         let balanced = |pw: &[u64; 3]| pw[0].max(pw[1]) <= max_pw;
         let mut best = (pw[2], pw[0].abs_diff(pw[1]), balanced(&pw));
         let mut best_len = 0;
-        // Move log: (v, to, index of its first pulled vertex in `pulled`).
-        let mut log: Vec<(usize, u8, usize)> = Vec::new();
+        // Move log: (v, index of its first pulled vertex in `pulled`).
+        let mut log: Vec<(usize, usize)> = Vec::new();
         let mut pulled: Vec<usize> = Vec::new();
-        let mut moved = Vec::new();
-        loop {
-            // Top valid entry of each queue.
-            let mut top = [None, None];
-            for to in 0..2 {
-                while let Some(&(gain, Reverse(v), st)) = heaps[to].peek() {
-                    if side[v] == SEP && !locked[v] && st == stamp[v] {
-                        top[to] = Some((gain, v));
-                        break;
-                    }
-                    heaps[to].pop();
-                }
+        while let Some(&(_, Reverse(v), st)) = heap.peek() {
+            if side[v] != SEP || st != stamp[v] {
+                heap.pop();
+                continue;
             }
-            let fits = |to: usize, v: usize| pw[to] + g.w(v) <= max_pw;
-            let to = match (top[0], top[1]) {
-                (None, None) => break,
-                (Some(_), None) => 0,
-                (None, Some(_)) => 1,
-                (Some((g0, _)), Some((g1, _))) => {
-                    let mut to = if g0 != g1 {
-                        usize::from(g1 > g0)
-                    } else if pw[0] != pw[1] {
-                        usize::from(pw[1] < pw[0])
-                    } else {
-                        pass % 2
-                    };
-                    let v = top[to].map_or(0, |t| t.1);
-                    if !fits(to, v) {
-                        to = 1 - to;
-                    }
-                    to
-                }
-            };
-            let Some((_, v)) = top[to] else { break };
-            if !fits(to, v) {
+            if pw[to] + g.w(v) > max_pw {
                 break;
             }
-            heaps[to].pop();
-            let other = 1 - to;
+            heap.pop();
             side[v] = to as u8;
-            locked[v] = true;
-            moved.push(v);
             pw[2] -= g.w(v);
             pw[to] += g.w(v);
-            log.push((v, to as u8, pulled.len()));
+            log.push((v, pulled.len()));
             for u in g.nbrs(v) {
                 if side[u] == SEP {
                     ed[u][to] += g.w(v);
-                    mark_dirty(u, &mut dirty, &mut is_dirty);
                 } else if side[u] as usize == other {
                     side[u] = SEP;
                     pw[other] -= g.w(u);
@@ -467,22 +456,18 @@ fn refine(g: &Graph, side: &mut [u8], total: u64, passes: usize) {
                         match side[x] {
                             SEP => {
                                 ed[x][other] -= g.w(u);
-                                mark_dirty(x, &mut dirty, &mut is_dirty);
+                                stamp[x] = stamp[x].wrapping_add(1);
+                                heap.push((
+                                    g.w(x) as i64 - ed[x][other] as i64,
+                                    Reverse(x),
+                                    stamp[x],
+                                ));
                             }
                             s => ed[u][s as usize] += g.w(x),
                         }
                     }
-                    mark_dirty(u, &mut dirty, &mut is_dirty);
-                }
-            }
-            for x in dirty.drain(..) {
-                is_dirty[x] = false;
-                stamp[x] = stamp[x].wrapping_add(1);
-                if !locked[x] && side[x] == SEP {
-                    for t in 0..2 {
-                        let gain = g.w(x) as i64 - ed[x][1 - t] as i64;
-                        heaps[t].push((gain, Reverse(x), stamp[x]));
-                    }
+                    stamp[u] = stamp[u].wrapping_add(1);
+                    heap.push((g.w(u) as i64 - ed[u][other] as i64, Reverse(u), stamp[u]));
                 }
             }
             let key = (pw[2], pw[0].abs_diff(pw[1]), balanced(&pw));
@@ -500,25 +485,21 @@ fn refine(g: &Graph, side: &mut [u8], total: u64, passes: usize) {
         }
         // Roll back to the best state.
         while log.len() > best_len {
-            let (v, to, first) = log.pop().unwrap();
+            let (v, first) = log.pop().unwrap_or_default();
             for &u in &pulled[first..] {
-                side[u] = 1 - to;
+                side[u] = other as u8;
             }
             pulled.truncate(first);
             side[v] = SEP;
         }
-        for v in moved.drain(..) {
-            locked[v] = false;
+        if best.0 < init_sep {
+            idle = 0;
+        } else {
+            idle += 1;
+            if idle == 2 {
+                break;
+            }
         }
-        if best.0 >= init_sep {
-            break;
-        }
-    }
-}
-
-fn mark_dirty(v: usize, dirty: &mut Vec<usize>, is_dirty: &mut [bool]) {
-    if !is_dirty[v] {
-        is_dirty[v] = true;
-        dirty.push(v);
+        to = other;
     }
 }

@@ -220,25 +220,25 @@ fn fill_count_matches_faer_symbolic() {
 #[test]
 fn nested_dissection_beats_amd_on_3d_grids() {
     // ND / AMD, measured over 8 seeds of the dissection: for the 20³
-    // 7-point Laplacian the flops are 0.67–0.90 (mean 0.81) of AMD's, but
-    // nnz(L) is 0.91–1.09: at 8000 unknowns fill is no reason to prefer ND
-    // (below 0.95 for one seed of the 8, the one in use), and that case is
-    // checked on flops only. For the 15³ 27-point (hex8 node) graph with 3
-    // DOFs per node nnz(L) is 0.76–0.83 and the flops 0.47–0.59.
+    // 7-point Laplacian the flops are 0.45–0.77 of AMD's and nnz(L)
+    // 0.73–0.94 (checked on flops only: at 8000 unknowns fill is no reason
+    // to prefer ND). For the 15³ 27-point (hex8 node) graph with 3 DOFs per
+    // node nnz(L) is 0.70–0.74 and the flops 0.39–0.43 (0.76–0.83 and
+    // 0.47–0.59 with two-sided refinement).
     let cases = [
         (
             "20³ 7-point",
             8000,
             pattern(8000, &grid(20, 20, 20), 1),
             None,
-            0.95,
+            0.85,
         ),
         (
             "15³ 27-point × 3",
             3375,
             pattern(3375, &grid27(15, 15, 15), 3),
-            Some(0.85),
-            0.85,
+            Some(0.78),
+            0.5,
         ),
     ];
     for (name, nodes, (n, cp, ri), nnz_bound, flops_bound) in cases {
@@ -299,4 +299,66 @@ fn nested_dissection_is_deterministic_across_thread_counts() {
     assert_eq!(a, run(1));
     assert_eq!(a, run(2));
     assert_eq!(a, run(3));
+}
+
+/// Geometric nested dissection of the `nx × ny × nz` grid: the middle plane
+/// across the longest side is the separator, recursively; boxes of at most
+/// two nodes a side in natural order (`order[new] = vertex`).
+fn geometric_nd(nx: usize, ny: usize, nz: usize) -> Vec<usize> {
+    fn rec(lo: [usize; 3], hi: [usize; 3], n: [usize; 3], out: &mut Vec<usize>) {
+        let len = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
+        let axis = (0..3).max_by_key(|&a| (len[a], a)).unwrap_or(0);
+        let id = |p: [usize; 3]| p[0] + n[0] * (p[1] + n[1] * p[2]);
+        if len[axis] <= 2 {
+            for k in lo[2]..hi[2] {
+                for j in lo[1]..hi[1] {
+                    for i in lo[0]..hi[0] {
+                        out.push(id([i, j, k]));
+                    }
+                }
+            }
+            return;
+        }
+        let mid = lo[axis] + len[axis] / 2;
+        let (mut h0, mut l1) = (hi, lo);
+        h0[axis] = mid;
+        l1[axis] = mid + 1;
+        rec(lo, h0, n, out);
+        rec(l1, hi, n, out);
+        let (mut ls, mut hs) = (lo, hi);
+        ls[axis] = mid;
+        hs[axis] = mid + 1;
+        rec(ls, hs, n, out);
+    }
+    let mut out = Vec::new();
+    rec([0, 0, 0], [nx, ny, nz], [nx, ny, nz], &mut out);
+    out
+}
+
+/// On the node graphs of hex meshes (27-point stencils, three DOFs a node)
+/// the dissection's flops stay close to those of cutting the box by its
+/// mid-planes. Measured over 8 seeds of the dissection: 1.05–1.15 of the
+/// geometric flops on the 15³ cube and 1.14–1.22 on the 40 × 12 × 6 bar
+/// (whose parts ND sometimes cuts across their long side instead of along
+/// it, 72 against 54 nodes). With two-sided refinement and a single try at
+/// the top they were 1.29 and 1.40.
+#[test]
+fn nested_dissection_is_close_to_geometric_dissection_on_grids() {
+    for (dims, bound) in [((15, 15, 15), 1.2), ((40, 12, 6), 1.3)] {
+        let (n, cp, ri) = pattern(dims.0 * dims.1 * dims.2, &grid27(dims.0, dims.1, dims.2), 3);
+        let c = compress(n, &cp, &ri);
+        let nd = select(n, &cp, &ri, FillOrdering::NestedDissection)
+            .unwrap()
+            .perm;
+        let groups: Vec<usize> = nd
+            .iter()
+            .filter_map(|&j| c.group_start.binary_search(&j).ok())
+            .collect();
+        let (_, fd) = factor_cost(&c.graph, &groups);
+        let (_, fg) = factor_cost(&c.graph, &geometric_nd(dims.0, dims.1, dims.2));
+        assert!(
+            fd < bound * fg,
+            "{dims:?}: flops ND {fd:e}, mid-planes {fg:e}"
+        );
+    }
 }

@@ -23,8 +23,9 @@
 //! adds stay below a fraction of the merged supernode's entries, a fraction
 //! that depends on the merged size ([`RELAX`], CHOLMOD's and faer's
 //! defaults). The fractions hardly change under the expansion; the sizes are
-//! divided by the mean supervariable size. On the benchmark beam the
-//! expanded structure stores 68 909 355 entries in 6 231 supernodes against
+//! divided by the mean supervariable size. On the free benchmark beam (in
+//! the order of the earlier two-sided separator refinement) the expanded
+//! structure stored 68 909 355 entries in 6 231 supernodes against
 //! 68 904 873 in 6 238 for faer's analysis of the whole pattern.
 
 use crate::eigen::ordering::Quotient;
