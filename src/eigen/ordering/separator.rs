@@ -407,7 +407,7 @@ fn refine(g: &Graph, side: &mut [u8], total: u64, passes: usize) {
         let other = 1 - to;
         let mut pw = weights(g, side);
         // Entries (gain, vertex, stamp); an entry is current while its stamp is.
-        let mut heap = BinaryHeap::new();
+        let mut heap = Queue::new();
         let mut nsep = 0;
         for v in 0..n {
             if side[v] == SEP {
@@ -418,8 +418,7 @@ fn refine(g: &Graph, side: &mut [u8], total: u64, passes: usize) {
                         ed[v][side[u] as usize] += g.w(u);
                     }
                 }
-                stamp[v] = stamp[v].wrapping_add(1);
-                heap.push((g.w(v) as i64 - ed[v][other] as i64, Reverse(v), stamp[v]));
+                enqueue(&mut heap, g, &ed, &mut stamp, v, other);
             }
         }
         let limit = nsep.clamp(20, 100);
@@ -456,18 +455,12 @@ fn refine(g: &Graph, side: &mut [u8], total: u64, passes: usize) {
                         match side[x] {
                             SEP => {
                                 ed[x][other] -= g.w(u);
-                                stamp[x] = stamp[x].wrapping_add(1);
-                                heap.push((
-                                    g.w(x) as i64 - ed[x][other] as i64,
-                                    Reverse(x),
-                                    stamp[x],
-                                ));
+                                enqueue(&mut heap, g, &ed, &mut stamp, x, other);
                             }
                             s => ed[u][s as usize] += g.w(x),
                         }
                     }
-                    stamp[u] = stamp[u].wrapping_add(1);
-                    heap.push((g.w(u) as i64 - ed[u][other] as i64, Reverse(u), stamp[u]));
+                    enqueue(&mut heap, g, &ed, &mut stamp, u, other);
                 }
             }
             let key = (pw[2], pw[0].abs_diff(pw[1]), balanced(&pw));
@@ -502,4 +495,22 @@ fn refine(g: &Graph, side: &mut [u8], total: u64, passes: usize) {
         }
         to = other;
     }
+}
+
+/// Queue entries of [`refine`]: (gain of moving to the side opposite
+/// `other`, vertex, stamp).
+type Queue = BinaryHeap<(i64, Reverse<usize>, u32)>;
+
+/// (Re)queues separator vertex `v` with its current gain `w(v) − ed[v][other]`;
+/// its earlier entries go stale with the new stamp.
+fn enqueue(
+    heap: &mut Queue,
+    g: &Graph,
+    ed: &[[u64; 2]],
+    stamp: &mut [u32],
+    v: usize,
+    other: usize,
+) {
+    stamp[v] = stamp[v].wrapping_add(1);
+    heap.push((g.w(v) as i64 - ed[v][other] as i64, Reverse(v), stamp[v]));
 }
