@@ -47,6 +47,12 @@ CalculiX's C3D10 uses a 4-point rule for the mass matrix, so differences of
 ~1e-4 are expected and only printed.
 
 --repeat N: best of N runs for ours and scipy (the machine may be shared).
+--pairs N: N alternating pairs of our whole command and faer's reference
+factorisation (ABBA order: ours first in odd pairs, the reference first in
+even ones), then each pair's ratio eigen / faer, the median and range of
+the ratios, and how many whole commands took at most 6 s. On a shared
+machine both sides of a pair see about the same load; best-of-N figures
+taken minutes apart do not.
 --size H: another mesh size; --big: the ~1M-DOF variant (size 0.005): ours
 only (time and peak memory).
 """
@@ -76,6 +82,39 @@ OPENBLAS_DIRS = ["/usr/lib/x86_64-linux-gnu/openblas-pthread", "/usr/lib/x86_64-
 
 
 # --- running and measuring a child ------------------------------------------
+
+def paired_runs(mesh: Path, modes: int, pairs: int) -> None:
+    """Alternating pairs (ABBA) of our whole command and faer's reference LLT; prints the pairs and
+    the median and range of eigen / faer and the whole command's time."""
+    rows = []
+    for i in range(pairs):
+        def run_ours():
+            wall, rss, out, _ = run_measured([binary(), "modes", str(mesh), "--clamp", "fixed", "-n", str(modes),
+                                              "--json", "-v", "-q"])
+            j = json.loads(out)
+            return wall, j["timings"]["eigen"], rss, bool(j.get("sturm") and j["sturm"]["passed"])
+        if i % 2 == 0:
+            o, f = run_ours(), faer_reference(mesh)
+        else:
+            f, o = faer_reference(mesh), run_ours()
+        if f is None:
+            print("  (no faer reference: --pairs needs examples/eigen_bench)")
+            return
+        rows.append((o, f))
+        print(f"  pair {i + 1}: ours whole {o[0]:.2f} s, eigen {o[1]:.2f} s (Sturm {'passed' if o[3] else 'FAILED'}); "
+              f"faer LLT {f:.2f} s; eigen / faer {o[1] / f:.2f}; load {load_average()}", flush=True)
+    ratios = sorted(o[1] / f for o, f in rows)
+    walls = sorted(o[0] for o, _ in rows)
+    eig = sorted(o[1] for o, _ in rows)
+    fr = sorted(f for _, f in rows)
+    med = lambda v: v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2])
+    print(f"pairs: {len(rows)}; eigen / faer median {med(ratios):.2f} (range {ratios[0]:.2f}-{ratios[-1]:.2f}; "
+          f"{sum(r <= 2.0 for r in ratios)} of {len(rows)} at most 2, the target)")
+    print(f"  ours: eigen phase median {med(eig):.2f} s ({eig[0]:.2f}-{eig[-1]:.2f}); whole command median "
+          f"{med(walls):.2f} s ({walls[0]:.2f}-{walls[-1]:.2f}; {sum(w <= 6.0 for w in walls)} of {len(rows)} "
+          f"at most 6 s, the target); peak RSS {max(o[2] for o, _ in rows):,.0f} MiB")
+    print(f"  faer's numeric LLT (AMD, best of 2 per run): median {med(fr):.2f} s ({fr[0]:.2f}-{fr[-1]:.2f})")
+
 
 def faer_reference(mesh: Path):
     """faer's own numeric supernodal LLT of the clamped K (AMD), best of 2, from examples/eigen_bench."""
@@ -359,6 +398,9 @@ def main():
     ap.add_argument("--eigsh-tol", type=float, default=1e-10, help="ARPACK tol (default 1e-10)")
     ap.add_argument("--repeat", type=int, default=1,
                     help="runs of ours and of scipy, best taken (default 1; CalculiX runs once)")
+    ap.add_argument("--pairs", type=int, default=0,
+                    help="alternating pairs of our whole command and faer's reference factorisation, "
+                         "with the median of the ratios (default 0: none)")
     ap.add_argument("--no-scipy", action="store_true", help="skip scipy eigsh")
     ap.add_argument("--no-ccx", action="store_true", help="skip CalculiX")
     ap.add_argument("--no-build", action="store_true", help="do not run cargo build --release first")
@@ -384,6 +426,10 @@ def main():
     t = time.perf_counter()
     mesh = ensure_mesh(args.size, args.cache)
     print(f"mesh: {mesh} ({time.perf_counter() - t:.1f} s to get)")
+
+    if args.pairs > 0 and not args.big:
+        print(f"alternating pairs, ours and faer's reference ({args.pairs}):", flush=True)
+        paired_runs(mesh, args.modes, args.pairs)
 
     o = ours(mesh, args.modes, args.repeat)
     j = o["json"]
