@@ -133,8 +133,9 @@ fn spmm_groups<const G: usize>(
             });
         let xt_ref = &xt;
         // Each task computes its rows into its stretch of `yt` and copies
-        // them out while they are in cache (a pass per column over the
-        // whole `yt` read every line of it once per column).
+        // them into the columns of `Y` while they are in cache (one pass
+        // per column over the whole of `yt` reads each of its lines once
+        // per column).
         let copy = |rows: &[f64], mut dst: MatMut<'_, f64>, off: usize| {
             for c in 0..w {
                 let mut col = dst.rb_mut().col_mut(c);

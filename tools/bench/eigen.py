@@ -69,6 +69,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from statistics import median
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -107,13 +108,12 @@ def paired_runs(mesh: Path, modes: int, pairs: int) -> None:
     walls = sorted(o[0] for o, _ in rows)
     eig = sorted(o[1] for o, _ in rows)
     fr = sorted(f for _, f in rows)
-    med = lambda v: v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2])
-    print(f"pairs: {len(rows)}; eigen / faer median {med(ratios):.2f} (range {ratios[0]:.2f}-{ratios[-1]:.2f}; "
+    print(f"pairs: {len(rows)}; eigen / faer median {median(ratios):.2f} (range {ratios[0]:.2f}-{ratios[-1]:.2f}; "
           f"{sum(r <= 2.0 for r in ratios)} of {len(rows)} at most 2, the target)")
-    print(f"  ours: eigen phase median {med(eig):.2f} s ({eig[0]:.2f}-{eig[-1]:.2f}); whole command median "
-          f"{med(walls):.2f} s ({walls[0]:.2f}-{walls[-1]:.2f}; {sum(w <= 6.0 for w in walls)} of {len(rows)} "
+    print(f"  ours: eigen phase median {median(eig):.2f} s ({eig[0]:.2f}-{eig[-1]:.2f}); whole command median "
+          f"{median(walls):.2f} s ({walls[0]:.2f}-{walls[-1]:.2f}; {sum(w <= 6.0 for w in walls)} of {len(rows)} "
           f"at most 6 s, the target); peak RSS {max(o[2] for o, _ in rows):,.0f} MiB")
-    print(f"  faer's numeric LLT (AMD, best of 2 per run): median {med(fr):.2f} s ({fr[0]:.2f}-{fr[-1]:.2f})")
+    print(f"  faer's numeric LLT (AMD, best of 2 per run): median {median(fr):.2f} s ({fr[0]:.2f}-{fr[-1]:.2f})")
 
 
 def faer_reference(mesh: Path):
