@@ -47,12 +47,12 @@ CalculiX's C3D10 uses a 4-point rule for the mass matrix, so differences of
 ~1e-4 are expected and only printed.
 
 --repeat N: best of N runs for ours and scipy (the machine may be shared).
---pairs N: N alternating pairs of our whole command and faer's reference
-factorisation (ABBA order: ours first in odd pairs, the reference first in
-even ones), then each pair's ratio eigen / faer, the median and range of
-the ratios, and how many whole commands took at most 6 s. On a shared
-machine both sides of a pair see about the same load; best-of-N figures
-taken minutes apart do not.
+--pairs N: N alternating pairs of our whole command (best of 2 runs by the
+eigen phase) and faer's reference factorisation (best of its 2), in ABBA
+order (ours first in odd pairs, the reference first in even ones), then each
+pair's ratio eigen / faer, the median and range of the ratios, and how many
+whole commands took at most 6 s. On a shared machine both sides of a pair
+see about the same load; best-of-N figures taken minutes apart do not.
 --size H: another mesh size; --big: the ~1M-DOF variant (size 0.005): ours
 only (time and peak memory).
 """
@@ -85,15 +85,20 @@ OPENBLAS_DIRS = ["/usr/lib/x86_64-linux-gnu/openblas-pthread", "/usr/lib/x86_64-
 # --- running and measuring a child ------------------------------------------
 
 def paired_runs(mesh: Path, modes: int, pairs: int) -> None:
-    """Alternating pairs (ABBA) of our whole command and faer's reference LLT; prints the pairs and
-    the median and range of eigen / faer and the whole command's time."""
+    """Alternating pairs (ABBA) of our whole command (best of 2) and faer's reference LLT (best of 2);
+    prints the pairs and the median and range of eigen / faer and of the whole command's time."""
     rows = []
     for i in range(pairs):
         def run_ours():
-            wall, rss, out, _ = run_measured([binary(), "modes", str(mesh), "--clamp", "fixed", "-n", str(modes),
-                                              "--json", "-v", "-q"])
-            j = json.loads(out)
-            return wall, j["timings"]["eigen"], rss, bool(j.get("sturm") and j["sturm"]["passed"])
+            # Best of 2 by the eigen phase, as the reference is the best of its 2 factorisations.
+            runs = []
+            for _ in range(2):
+                wall, rss, out, _ = run_measured([binary(), "modes", str(mesh), "--clamp", "fixed", "-n",
+                                                  str(modes), "--json", "-v", "-q"])
+                j = json.loads(out)
+                runs.append((wall, j["timings"]["eigen"], rss, bool(j.get("sturm") and j["sturm"]["passed"])))
+            best = min(runs, key=lambda r: r[1])
+            return best[0], best[1], max(r[2] for r in runs), all(r[3] for r in runs)
         if i % 2 == 0:
             o, f = run_ours(), faer_reference(mesh)
         else:
