@@ -87,18 +87,14 @@ OPENBLAS_DIRS = ["/usr/lib/x86_64-linux-gnu/openblas-pthread", "/usr/lib/x86_64-
 def paired_runs(mesh: Path, modes: int, pairs: int) -> None:
     """Alternating pairs (ABBA) of our whole command (best of 2) and faer's reference LLT (best of 2);
     prints the pairs and the median and range of eigen / faer and of the whole command's time."""
+    def run_ours():
+        # Best of 2 by the eigen phase, as the reference is the best of its 2 factorisations.
+        o = ours(mesh, modes, repeat=2)
+        st = o["json"].get("sturm")
+        return o["wall"], o["json"]["timings"]["eigen"], o["rss"], bool(st and st["passed"])
+
     rows = []
     for i in range(pairs):
-        def run_ours():
-            # Best of 2 by the eigen phase, as the reference is the best of its 2 factorisations.
-            runs = []
-            for _ in range(2):
-                wall, rss, out, _ = run_measured([binary(), "modes", str(mesh), "--clamp", "fixed", "-n",
-                                                  str(modes), "--json", "-v", "-q"])
-                j = json.loads(out)
-                runs.append((wall, j["timings"]["eigen"], rss, bool(j.get("sturm") and j["sturm"]["passed"])))
-            best = min(runs, key=lambda r: r[1])
-            return best[0], best[1], max(r[2] for r in runs), all(r[3] for r in runs)
         if i % 2 == 0:
             o, f = run_ours(), faer_reference(mesh)
         else:
