@@ -11,6 +11,7 @@ use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_unit_lower_triangular_in_place,
 };
+use faer::reborrow::IntoConst;
 use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
@@ -143,7 +144,6 @@ impl Job<'_> {
                     scratch.local.push(ncols + k);
                 }
             }
-            let mut product = work_matrix(&mut scratch.product, q, mid);
             let flops = 2.0 * (q * mid * d_cols) as f64;
             // Into the largest supernodes (no tree parallelism left near the
             // root) every update but the smallest uses the pool.
@@ -152,19 +152,6 @@ impl Job<'_> {
             } else {
                 Par::Seq
             };
-            match self.kind {
-                FactorKind::Llt => lower_product(product.as_mut(), below, across, upd_par),
-                FactorKind::Ldlt => {
-                    let mut scaled = work_matrix(&mut scratch.scaled, mid, d_cols);
-                    for j in 0..d_cols {
-                        let dj = ld[(j, j)];
-                        for i in 0..mid {
-                            scaled[(i, j)] = across[(i, j)] * dj;
-                        }
-                    }
-                    lower_product(product.as_mut(), below, scaled.as_ref(), upd_par);
-                }
-            }
             // Runs of consecutive target rows (d's rows are often a
             // contiguous stretch of s's): each column subtracts run by run.
             scratch.runs.clear();
@@ -174,6 +161,42 @@ impl Job<'_> {
                     _ => scratch.runs.push((i, 1)),
                 }
             }
+            let across = match self.kind {
+                FactorKind::Llt => across,
+                FactorKind::Ldlt => {
+                    let mut scaled = work_matrix(&mut scratch.scaled, mid, d_cols);
+                    for j in 0..d_cols {
+                        let dj = ld[(j, j)];
+                        for i in 0..mid {
+                            scaled[(i, j)] = across[(i, j)] * dj;
+                        }
+                    }
+                    scaled.into_const()
+                }
+            };
+            if let [(_, len)] = scratch.runs[..] {
+                // One run: d's rows are the contiguous rows `r0..r0 + q` of
+                // s, its first `mid` of them the columns `r0..r0 + mid`, so
+                // the product is subtracted in place, without the scratch
+                // product and the scatter. On the benchmark beam 40 % of the
+                // update flops go this way, and the factorisation took 2–3 %
+                // less time (48 alternating rounds in one process, two
+                // threads: median 2.05 against 2.12 s on a busy host).
+                debug_assert_eq!(len, q);
+                let r0 = scratch.local[0];
+                let dst = ls.as_mut().submatrix_mut(r0, r0, q, mid);
+                lower_product(dst, below, across, Accum::Add, -1.0, upd_par);
+                continue;
+            }
+            let mut product = work_matrix(&mut scratch.product, q, mid);
+            lower_product(
+                product.as_mut(),
+                below,
+                across,
+                Accum::Replace,
+                1.0,
+                upd_par,
+            );
             for j in 0..mid {
                 let col = scratch.local[j];
                 let dst = ls.as_mut().col_mut(col).try_as_col_major_mut().unwrap();
@@ -256,29 +279,37 @@ pub(super) fn factor_diagonal_block<'a>(
     Ok(top)
 }
 
-/// `P = A Bᵀ` for `A` (q × k) whose first `m` rows are the rows of `B`'s
-/// pattern (m × k): only the lower triangle of the leading m × m block is
-/// computed (the rest of that block lies above the diagonal of the target).
-fn lower_product(mut p: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>, par: Par) {
+/// `P = α A Bᵀ` (`Accum::Replace`) or `P ← P + α A Bᵀ` (`Accum::Add`) for
+/// `A` (q × k) whose first `m` rows are the rows of `B`'s pattern (m × k):
+/// only the lower triangle of the leading m × m block is computed (the rest
+/// of that block lies above the diagonal of the target).
+fn lower_product(
+    mut p: MatMut<'_, f64>,
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    accum: Accum,
+    alpha: f64,
+    par: Par,
+) {
     let m = b.nrows();
     let (top, bottom) = p.as_mut().split_at_row_mut(m);
     triangular::matmul(
         top,
         BlockStructure::TriangularLower,
-        Accum::Replace,
+        accum,
         a.subrows(0, m),
         BlockStructure::Rectangular,
         b.transpose(),
         BlockStructure::Rectangular,
-        1.0,
+        alpha,
         par,
     );
     matmul(
         bottom,
-        Accum::Replace,
+        accum,
         a.subrows(m, a.nrows() - m),
         b.transpose(),
-        1.0,
+        alpha,
         par,
     );
 }
