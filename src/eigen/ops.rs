@@ -76,13 +76,7 @@ fn spmm_impl(
     };
     let head = cols - narrow;
     let (y_head, y_tail) = y.split_at_col_mut(head);
-    let (abs_head, abs_tail) = match y_abs {
-        Some(ya) => {
-            let (h, t) = ya.split_at_col_mut(head);
-            (Some(h), Some(t))
-        }
-        None => (None, None),
-    };
+    let (abs_head, abs_tail) = y_abs.map(|ya| ya.split_at_col_mut(head)).unzip();
     if head > 0 {
         spmm_groups::<SPMM_GROUP>(a, x.subcols(0, head), y_head, abs_head);
     }
