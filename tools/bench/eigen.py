@@ -91,7 +91,13 @@ def paired_runs(mesh: Path, modes: int, pairs: int) -> None:
         # Best of 2 by the eigen phase, as the reference is the best of its 2 factorisations.
         o = ours(mesh, modes, repeat=2)
         st = o["json"].get("sturm")
-        return o["wall"], o["json"]["timings"]["eigen"], o["rss"], bool(st and st["passed"])
+        return dict(wall=o["wall"], eigen=o["json"]["timings"]["eigen"], rss=o["rss"],
+                    sturm=bool(st and st["passed"]))
+
+    def spread(xs):
+        """Median and range, formatted."""
+        xs = sorted(xs)
+        return f"{median(xs):.2f}", f"{xs[0]:.2f}-{xs[-1]:.2f}"
 
     rows = []
     for i in range(pairs):
@@ -103,18 +109,20 @@ def paired_runs(mesh: Path, modes: int, pairs: int) -> None:
             print("  (no faer reference: --pairs needs examples/eigen_bench)")
             return
         rows.append((o, f))
-        print(f"  pair {i + 1}: ours whole {o[0]:.2f} s, eigen {o[1]:.2f} s (Sturm {'passed' if o[3] else 'FAILED'}); "
-              f"faer LLT {f:.2f} s; eigen / faer {o[1] / f:.2f}; load {load_average()}", flush=True)
-    ratios = sorted(o[1] / f for o, f in rows)
-    walls = sorted(o[0] for o, _ in rows)
-    eig = sorted(o[1] for o, _ in rows)
-    fr = sorted(f for _, f in rows)
-    print(f"pairs: {len(rows)}; eigen / faer median {median(ratios):.2f} (range {ratios[0]:.2f}-{ratios[-1]:.2f}; "
-          f"{sum(r <= 2.0 for r in ratios)} of {len(rows)} at most 2, the target)")
-    print(f"  ours: eigen phase median {median(eig):.2f} s ({eig[0]:.2f}-{eig[-1]:.2f}); whole command median "
-          f"{median(walls):.2f} s ({walls[0]:.2f}-{walls[-1]:.2f}; {sum(w <= 6.0 for w in walls)} of {len(rows)} "
-          f"at most 6 s, the target); peak RSS {max(o[2] for o, _ in rows):,.0f} MiB")
-    print(f"  faer's numeric LLT (AMD, best of 2 per run): median {median(fr):.2f} s ({fr[0]:.2f}-{fr[-1]:.2f})")
+        print(f"  pair {i + 1}: ours whole {o['wall']:.2f} s, eigen {o['eigen']:.2f} s "
+              f"(Sturm {'passed' if o['sturm'] else 'FAILED'}); faer LLT {f:.2f} s; "
+              f"eigen / faer {o['eigen'] / f:.2f}; load {load_average()}", flush=True)
+    n = len(rows)
+    ratios = [o["eigen"] / f for o, f in rows]
+    walls = [o["wall"] for o, _ in rows]
+    (rm, rr), (em, er), (wm, wr), (fm, fr) = (
+        spread(ratios), spread(o["eigen"] for o, _ in rows), spread(walls), spread(f for _, f in rows))
+    print(f"pairs: {n}; eigen / faer median {rm} (range {rr}; {sum(r <= 2.0 for r in ratios)} of {n} at most 2, "
+          f"the target)")
+    print(f"  ours: eigen phase median {em} s ({er}); whole command median {wm} s ({wr}; "
+          f"{sum(w <= 6.0 for w in walls)} of {n} at most 6 s, the target); "
+          f"peak RSS {max(o['rss'] for o, _ in rows):,.0f} MiB")
+    print(f"  faer's numeric LLT (AMD, best of 2 per run): median {fm} s ({fr})")
 
 
 def faer_reference(mesh: Path):
