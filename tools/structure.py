@@ -127,6 +127,7 @@ class Crate:
     def __init__(self, root: Path):
         self.root = root
         self.files = sorted(p for p in root.rglob("*.rs") if "bin" not in p.relative_to(root).parts)
+        self._reexports: dict[Path, dict[str, str]] = {}
 
     def module_of(self, path: Path) -> tuple[str, ...]:
         rel = path.relative_to(self.root).with_suffix("")
@@ -144,7 +145,22 @@ class Crate:
                 return cand
         return None
 
-    def resolve(self, here: Path, path: str) -> Path | None:
+    def reexports(self, f: Path) -> dict[str, str]:
+        """Item name → path of the ``pub use`` re-exports of file ``f``."""
+        if f not in self._reexports:
+            text = drop_inline_tests(strip_comments_and_strings(f.read_text()))
+            out = {}
+            for m in USE_RE.finditer(text):
+                if m.group(0).startswith("pub"):
+                    for p in expand_use_tree(m.group(1)):
+                        name = p.split("::")[-1]
+                        if p.split("::")[0] not in ("crate", "super", "self"):
+                            p = "self::" + p
+                        out[name] = p
+            self._reexports[f] = out
+        return self._reexports[f]
+
+    def resolve(self, here: Path, path: str, depth: int = 0) -> Path | None:
         segs = [s for s in path.split("::") if s]
         own = self.module_of(here)
         if segs[0] == "crate":
@@ -156,11 +172,15 @@ class Crate:
             while segs and segs[0] == "super":
                 mod, segs = mod[:-1], segs[1:]
         best = self.file_of(tuple(mod))
-        for s in segs:
-            mod.append(s)
-            f = self.file_of(tuple(mod))
+        for i, s in enumerate(segs):
+            f = self.file_of(tuple(mod + [s]))
             if f is None:
+                # An item of `best`: where it is defined when `best` re-exports it.
+                target = self.reexports(best).get(s) if best is not None else None
+                if target is not None and depth < 8:
+                    return self.resolve(best, target, depth + 1) or best
                 break
+            mod.append(s)
             best = f
         return best
 

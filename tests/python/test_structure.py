@@ -46,7 +46,7 @@ def write(root: Path, files: dict):
 def test_the_checker_sees_cycles(tmp_path):
     """A sibling cycle, a cycle through an inline path and a parent ↔ child
     cycle are found; a re-export, a comment, a string and an inline test
-    module are not uses."""
+    module are not uses, and an item a `mod.rs` re-exports is its child's."""
     write(
         tmp_path,
         {
@@ -58,8 +58,11 @@ def test_the_checker_sees_cycles(tmp_path):
                 "#[cfg(test)]\nmod tests {\n    use crate::d::X;\n}\n"
             ),
             "d.rs": "pub use crate::c::Y;\n",
-            "e/mod.rs": "mod leaf;\npub use leaf::T;\npub fn run() { leaf::go() }\n",
+            "e/mod.rs": "mod leaf;\npub use leaf::T;\npub fn run() { leaf::go() }\npub struct Options;\n",
             "e/leaf.rs": "use super::Options;\n",
+            "f/mod.rs": "mod leaf;\nmod types;\npub use types::Options;\npub fn run() { leaf::go() }\n",
+            "f/leaf.rs": "use super::Options;\n",
+            "f/types.rs": "pub struct Options;\n",
         },
     )
     c = structure.Crate(tmp_path)
@@ -67,6 +70,8 @@ def test_the_checker_sees_cycles(tmp_path):
     assert ["a.rs", "b.rs"] in found
     assert ["e/leaf.rs", "e/mod.rs"] in found
     assert not any("c.rs" in comp or "d.rs" in comp for comp in found), found
+    # f/leaf.rs's `super::Options` is f/types.rs's, re-exported by f/mod.rs: no cycle.
+    assert not any(comp[0].startswith("f/") for comp in found), found
 
 
 def test_the_checker_measures_functions(tmp_path):
