@@ -2,11 +2,12 @@
 //! M-inner product, block normalisation, expansion, rigid purification.
 //! See the `lanczos` module for the method.
 
+use super::config::{Config, Counters};
+use super::error::EigenError;
 use super::factor::Factor;
-use super::lanczos::{Config, Counters, PURIFY_RATIO};
 use super::ops::{col_norms, copy, gram, mul, sub_mul, sym_spmm, SplitMix64};
-use super::ritz::sym_eig;
-use super::{classify_rigid, EigenError};
+use super::rigid::classify_rigid;
+use super::sym_eig::sym_eig;
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, MatRef, Par};
 use std::time::Instant;
@@ -35,8 +36,75 @@ pub(super) struct State<'a> {
 /// (`‖W_after‖ < REORTH_RATIO ‖W_raw‖`) that their own rounding,
 /// `≈ ε ‖W_raw‖`, is no longer small relative to what is left.
 const REORTH_RATIO: f64 = 1e-6;
+/// Rigid purification is done when `|σ| < PURIFY_RATIO · λ_e`.
+const PURIFY_RATIO: f64 = 1e-2;
 
-impl State<'_> {
+impl<'a> State<'a> {
+    /// An empty basis with room for `cap` columns: `V` and `M V` (zeroed on
+    /// two threads, which faults their fresh pages in) and `H`.
+    pub(super) fn new(
+        m: SparseColMatRef<'a, usize, f64>,
+        factor: &'a Factor<'a>,
+        cfg: &'a Config,
+        cap: usize,
+        c: Counters,
+    ) -> Self {
+        let n = m.nrows();
+        let (v, mv) = rayon::join(|| Mat::zeros(n, cap), || Mat::zeros(n, cap));
+        State {
+            m,
+            factor,
+            cfg,
+            n,
+            b: cfg.block,
+            v,
+            mv,
+            h: Mat::zeros(cap, cap),
+            locked: 0,
+            rng: SplitMix64::new(cfg.seed),
+            c,
+        }
+    }
+
+    /// Locks the known rigid modes ([`Config::known`]) in front, with
+    /// `H = diag(θ_r)` there; returns their number.
+    pub(super) fn lock_known(&mut self) -> usize {
+        let Some(known) = &self.cfg.known else {
+            return 0;
+        };
+        let r = known.vectors.ncols();
+        self.v.as_mut().subcols_mut(0, r).copy_from(&known.vectors);
+        self.mv
+            .as_mut()
+            .subcols_mut(0, r)
+            .copy_from(&known.m_vectors);
+        for (i, &l) in known.lambda.iter().enumerate() {
+            self.h[(i, i)] = 1.0 / (l - self.factor.sigma);
+        }
+        self.locked = r;
+        r
+    }
+
+    /// Start block `T X₀` for a seeded random `X₀` (damps the high modes),
+    /// M-orthogonal to `V[:, 0..p]`, stored at `V[:, p..p+b]`.
+    pub(super) fn start_block(&mut self, p: usize) -> Result<(), EigenError> {
+        let mut x0 = Mat::zeros(self.n, self.b);
+        self.rng.fill(x0.as_mut());
+        let mut w = self.spmm_m(x0.as_ref());
+        self.solve(w.as_mut());
+        let raw = max_norm(w.as_ref());
+        let mut coef = self.orthogonalise(&mut w, p);
+        let (v0, mv0, _) = self.normalise(&mut w, &mut coef, p, raw)?;
+        self.store(p, &v0, &mv0);
+        Ok(())
+    }
+
+    /// `V[:, q..q+b] = vn`, `M V[:, q..q+b] = mvn`.
+    fn store(&mut self, q: usize, vn: &Mat<f64>, mvn: &Mat<f64>) {
+        self.v.as_mut().subcols_mut(q, self.b).copy_from(vn);
+        self.mv.as_mut().subcols_mut(q, self.b).copy_from(mvn);
+    }
+
     pub(super) fn spmm_m(&mut self, x: MatRef<'_, f64>) -> Mat<f64> {
         let t = Instant::now();
         let mut y = Mat::zeros(self.n, x.ncols());
@@ -236,18 +304,7 @@ impl State<'_> {
         }
         self.c.purifications += 1;
         let r = chosen.len();
-        let mut yr = Mat::zeros(p, r);
-        for (c, &i) in chosen.iter().enumerate() {
-            yr.col_mut(c).copy_from(y.col(i));
-        }
-        for mat in [&mut self.v, &mut self.mv] {
-            let vr = mul(mat.as_ref().subcols(0, p), yr.as_ref(), self.cfg.par);
-            mat.as_mut().subcols_mut(0, r).copy_from(&vr);
-        }
-        self.h.fill(0.0);
-        for (c, &i) in chosen.iter().enumerate() {
-            self.h[(c, c)] = theta[i];
-        }
+        self.rotate(p, &y, &theta, &chosen);
         self.locked = r;
         // Fresh start block T X, X ⊥_M rigid, orthogonalised again after T.
         let mut x = Mat::zeros(self.n, b);
@@ -259,9 +316,60 @@ impl State<'_> {
         let raw = max_norm(w.as_ref());
         let mut coef = self.orthogonalise(&mut w, r);
         let (vn, mvn, _) = self.normalise(&mut w, &mut coef, r, raw)?;
-        self.v.as_mut().subcols_mut(r, b).copy_from(&vn);
-        self.mv.as_mut().subcols_mut(r, b).copy_from(&mvn);
+        self.store(r, &vn, &mvn);
         Ok(Some(r))
+    }
+
+    /// Thick restart onto the Ritz vectors `V Y[:, sel]`, the first `locked`
+    /// of them locked: `V ← V Y_k` and `M V ← M V Y_k` with the next block
+    /// moved behind them, `H ← diag(θ_k)` bordered by the coupling `B Y_k`
+    /// of the unlocked ones (`coupling` is `B`, b × p). Returns the new
+    /// basis size `|sel|`.
+    pub(super) fn restart(
+        &mut self,
+        p: usize,
+        y: &Mat<f64>,
+        theta: &[f64],
+        coupling: &Mat<f64>,
+        sel: &[usize],
+        locked: usize,
+    ) -> usize {
+        let b = self.b;
+        let keep = sel.len();
+        let yk = self.rotate(p, y, theta, sel);
+        for mat in [&mut self.v, &mut self.mv] {
+            let next = mat.as_ref().subcols(p, b).to_owned();
+            mat.as_mut().subcols_mut(keep, b).copy_from(&next);
+        }
+        let byk = mul(coupling.as_ref(), yk.as_ref(), Par::Seq);
+        for j in locked..keep {
+            for i in 0..b {
+                self.h[(keep + i, j)] = byk[(i, j)];
+                self.h[(j, keep + i)] = byk[(i, j)];
+            }
+        }
+        self.locked = locked;
+        keep
+    }
+
+    /// The basis rotated onto the Ritz vectors `V Y[:, sel]` (`sel` ⊂
+    /// `0..p`): `V ← V Y_k` and `M V ← M V Y_k` in the first `k = |sel|`
+    /// columns, `H ← diag(θ_sel)`. Returns `Y_k = Y[:, sel]`.
+    fn rotate(&mut self, p: usize, y: &Mat<f64>, theta: &[f64], sel: &[usize]) -> Mat<f64> {
+        let k = sel.len();
+        let mut yk = Mat::zeros(p, k);
+        for (c, &i) in sel.iter().enumerate() {
+            yk.col_mut(c).copy_from(y.col(i));
+        }
+        for mat in [&mut self.v, &mut self.mv] {
+            let vk = mul(mat.as_ref().subcols(0, p), yk.as_ref(), self.cfg.par);
+            mat.as_mut().subcols_mut(0, k).copy_from(&vk);
+        }
+        self.h.fill(0.0);
+        for (c, &i) in sel.iter().enumerate() {
+            self.h[(c, c)] = theta[i];
+        }
+        yk
     }
 
     pub(super) fn grow(&mut self, cap: usize) {

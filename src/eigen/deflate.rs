@@ -13,9 +13,10 @@
 //! returned with the other modes, flagged rigid; further near-zero modes (a
 //! second disconnected piece) are still found by the iteration.
 
+use super::error::EigenError;
 use super::ops::{gram, mul, sym_spmm};
-use super::ritz::sym_eig;
-use super::{EigenError, RIGID_ABSOLUTE};
+use super::rigid::RIGID_ABSOLUTE;
+use super::sym_eig::sym_eig;
 use faer::linalg::triangular_solve::solve_upper_triangular_in_place;
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatRef, Par, Side};

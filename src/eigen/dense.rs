@@ -1,9 +1,13 @@
 //! Dense fallback for tiny problems (the Krylov basis would not fit in n):
 //! `M = LLᵀ`, `C = L⁻¹KL⁻ᵀ = Y Λ Yᵀ`, `Φ = L⁻ᵀY` (M-orthonormal).
 
-use super::driver::absorb;
-use super::lanczos::{self, Config, Counters, Order, Target};
-use super::{classify_rigid, EigenError, EigenStats};
+use super::config::{Config, Counters, Order, Target};
+use super::error::EigenError;
+use super::pairs::Output;
+use super::residual::true_residuals;
+use super::rigid::classify_rigid;
+use super::solution::EigenStats;
+use super::sym_eig::sym_eig;
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, Par};
 
@@ -16,7 +20,7 @@ pub(crate) fn dense_solve(
     sigma: f64,
     target: Target,
     stats: &mut EigenStats,
-) -> Result<lanczos::Output, EigenError> {
+) -> Result<Output, EigenError> {
     use faer::linalg::triangular_solve::{
         solve_lower_triangular_in_place, solve_upper_triangular_in_place,
     };
@@ -35,7 +39,7 @@ pub(crate) fn dense_solve(
     solve_lower_triangular_in_place(l, c.as_mut(), Par::Seq);
     let mut ct = c.transpose().to_owned();
     solve_lower_triangular_in_place(l, ct.as_mut(), Par::Seq);
-    let (mut y, lam) = super::ritz::sym_eig(ct)?;
+    let (mut y, lam) = sym_eig(ct)?;
     solve_upper_triangular_in_place(l.transpose(), y.as_mut(), Par::Seq);
     let mut order: Vec<usize> = (0..n).collect();
     match cfg.order {
@@ -45,23 +49,16 @@ pub(crate) fn dense_solve(
         }
     }
     let (rigid, _) = classify_rigid(&lam, cfg.lambda_diag, cfg.rigid_tolerance);
-    let r = rigid.iter().filter(|&&x| x).count();
-    let nev = (if target.exclude_rigid {
-        target.count + r
-    } else {
-        target.count
-    })
-    .min(target.cap)
-    .min(n);
+    let nev = target.wanted(rigid.iter().filter(|&&x| x).count(), n);
     let mut x = Mat::zeros(n, nev);
     for (c, &i) in order[..nev].iter().enumerate() {
         x.col_mut(c).copy_from(y.col(i));
     }
     let mut counters = Counters::default();
-    let res = super::residual::true_residuals(k, m, x.as_ref(), cfg, &mut counters);
-    absorb(stats, &counters);
+    let res = true_residuals(k, m, x.as_ref(), cfg, &mut counters);
+    counters.add_to(stats);
     let next = (nev < n).then(|| (lam[order[nev]], 0.0));
-    Ok(lanczos::Output {
+    Ok(Output {
         res,
         vectors: x,
         next,

@@ -88,301 +88,62 @@
 //! The results are deterministic for a given input and thread count: seeded
 //! start blocks, fixed-order reductions, faer's deterministic
 //! factorisations.
+//!
+//! # Files
+//!
+//! Each file uses only files further down this list: `driver.rs` (the steps
+//! of a solve), `shift.rs` (shift, factorisation, Lanczos or the dense
+//! solve), `verdict.rs` (Sturm verdict), `plan.rs` (block size and
+//! configuration), `lanczos.rs` (the iteration), `ritz.rs` (Rayleigh–Ritz,
+//! purified Ritz vectors), `block.rs` (the basis and its block operations),
+//! `dense.rs`, `residual.rs` (true residuals, residual correction),
+//! `config.rs` (what the iteration is told and counts), `solution.rs`,
+//! `sturm.rs`, `input.rs` (checks, `λ_d`), `deflate.rs` (known rigid modes),
+//! `options.rs`, the direct solver (`factor.rs`, `supernodal/`, `ordering/`,
+//! `ops.rs`, `kernels.rs`), then the leaves `pairs.rs`, `progress.rs`,
+//! `rigid.rs`, `sym_eig.rs`, `error.rs`. `constraints.rs` uses `ops.rs` only.
 
 mod block;
+mod config;
 mod constraints;
 mod deflate;
 mod dense;
 mod driver;
+mod error;
 pub(crate) mod factor;
+mod input;
 mod kernels;
 pub(crate) mod lanczos;
 mod ops;
+mod options;
 pub(crate) mod ordering;
+mod pairs;
+mod plan;
+mod progress;
 mod residual;
+mod rigid;
 mod ritz;
+mod shift;
+mod solution;
 pub mod sturm;
 mod supernodal;
+mod sym_eig;
+mod verdict;
 
 pub use constraints::{expand, restrict, ConstraintError};
 pub use deflate::rigid_body_modes;
+pub use error::EigenError;
+pub use options::{
+    EigenOptions, AUTO_SHIFT_FRACTION, DEFAULT_BLOCK_SIZE, DENSE_LIMIT, MAX_RIGID_BLOCK,
+};
 pub use ordering::FillOrdering;
+pub use progress::Progress;
+pub use rigid::{classify_rigid, RIGID_ABSOLUTE};
+pub use solution::{eigenvalue_of_hz, frequency_hz, EigenSolution, EigenStats};
 pub use sturm::{count_below, sturm_check, SturmCheck};
 
-pub(crate) use driver::{diag, validate};
 use faer::sparse::SparseColMatRef;
-use faer::{Mat, MatMut};
-
-/// Default block size (see the module documentation).
-pub const DEFAULT_BLOCK_SIZE: usize = 8;
-/// `ε` of the automatic shift `σ = −ε λ_d`.
-pub const AUTO_SHIFT_FRACTION: f64 = 1e-9;
-/// `τ_abs`: `|λ| ≤ τ_abs λ_d` is zero at double precision for any FE mesh.
-pub const RIGID_ABSOLUTE: f64 = 1e-12;
-/// Largest block size chosen automatically to hold the rigid modes.
-pub const MAX_RIGID_BLOCK: usize = 24;
-/// Problems with at most this many DOFs fall back to a dense solve when the
-/// Krylov basis would not fit (`nev` close to `n`).
-pub const DENSE_LIMIT: usize = 3000;
-
-/// What to compute and how.
-#[derive(Clone, Debug)]
-pub struct EigenOptions {
-    /// Number of modes wanted (elastic modes only if `exclude_rigid`).
-    /// `0` with `max_eigenvalue` set means "all modes below the cutoff".
-    /// With both set, `count` is an upper bound.
-    pub count: usize,
-    /// Cutoff `λ_max = (2π f_max)²`: only modes with `λ ≤ λ_max`.
-    pub max_eigenvalue: Option<f64>,
-    /// Fixed shift σ. `None`: automatic, below the spectrum. An interior
-    /// shift (`K − σM` indefinite) uses `LDLᵀ` and returns the modes nearest σ.
-    pub shift: Option<f64>,
-    /// `count` counts elastic modes only; rigid modes are still returned, in
-    /// front, flagged in [`EigenSolution::rigid`].
-    pub exclude_rigid: bool,
-    /// Acceptance threshold on the true relative residual (default 1e-8).
-    pub tolerance: f64,
-    /// Block size `b` (default [`DEFAULT_BLOCK_SIZE`]).
-    pub block_size: usize,
-    /// Maximum number of Lanczos cycles (thick restarts + 1).
-    pub max_iterations: usize,
-    /// Columns of the Lanczos basis before a thick restart. `None`:
-    /// automatic, `≈ 5 ×` the wanted pairs (see `lanczos::preferred_basis`);
-    /// never below `max(2 nev, nev + 3 b)`.
-    pub max_basis: Option<usize>,
-    /// Run the Sturm check (on by default).
-    pub sturm_check: bool,
-    /// `τ_rel`: rigid if `|λ| ≤ τ_rel λ_e` (default 1e-6).
-    pub rigid_tolerance: f64,
-    /// Seed of the random start block.
-    pub seed: u64,
-    /// Fill-reducing ordering of the sparse factorisations (default
-    /// [`FillOrdering::Auto`]; the Sturm check always uses `Auto`).
-    pub ordering: FillOrdering,
-    /// Known modes of eigenvalue 0 (n × q, q ≤ n/2), e.g. the rigid-body
-    /// modes of a free part ([`rigid_body_modes`]): M-orthonormalised,
-    /// locked in the Lanczos basis from the start and returned flagged
-    /// rigid, so that the iteration spends no work on them (`deflate.rs`).
-    /// They must lie in the null space of `K` (Rayleigh quotients
-    /// `≤ RIGID_ABSOLUTE · λ_d`), else [`EigenError::InvalidOption`].
-    pub rigid_modes: Option<Mat<f64>>,
-}
-
-impl Default for EigenOptions {
-    fn default() -> Self {
-        Self {
-            count: 10,
-            max_eigenvalue: None,
-            shift: None,
-            exclude_rigid: false,
-            tolerance: 1e-8,
-            block_size: DEFAULT_BLOCK_SIZE,
-            max_iterations: 100,
-            max_basis: None,
-            sturm_check: true,
-            rigid_tolerance: 1e-6,
-            seed: 0x5EED_F00D,
-            ordering: FillOrdering::Auto,
-            rigid_modes: None,
-        }
-    }
-}
-
-/// Counters and timings of one solve.
-#[derive(Clone, Debug, Default)]
-pub struct EigenStats {
-    /// Shift σ of the Lanczos factorisation.
-    pub shift: f64,
-    /// `λ_d = median K_ii / M_ii`.
-    pub lambda_diag: f64,
-    pub block_size: usize,
-    /// Stored entries of the factor `L`.
-    pub factor_nnz: usize,
-    /// Numeric factorisations (Lanczos, reshifts, Sturm counts).
-    pub factorisations: usize,
-    pub block_solves: usize,
-    pub rhs_solved: usize,
-    /// Columns multiplied by `K` or `M`.
-    pub spmm_columns: usize,
-    /// Rayleigh–Ritz cycles (restarts + 1).
-    pub cycles: usize,
-    /// Expansion steps that needed a second Gram–Schmidt pass.
-    pub second_passes: usize,
-    /// Blocks completed with random directions (invariant subspace reached).
-    pub deflations: usize,
-    /// Restarts that locked the rigid modes and discarded the rest (see
-    /// the `lanczos` module).
-    pub purifications: usize,
-    /// Residual corrections of locked modes (see `residual::refine`).
-    pub refinements: usize,
-    pub symbolic_seconds: f64,
-    /// Numeric factorisations for the Lanczos shift(s).
-    pub factor_seconds: f64,
-    /// Triangular solves.
-    pub solve_seconds: f64,
-    /// Orthogonalisation and M-products.
-    pub ortho_seconds: f64,
-    /// Of which: products with `M`, Gram–Schmidt passes, restarts.
-    pub spmm_seconds: f64,
-    pub gs_seconds: f64,
-    pub restart_seconds: f64,
-    /// Rayleigh–Ritz and true residuals.
-    pub ritz_seconds: f64,
-    /// Time the solve spent on the Sturm check outside the iteration: the
-    /// cutoff count, the wait for a count running beside the iteration, and
-    /// any count made after it.
-    pub sturm_seconds: f64,
-    /// Wall time of the Sturm counts themselves (`LDLᵀ` without a stored
-    /// factor), wherever they ran: beside the iteration it shares the cores
-    /// with it and is mostly not in [`EigenStats::sturm_seconds`].
-    pub sturm_count_seconds: f64,
-    pub total_seconds: f64,
-    /// Solved with the dense fallback (tiny problems only).
-    pub dense: bool,
-    /// Fill-reducing ordering used by the factorisations (never `Auto`
-    /// after a sparse solve).
-    pub ordering: FillOrdering,
-    /// Things the caller should know (e.g. the Sturm check could not be
-    /// made); the solution is still valid.
-    pub warnings: Vec<String>,
-}
-
-/// The modes found, sorted by eigenvalue.
-#[derive(Clone, Debug)]
-pub struct EigenSolution {
-    /// `λ_i` (rad²/s²), ascending (Rayleigh quotients `φᵀKφ / φᵀMφ`).
-    pub eigenvalues: Vec<f64>,
-    /// `Φ` (n × m), `ΦᵀMΦ = I`; each column's largest entry is positive.
-    pub modes: Mat<f64>,
-    /// `‖Kφ − λMφ‖₂ / max(‖Kφ‖₂, λ_e‖Mφ‖₂)` per mode (compensated
-    /// evaluation where `floor > 1e-2 · tolerance`); `≤ tolerance` unless
-    /// [`EigenStats::warnings`] says otherwise.
-    pub residuals: Vec<f64>,
-    /// Rounding level of a plain double-precision evaluation of each
-    /// residual, `ε ‖|K||φ| + |λ||M||φ|‖₂ / (same denominator)`, `≈ ε λ_d / λ`:
-    /// it exceeds 1e-8 for the lowest modes of fine meshes of slender parts,
-    /// where the residual is therefore evaluated with compensated
-    /// arithmetic. A mode left above the tolerance but below its floor (the
-    /// residual of rounding φ to double precision) is accepted with a
-    /// warning.
-    pub residual_floors: Vec<f64>,
-    /// Rigid-body flags (`|λ| ≤ max(τ_abs λ_d, τ_rel λ_e)`).
-    pub rigid: Vec<bool>,
-    pub sturm: Option<SturmCheck>,
-    pub stats: EigenStats,
-}
-
-impl EigenSolution {
-    /// Number of rigid modes found.
-    pub fn rigid_count(&self) -> usize {
-        self.rigid.iter().filter(|&&r| r).count()
-    }
-    /// Frequencies `√max(λ,0) / 2π` in Hz.
-    pub fn frequencies_hz(&self) -> Vec<f64> {
-        self.eigenvalues.iter().map(|&l| frequency_hz(l)).collect()
-    }
-}
-
-/// Progress reports (the solver prints nothing).
-#[derive(Clone, Debug)]
-pub enum Progress {
-    /// Pattern union and symbolic analysis done.
-    Analysed {
-        dofs: usize,
-        factor_nnz: usize,
-        seconds: f64,
-    },
-    /// A numeric factorisation of `K − σM` done.
-    Factorised {
-        shift: f64,
-        ldlt: bool,
-        seconds: f64,
-    },
-    /// One Lanczos cycle: `converged` of `wanted` pass the residual estimate
-    /// `‖T x − θ x‖_M / |θ|` ≤ tolerance.
-    Iteration {
-        cycle: usize,
-        basis: usize,
-        wanted: usize,
-        converged: usize,
-        worst_estimate: f64,
-    },
-    /// True residuals computed: `accepted` of `wanted` pass.
-    Verified {
-        cycle: usize,
-        accepted: usize,
-        wanted: usize,
-        worst_residual: f64,
-    },
-    /// A Sturm count: `negatives` eigenvalues below `shift`.
-    SturmCount { shift: f64, negatives: usize },
-}
-
-/// Errors of the eigen solver. None of them panics.
-#[derive(Debug, thiserror::Error)]
-pub enum EigenError {
-    #[error("dimension mismatch: {0}")]
-    Dimension(String),
-    #[error("{count} modes requested but the problem has only {n} degrees of freedom")]
-    CountTooLarge { count: usize, n: usize },
-    #[error("invalid option: {0}")]
-    InvalidOption(String),
-    #[error("{matrix} contains a non-finite value (column {column})")]
-    NonFinite { matrix: &'static str, column: usize },
-    #[error("M is not positive definite: diagonal entry {dof} is {value:e}")]
-    MassNotPositive { dof: usize, value: f64 },
-    #[error("K − σM is not positive definite at σ = {shift:e}; K must be positive semi-definite (check materials and element orientation) or give an explicit shift below the lowest eigenvalue")]
-    NotPositiveDefinite { shift: f64 },
-    #[error("factorisation of K − σM failed at σ = {shift:e}: {message}")]
-    Factorisation { shift: f64, message: String },
-    #[error("no convergence after {cycles} Lanczos cycles: {converged} of {wanted} modes converged, worst true residual {worst_residual:e}; increase max_iterations or the block size")]
-    NoConvergence {
-        cycles: usize,
-        converged: usize,
-        wanted: usize,
-        worst_residual: f64,
-    },
-    #[error("Lanczos breakdown: {0}")]
-    Breakdown(String),
-    #[error(
-        "too many modes for the problem size: the Krylov basis does not fit in n (use fewer modes)"
-    )]
-    Capacity,
-}
-
-/// `f = √max(λ, 0) / 2π` (Hz) for `λ = ω²`.
-pub fn frequency_hz(lambda: f64) -> f64 {
-    lambda.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)
-}
-
-/// `λ = (2π f)²` for a frequency in Hz.
-pub fn eigenvalue_of_hz(f: f64) -> f64 {
-    (2.0 * std::f64::consts::PI * f).powi(2)
-}
-
-/// Rigid-mode flags and the first elastic eigenvalue `λ_e`.
-///
-/// `λ_e = min { λ_i : λ_i > τ_abs λ_d }`; mode i is rigid iff
-/// `|λ_i| ≤ max(τ_abs λ_d, τ_rel λ_e)`. A computed rigid eigenvalue is at
-/// rounding level (`~ε_mach λ_d`) or, from a residual ρ, `~ρ² λ_e`; elastic
-/// eigenvalues are `≥ τ_abs λ_d` for any mesh short of `L/h ~ 10⁶`.
-pub fn classify_rigid(
-    lambda: &[f64],
-    lambda_diag: f64,
-    rigid_tolerance: f64,
-) -> (Vec<bool>, Option<f64>) {
-    let floor = RIGID_ABSOLUTE * lambda_diag;
-    let lambda_e = lambda
-        .iter()
-        .cloned()
-        .filter(|&l| l > floor)
-        .reduce(f64::min);
-    let threshold = floor.max(lambda_e.map_or(0.0, |e| rigid_tolerance * e));
-    (
-        lambda.iter().map(|&l| l.abs() <= threshold).collect(),
-        lambda_e,
-    )
-}
+use faer::MatMut;
 
 /// Computes the lowest modes of `K φ = λ M φ`.
 ///

@@ -21,12 +21,14 @@
 //! `r = r₀ − (λ − λ₀) Mx` with `r₀ = Kx − λ₀Mx`. A pair is accepted when
 //! this `ρ ≤ tol`.
 
-use super::classify_rigid;
+use super::config::{Config, Counters};
+use super::error::EigenError;
 use super::factor::Factor;
-use super::lanczos::{Config, Counters};
 use super::ops::{col_norms, gram, mul, sym_spmm, sym_spmm_abs};
-use super::ritz::sym_eig;
-use super::EigenError;
+use super::options::AUTO_SHIFT_FRACTION;
+use super::pairs::Residuals;
+use super::rigid::classify_rigid;
+use super::sym_eig::sym_eig;
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_upper_triangular_in_place,
 };
@@ -41,25 +43,6 @@ const ACCURATE_FLOOR: f64 = 1e-2;
 const ROWS: usize = 4096;
 /// Columns per pass of the compensated residual (one AVX2 register).
 const GROUP: usize = 4;
-
-/// True residuals of candidate modes.
-pub(crate) struct Residuals {
-    /// Rayleigh quotients `xᵀKx / xᵀMx`.
-    pub lambda: Vec<f64>,
-    /// `‖Kx − λMx‖ / max(‖Kx‖, λ_e‖Mx‖)`.
-    pub residuals: Vec<f64>,
-    /// Rounding level of the same quantity,
-    /// `ε ‖|K||x| + |λ||M||x|‖ / max(‖Kx‖, λ_e‖Mx‖)`: no vector can do better
-    /// in double precision (≈ ε λ_d / λ for the lowest modes of fine meshes).
-    pub floors: Vec<f64>,
-}
-
-impl Residuals {
-    /// Whether mode `i` is accepted: `ρ ≤ tol`.
-    pub(crate) fn accepted(&self, i: usize, tol: f64) -> bool {
-        self.residuals[i] <= tol
-    }
-}
 
 /// Rayleigh quotients, true relative residuals and their rounding floors,
 /// with `λ_e` the first elastic Rayleigh quotient among the columns of `x`.
@@ -77,7 +60,7 @@ pub(crate) fn true_residuals(
 /// `λ_e`), or the fallback `AUTO_SHIFT_FRACTION · λ_d` when all are rigid.
 fn elastic_scale(lambda: &[f64], cfg: &Config) -> f64 {
     let (_, lambda_e) = classify_rigid(lambda, cfg.lambda_diag, cfg.rigid_tolerance);
-    lambda_e.unwrap_or(super::AUTO_SHIFT_FRACTION * cfg.lambda_diag)
+    lambda_e.unwrap_or(AUTO_SHIFT_FRACTION * cfg.lambda_diag)
 }
 
 /// [`true_residuals`] with the scale `λ_e` given (`None`: from `x`), so that

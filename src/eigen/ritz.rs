@@ -1,48 +1,100 @@
-//! Ritz pairs of the Lanczos basis: the dense eigensolver of the projected
-//! matrix, the purified Ritz vectors tested for acceptance, and their order
-//! of preference.
+//! Ritz pairs of the Lanczos basis: Rayleigh–Ritz of the projected matrix,
+//! the purified Ritz vectors tested for acceptance, and their order of
+//! preference.
 
 use super::block::State;
-use super::lanczos::Order;
+use super::config::Order;
+use super::error::EigenError;
 use super::ops::mul;
-use super::residual::Residuals;
-use super::EigenError;
+use super::pairs::Residuals;
+use super::sym_eig::sym_eig;
 use faer::{Mat, Par};
 
-/// Symmetric eigen-decomposition (ascending), symmetrising the input:
-/// Householder tridiagonalisation and the implicit QR algorithm.
+/// Rayleigh–Ritz of a Lanczos basis of `p` columns: `H = Y Θ Yᵀ` and what
+/// the iteration reads from it.
 ///
-/// faer switches to divide and conquer from n = 128 on; on strongly graded
-/// matrices (like the projected `H` of shift-invert, or `L⁻¹KL⁻ᵀ`) its
-/// eigenvectors were observed to lose backward stability (residuals
-/// `~1e-9 ‖A‖` at n = 400), so the QR algorithm is used at every size (O(n³),
-/// negligible for the ≤ a few hundred columns of a Krylov basis).
-pub(crate) fn sym_eig(a: Mat<f64>) -> Result<(Mat<f64>, Vec<f64>), EigenError> {
-    use faer::dyn_stack::{MemBuffer, MemStack};
-    use faer::linalg::evd::{self, ComputeEigenvectors, SelfAdjointEvdParams};
-    let n = a.nrows();
-    let s = Mat::from_fn(n, n, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]));
-    let mut params: faer::Spec<SelfAdjointEvdParams, f64> = Default::default();
-    params.recursion_threshold = usize::MAX;
-    let mut u = Mat::zeros(n, n);
-    let mut d = faer::diag::Diag::<f64>::zeros(n);
-    let mut mem = MemBuffer::new(evd::self_adjoint_evd_scratch::<f64>(
-        n,
-        ComputeEigenvectors::Yes,
-        Par::Seq,
-        params,
-    ));
-    evd::self_adjoint_evd(
-        s.as_ref(),
-        d.as_mut(),
-        Some(u.as_mut()),
-        Par::Seq,
-        MemStack::new(&mut mem),
-        params,
-    )
-    .map_err(|e| EigenError::Breakdown(format!("dense symmetric eigensolver failed: {e:?}")))?;
-    let vals = (0..n).map(|i| d[i]).collect();
-    Ok((u, vals))
+/// Locked pairs are exact eigenpairs of `H` (decoupled): only the active
+/// block `H[lk.., lk..]` is decomposed, which keeps the large θ of converged
+/// (e.g. rigid) modes out of the dense eigensolver; the locked ones keep
+/// `y = e_i`, `θ = H_ii`.
+pub(super) struct Ritz {
+    /// Columns of the basis.
+    pub p: usize,
+    /// Locked columns at the time of the step.
+    pub locked: usize,
+    /// Eigenvectors `Y` of `H` (p × p).
+    pub y: Mat<f64>,
+    /// Ritz values `θ` (eigenvalues of `H`), in the order of `y`.
+    pub theta: Vec<f64>,
+    /// Indices into `θ` in preference order ([`Order`]).
+    pub order: Vec<usize>,
+    /// Coupling `B` of the next block (b × p).
+    pub coupling: Mat<f64>,
+    /// `B Y`: column i is `T x_i − θ_i x_i` in the coordinates of `V_next`.
+    pub by: Mat<f64>,
+    /// Estimated relative residuals `‖B y‖₂ / |θ|`, in preference order.
+    pub est: Vec<f64>,
+    /// `λ = σ + 1/θ`, in preference order.
+    pub lam: Vec<f64>,
+}
+
+impl Ritz {
+    /// Rayleigh–Ritz of the first `p` columns of the basis of `st`.
+    pub(super) fn of(st: &State<'_>, p: usize) -> Result<Self, EigenError> {
+        let (lk, b, sigma) = (st.locked, st.b, st.factor.sigma);
+        let (ya, theta_a) = sym_eig(st.h.as_ref().submatrix(lk, lk, p - lk, p - lk).to_owned())?;
+        let mut y = Mat::zeros(p, p);
+        let mut theta = vec![0.0; p];
+        for i in 0..lk {
+            y[(i, i)] = 1.0;
+            theta[i] = st.h[(i, i)];
+        }
+        y.as_mut()
+            .submatrix_mut(lk, lk, p - lk, p - lk)
+            .copy_from(&ya);
+        theta[lk..].copy_from_slice(&theta_a);
+        let mut order: Vec<usize> = (0..p).collect();
+        match st.cfg.order {
+            Order::Largest => order.sort_by(|&a, &c| theta[c].total_cmp(&theta[a])),
+            Order::Magnitude => order.sort_by(|&a, &c| theta[c].abs().total_cmp(&theta[a].abs())),
+        }
+        let coupling = st.h.as_ref().submatrix(p, 0, b, p).to_owned();
+        let by = mul(coupling.as_ref(), y.as_ref(), Par::Seq);
+        let est: Vec<f64> = order
+            .iter()
+            .map(|&i| by.col(i).norm_l2() / theta[i].abs().max(f64::MIN_POSITIVE))
+            .collect();
+        let lam: Vec<f64> = order.iter().map(|&i| sigma + 1.0 / theta[i]).collect();
+        Ok(Self {
+            p,
+            locked: lk,
+            y,
+            theta,
+            order,
+            coupling,
+            by,
+            est,
+            lam,
+        })
+    }
+
+    /// The largest estimate among the first `nev` pairs.
+    pub(super) fn worst_estimate(&self, nev: usize) -> f64 {
+        self.est[..nev].iter().cloned().fold(0.0, f64::max)
+    }
+
+    /// The purified Ritz vectors ([`purified_ritz`]) of the first `nev`
+    /// pairs in preference order.
+    pub(super) fn purified(&self, st: &State<'_>, nev: usize) -> Mat<f64> {
+        purified_ritz(
+            st,
+            self.p,
+            &self.y,
+            &self.by,
+            &self.theta,
+            &self.order[..nev],
+        )
+    }
 }
 
 /// Purified Ritz vectors `x̂ = T x / θ = V y + V_next B y / θ`, M-normalised.
@@ -114,10 +166,9 @@ pub(super) fn reorder(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::eigen::config::{Config, Counters};
     use crate::eigen::factor::{FactorKind, Pencil};
-    use crate::eigen::lanczos::{Config, Counters};
     use crate::eigen::ops::sym_spmm;
-    use crate::eigen::ops::SplitMix64;
     use faer::sparse::{SparseColMat, Triplet};
 
     /// 5-point Laplacian on a g × g grid (spectrum ≈ (0, 8)) and a graded
@@ -184,28 +235,8 @@ mod tests {
             known: None,
         };
         let (b, p) = (4usize, 32usize);
-        let mut st = State {
-            m: m.as_ref(),
-            factor: &factor,
-            cfg: &cfg,
-            n,
-            b,
-            v: Mat::zeros(n, p + b),
-            mv: Mat::zeros(n, p + b),
-            h: Mat::zeros(p + b, p + b),
-            locked: 0,
-            rng: SplitMix64::new(cfg.seed),
-            c: Counters::default(),
-        };
-        let mut x0 = Mat::zeros(n, b);
-        st.rng.fill(x0.as_mut());
-        let mut w = st.spmm_m(x0.as_ref());
-        st.solve(w.as_mut());
-        let raw = super::super::block::max_norm(w.as_ref());
-        let mut coef = st.orthogonalise(&mut w, 0);
-        let (v0, mv0, _) = st.normalise(&mut w, &mut coef, 0, raw).unwrap();
-        st.v.as_mut().subcols_mut(0, b).copy_from(&v0);
-        st.mv.as_mut().subcols_mut(0, b).copy_from(&mv0);
+        let mut st = State::new(m.as_ref(), &factor, &cfg, p + b, Counters::default());
+        st.start_block(0).unwrap();
         for q in (0..p).step_by(b) {
             st.expand(q).unwrap();
         }

@@ -24,8 +24,11 @@
 //! σ' above the last returned eigenvalue that equals the number returned
 //! below σ' is a proof, so the prediction only has to be good, not exact.
 
+use super::error::EigenError;
 use super::factor::{FactorFailure, Pencil};
-use super::{diag, validate, EigenError, EigenOptions, Progress};
+use super::input::{diag, validate};
+use super::options::EigenOptions;
+use super::progress::Progress;
 use faer::sparse::SparseColMatRef;
 use faer::Par;
 
