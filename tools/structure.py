@@ -26,6 +26,7 @@ Used by ``tests/python/test_structure.py``.
 from __future__ import annotations
 
 import argparse
+import itertools
 import re
 import sys
 from pathlib import Path
@@ -96,6 +97,32 @@ def drop_inline_tests(text: str) -> str:
             j += 1
         text = text[:start] + re.sub(r"[^\n]", " ", text[start:j]) + text[j:]
     return text
+
+
+def inline_modules(text: str) -> list[tuple[int, int]]:
+    """The spans of the inline ``mod name { … }`` blocks of a file."""
+    spans = []
+    for m in re.finditer(r"\bmod\s+\w+\s*\{", text):
+        depth, j = 1, m.end()
+        while j < len(text) and depth:
+            depth += {"{": 1, "}": -1}.get(text[j], 0)
+            j += 1
+        spans.append((m.start(), j))
+    return spans
+
+
+def leave_inline(path: str, pos: int, spans: list[tuple[int, int]]) -> str | None:
+    """``path`` written at ``pos``, as seen from the file's own module: each
+    leading ``super`` first leaves one enclosing inline module. ``None``
+    when the path stays inside the file."""
+    depth = sum(a <= pos < b for a, b in spans)
+    segs = path.split("::")
+    if depth == 0 or segs[0] not in ("super", "self"):
+        return path
+    supers = len(list(itertools.takewhile(lambda s: s == "super", segs)))
+    if supers <= depth:
+        return None
+    return "::".join(segs[depth:])
 
 
 def expand_use_tree(tree: str) -> list[str]:
@@ -189,6 +216,7 @@ class Crate:
         for f in self.files:
             text = drop_inline_tests(strip_comments_and_strings(f.read_text()))
             children = set(re.findall(r"^\s*(?:pub(?:\([^)]*\))?\s+)?mod\s+(\w+)\s*;", text, re.M))
+            spans = inline_modules(text)
             paths = []
             for m in USE_RE.finditer(text):
                 if m.group(0).startswith("pub"):
@@ -196,11 +224,15 @@ class Crate:
                 for p in expand_use_tree(m.group(1)):
                     head = p.split("::")[0]
                     if head in ("crate", "super", "self"):
-                        paths.append(p)
+                        paths.append(leave_inline(p, m.start(), spans))
                     elif head in children:  # a path relative to this module
                         paths.append("self::" + p)
-            body = USE_RE.sub(" ", text)
-            paths += [m.group(1) + re.sub(r"\s+", "", m.group(2)) for m in PATH_RE.finditer(body)]
+            body = USE_RE.sub(lambda m: re.sub(r"[^\n]", " ", m.group(0)), text)
+            paths += [
+                leave_inline(m.group(1) + re.sub(r"\s+", "", m.group(2)), m.start(), spans)
+                for m in PATH_RE.finditer(body)
+            ]
+            paths = [p for p in paths if p is not None]
             for c in children:
                 if re.search(rf"(?<![:\w]){c}\s*::", body):
                     paths.append("self::" + c)

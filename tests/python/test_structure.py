@@ -46,11 +46,12 @@ def write(root: Path, files: dict):
 def test_the_checker_sees_cycles(tmp_path):
     """A sibling cycle, a cycle through an inline path and a parent ↔ child
     cycle are found; a re-export, a comment, a string and an inline test
-    module are not uses, and an item a `mod.rs` re-exports is its child's."""
+    module are not uses, `super` in an inline module is the file itself, and an item a `mod.rs` re-exports is its child's."""
     write(
         tmp_path,
         {
-            "lib.rs": "mod a;\nmod b;\nmod c;\nmod d;\n",
+            "lib.rs": "mod a;\nmod b;\nmod c;\nmod d;\nmod h;\npub fn f() { h::g() }\n",
+            "h.rs": "pub fn g() {}\nmod avx2 {\n    use super::ROW;\n}\n",
             "a.rs": "use super::b::{X, y::Z};\n",
             "b.rs": "pub fn f() { crate::a::g(); }\n",
             "c.rs": (
@@ -70,6 +71,8 @@ def test_the_checker_sees_cycles(tmp_path):
     assert ["a.rs", "b.rs"] in found
     assert ["e/leaf.rs", "e/mod.rs"] in found
     assert not any("c.rs" in comp or "d.rs" in comp for comp in found), found
+    # h.rs's `super::ROW` inside its inline module is h.rs's own item.
+    assert not any("h.rs" in comp for comp in found), found
     # f/leaf.rs's `super::Options` is f/types.rs's, re-exported by f/mod.rs: no cycle.
     assert not any(comp[0].startswith("f/") for comp in found), found
 
