@@ -33,3 +33,6 @@ pub mod io;
 pub mod mesh;
 pub mod reduce;
 pub mod runtime;
+mod sparse;
+
+mod rng;

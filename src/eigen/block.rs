@@ -2,11 +2,12 @@
 //! M-inner product, block normalisation, expansion, rigid purification.
 //! See the `lanczos` module for the method.
 
-use super::factor::Factor;
 use super::lanczos::{Config, Counters, PURIFY_RATIO};
-use super::ops::{col_norms, copy, gram, mul, sub_mul, sym_spmm, SplitMix64};
+use super::ops::{col_norms, copy, gram, mul, sub_mul, sym_spmm};
 use super::ritz::sym_eig;
 use super::{classify_rigid, EigenError};
+use crate::rng::SplitMix64;
+use crate::sparse::factor::Factor;
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, MatRef, Par};
 use std::time::Instant;

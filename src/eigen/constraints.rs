@@ -154,7 +154,7 @@ mod tests {
     #[test]
     fn restrict_matches_the_definition_across_chunks() {
         let n = 3 * RESTRICT_CHUNK + 123;
-        let mut rng = crate::eigen::ops::SplitMix64::new(5);
+        let mut rng = crate::rng::SplitMix64::new(5);
         let mut next = move |m: usize| (rng.next_u64() % m as u64) as usize;
         let mut col_ptr = vec![0usize];
         let (mut row_idx, mut val) = (Vec::new(), Vec::new());

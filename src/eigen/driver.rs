@@ -2,13 +2,13 @@
 //! Lanczos (or the dense fallback), ordering and classification of the
 //! modes, Sturm check.
 
-use super::factor::{FactorFailure, FactorKind, Pencil};
 use super::lanczos::{self, Config, Counters, Order, Target};
 use super::sturm::{self, SturmCheck};
 use super::{
     classify_rigid, dense, EigenError, EigenOptions, EigenSolution, EigenStats, Progress,
     AUTO_SHIFT_FRACTION, DENSE_LIMIT, MAX_RIGID_BLOCK,
 };
+use crate::sparse::factor::{FactorFailure, FactorKind, Pencil};
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, Par};
 use rayon::prelude::*;

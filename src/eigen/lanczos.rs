@@ -75,11 +75,12 @@
 //! thick-restart Lanczos, the symmetric Krylov–Schur method).
 
 use super::block::State;
-use super::factor::Factor;
-use super::ops::{mul, SplitMix64};
+use super::ops::mul;
 use super::residual::{refine, true_residuals, Residuals};
 use super::ritz::{purified_ritz, reorder, sym_eig};
 use super::{classify_rigid, EigenError, Progress};
+use crate::rng::SplitMix64;
+use crate::sparse::factor::Factor;
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, Par};
 use std::time::Instant;

@@ -94,19 +94,15 @@ mod constraints;
 mod deflate;
 mod dense;
 mod driver;
-pub(crate) mod factor;
-mod kernels;
 pub(crate) mod lanczos;
 mod ops;
-pub(crate) mod ordering;
 mod residual;
 mod ritz;
 pub mod sturm;
-mod supernodal;
 
+pub use crate::sparse::ordering::FillOrdering;
 pub use constraints::{expand, restrict, ConstraintError};
 pub use deflate::rigid_body_modes;
-pub use ordering::FillOrdering;
 pub use sturm::{count_below, sturm_check, SturmCheck};
 
 pub(crate) use driver::{diag, validate};
@@ -421,9 +417,9 @@ pub fn solve_static(
     let par = faer::Par::rayon(0);
     // The pencil K − σ·K at σ = 0 is K itself (the second matrix only adds
     // its pattern, which is K's).
-    let pencil = factor::Pencil::new(k, k)?;
+    let pencil = crate::sparse::factor::Pencil::new(k, k)?;
     let f = pencil
-        .factor(0.0, factor::FactorKind::Llt, par)
+        .factor(0.0, crate::sparse::factor::FactorKind::Llt, par)
         .map_err(|_| EigenError::NotPositiveDefinite { shift: 0.0 })?;
     f.solve_in_place(rhs, par);
     Ok(())

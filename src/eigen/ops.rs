@@ -1,6 +1,6 @@
 //! Kernels shared by the eigen solver: symmetric sparse × dense block
 //! products, deterministic parallel Gram products `AᵀB` and tall products
-//! `V C`, and a seeded pseudo-random generator for start blocks.
+//! `V C` (the seeded generator of the start blocks is `crate::rng`).
 //!
 //! All parallel reductions here sum their partial results in a fixed order
 //! that does not depend on the number of threads, so the solver's results are
@@ -340,14 +340,14 @@ fn is_tall(x: MatRef<'_, f64>, v: MatRef<'_, f64>, c: MatRef<'_, f64>) -> bool {
 /// in column order, so the result does not depend on the thread count.
 fn tall_mul_add(x: MatMut<'_, f64>, v: MatRef<'_, f64>, c: MatRef<'_, f64>, par: Par) {
     if par.degree() <= 1 {
-        super::kernels::mul_add_nn(x, v, c);
+        crate::sparse::kernels::mul_add_nn(x, v, c);
         return;
     }
     x.par_row_chunks_mut(TALL_ROWS)
         .enumerate()
         .for_each(|(t, xs)| {
             let rows = v.subrows(t * TALL_ROWS, xs.nrows());
-            super::kernels::mul_add_nn(xs, rows, c);
+            crate::sparse::kernels::mul_add_nn(xs, rows, c);
         });
 }
 
@@ -366,42 +366,10 @@ pub(crate) fn col_norms(x: MatRef<'_, f64>) -> Vec<f64> {
         .collect()
 }
 
-/// SplitMix64: a tiny, high-quality, seedable generator (Steele, Lea and
-/// Flood 2014). Used only for start blocks, so that results are reproducible.
-#[derive(Clone, Debug)]
-pub(crate) struct SplitMix64(u64);
-
-impl SplitMix64 {
-    pub(crate) fn new(seed: u64) -> Self {
-        Self(seed)
-    }
-
-    pub(crate) fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[-1, 1)`.
-    pub(crate) fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0
-    }
-
-    /// Fills `x` column by column.
-    pub(crate) fn fill(&mut self, mut x: MatMut<'_, f64>) {
-        for j in 0..x.ncols() {
-            for i in 0..x.nrows() {
-                x[(i, j)] = self.next_f64();
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rng::SplitMix64;
     use faer::sparse::{SparseColMat, Triplet};
 
     #[test]

@@ -22,11 +22,11 @@
 //! this `ρ ≤ tol`.
 
 use super::classify_rigid;
-use super::factor::Factor;
 use super::lanczos::{Config, Counters};
 use super::ops::{col_norms, gram, mul, sym_spmm, sym_spmm_abs};
 use super::ritz::sym_eig;
 use super::EigenError;
+use crate::sparse::factor::Factor;
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_upper_triangular_in_place,
 };

@@ -114,10 +114,10 @@ pub(super) fn reorder(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::eigen::factor::{FactorKind, Pencil};
     use crate::eigen::lanczos::{Config, Counters};
     use crate::eigen::ops::sym_spmm;
-    use crate::eigen::ops::SplitMix64;
+    use crate::rng::SplitMix64;
+    use crate::sparse::factor::{FactorKind, Pencil};
     use faer::sparse::{SparseColMat, Triplet};
 
     /// 5-point Laplacian on a g × g grid (spectrum ≈ (0, 8)) and a graded

@@ -24,8 +24,8 @@
 //! σ' above the last returned eigenvalue that equals the number returned
 //! below σ' is a proof, so the prediction only has to be good, not exact.
 
-use super::factor::{FactorFailure, Pencil};
 use super::{diag, validate, EigenError, EigenOptions, Progress};
+use crate::sparse::factor::{FactorFailure, Pencil};
 use faer::sparse::SparseColMatRef;
 use faer::Par;
 

@@ -23,7 +23,7 @@
 
 use super::ordering::{self, FillOrdering};
 use super::supernodal::{Entries, Structure, Tree, RELAX};
-use super::EigenError;
+use crate::eigen::EigenError;
 #[cfg(test)]
 use faer::sparse::linalg::cholesky::SymbolicCholesky;
 use faer::sparse::SparseColMatRef;

@@ -67,7 +67,7 @@
 mod nd;
 mod separator;
 
-use super::EigenError;
+use crate::eigen::EigenError;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::amd;
 use faer::sparse::SymbolicSparseColMatRef;

@@ -32,7 +32,7 @@
 //! cores share better than one.
 
 use super::{work_matrix, FactorKind, Tree, SOLVE_GRAIN};
-use crate::eigen::kernels::{self, sub_mul_tn, ROW};
+use crate::sparse::kernels::{self, sub_mul_tn, ROW};
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_unit_lower_triangular_in_place,

@@ -28,7 +28,7 @@
 //! structure stored 68 909 355 entries in 6 231 supernodes against
 //! 68 904 873 in 6 238 for faer's analysis of the whole pattern.
 
-use crate::eigen::ordering::Quotient;
+use crate::sparse::ordering::Quotient;
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw,
@@ -172,8 +172,8 @@ impl Structure {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::eigen::ordering::tests::grid;
-    use crate::eigen::ordering::{select, FillOrdering};
+    use crate::sparse::ordering::tests::grid;
+    use crate::sparse::ordering::{select, FillOrdering};
 
     /// The lower pattern (diagonal first, rows sorted) of a grid whose
     /// vertex `v` has `1 + v % 3` unknowns, coupled to each other and to

@@ -47,7 +47,7 @@ pub(super) fn mul_nn(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f
 /// `Y ← Y + A B`: each entry `Y[i, t] + Σ_j A[i, j] B[j, t]` is one chain of
 /// fused multiply–adds in ascending `j`. `A` and `Y` need contiguous
 /// columns (row stride 1).
-pub(super) fn mul_add_nn(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>) {
+pub(crate) fn mul_add_nn(mut y: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>) {
     let (m, c, k) = (a.nrows(), a.ncols(), b.ncols());
     assert!(b.nrows() == c && y.nrows() == m && y.ncols() == k);
     assert!(a.row_stride() == 1 && y.row_stride() == 1);
@@ -299,7 +299,7 @@ mod avx2 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::eigen::ops::SplitMix64;
+    use crate::rng::SplitMix64;
     use faer::{Accum, Mat, Par};
 
     fn random(rng: &mut SplitMix64, r: usize, c: usize) -> Mat<f64> {
