@@ -5,14 +5,19 @@
 //!
 //! ```text
 //! mesh.msh ──▶ mesh ──▶ fem ──▶ eigen ──▶ reduce ──▶ body ──▶ runtime
+//!                                 ▲         ▲
+//!                                 └─sparse──┘  (ordering, LLᵀ/LDLᵀ, solves, inertia)
 //! ```
 //!
 //! - [`mesh`] reads gmsh MSH 2.2 / 4.1 files (ASCII and binary, physical groups);
 //! - [`fem`] assembles the linear elastic stiffness `K`, the consistent mass
 //!   `M = M_s ⊗ I3` and the scalar mass `M_s`;
+//! - [`sparse`] is the direct solver of `K − σM`: nested dissection / AMD
+//!   ordering, one symbolic analysis, tree-parallel supernodal `LLᵀ` / `LDLᵀ`
+//!   at any shift (faer's symbolic analysis and dense kernels), solves with
+//!   many right-hand sides, and the inertia count;
 //! - [`eigen`] computes the lowest modes by shift-invert block Lanczos on
-//!   sparse supernodal factorisations (faer's symbolic analysis and dense
-//!   kernels, tree-parallel), with a Sturm-sequence check;
+//!   [`sparse`]'s factorisations, with a Sturm-sequence check;
 //! - [`reduce`] applies the reference condition (TR05 eq. 27's `B_r`) and the
 //!   RBE2 / RBE3 interfaces and builds a modal, Craig–Bampton or Guyan basis,
 //!   configured by [`config`];
@@ -33,6 +38,6 @@ pub mod io;
 pub mod mesh;
 pub mod reduce;
 pub mod runtime;
-mod sparse;
+pub mod sparse;
 
 mod rng;

@@ -8,8 +8,9 @@ mod eigen_support;
 use eigen_support::*;
 use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Mat, Side};
+use faer::{Mat, Par, Side};
 use ffr_reduce::eigen::{self, EigenError, EigenOptions};
+use ffr_reduce::sparse::{self, SparseError};
 
 // ------------------------------------------------------------------ tests
 
@@ -241,10 +242,11 @@ fn sturm_verdict_detects_a_dropped_mode() {
     assert!(!bad.passed, "{bad:?}");
     assert_eq!((bad.negatives, bad.expected), (10, 9));
     assert_eq!(
-        eigen::count_below(
+        sparse::negative_pivots(
             k.as_ref(),
             m.as_ref(),
-            0.5 * (sol.eigenvalues[2] + sol.eigenvalues[3])
+            0.5 * (sol.eigenvalues[2] + sol.eigenvalues[3]),
+            Par::rayon(0)
         )
         .unwrap(),
         3
@@ -543,7 +545,7 @@ fn slender_free_part() {
 }
 
 #[test]
-fn solve_with_rhs_and_solve_static_solve_k() {
+fn solve_with_rhs_and_solve_spd_solve_k() {
     let mesh = common::box_hex8([1.0, 0.15, 0.1], [10, 2, 2], [0.0; 3]);
     let (k, m) = assemble(&mesh);
     let keep = clamp_x0(&mesh);
@@ -590,7 +592,7 @@ fn solve_with_rhs_and_solve_static_solve_k() {
     }
     // The static solve alone gives the same X; an indefinite K is refused.
     let mut y = b.clone();
-    eigen::solve_static(kr.as_ref(), y.as_mut()).unwrap();
+    sparse::solve_spd(kr.as_ref(), y.as_mut(), Par::rayon(0)).unwrap();
     let diff = (0..n)
         .flat_map(|i| (0..3).map(move |j| (i, j)))
         .map(|(i, j)| (y[(i, j)] - x[(i, j)]).abs())
@@ -598,15 +600,15 @@ fn solve_with_rhs_and_solve_static_solve_k() {
     let scale = x.norm_max();
     assert!(
         diff <= 1e-12 * scale,
-        "solve_static vs solve_with_rhs: {diff:e}"
+        "solve_spd vs solve_with_rhs: {diff:e}"
     );
     let mut kneg = kr.clone();
     for v in kneg.val_mut() {
         *v = -*v;
     }
     assert!(matches!(
-        eigen::solve_static(kneg.as_ref(), b.clone().as_mut()),
-        Err(EigenError::NotPositiveDefinite { .. })
+        sparse::solve_spd(kneg.as_ref(), b.clone().as_mut(), Par::rayon(0)),
+        Err(SparseError::NotPositiveDefinite { .. })
     ));
     // The same modes as the plain solve at the same shift.
     let plain = solve(&kr, &mr, &options);
@@ -691,5 +693,8 @@ fn nested_dissection_and_amd_give_the_same_modes() {
     assert_eq!(sa.negatives, sn.negatives);
     // The inertia below a shift between modes 6 and 7 is the same count.
     let mid = 0.5 * (nd.eigenvalues[5] + nd.eigenvalues[6]);
-    assert_eq!(eigen::count_below(k.as_ref(), m.as_ref(), mid).unwrap(), 6);
+    assert_eq!(
+        sparse::negative_pivots(k.as_ref(), m.as_ref(), mid, Par::rayon(0)).unwrap(),
+        6
+    );
 }

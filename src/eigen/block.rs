@@ -3,11 +3,11 @@
 //! See the `lanczos` module for the method.
 
 use super::lanczos::{Config, Counters, PURIFY_RATIO};
-use super::ops::{col_norms, copy, gram, mul, sub_mul, sym_spmm};
+use super::ops::{col_norms, copy, gram, mul, sub_mul};
 use super::ritz::sym_eig;
 use super::{classify_rigid, EigenError};
 use crate::rng::SplitMix64;
-use crate::sparse::factor::Factor;
+use crate::sparse::{sym_spmm, Factor};
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, MatRef, Par};
 use std::time::Instant;
@@ -221,7 +221,7 @@ impl State<'_> {
     /// Returns the new basis size, or `None` when there is nothing to do.
     pub(super) fn purify_rigid(&mut self, p: usize) -> Result<Option<usize>, EigenError> {
         let b = self.b;
-        let sigma = self.factor.sigma;
+        let sigma = self.factor.shift();
         let (y, theta) = sym_eig(self.h.as_ref().submatrix(0, 0, p, p).to_owned())?;
         let coupling = self.h.as_ref().submatrix(p, 0, b, p).to_owned();
         let by = mul(coupling.as_ref(), y.as_ref(), Par::Seq);

@@ -13,9 +13,10 @@
 //! returned with the other modes, flagged rigid; further near-zero modes (a
 //! second disconnected piece) are still found by the iteration.
 
-use super::ops::{gram, mul, sym_spmm};
+use super::ops::{gram, mul};
 use super::ritz::sym_eig;
 use super::{EigenError, RIGID_ABSOLUTE};
+use crate::sparse::sym_spmm;
 use faer::linalg::triangular_solve::solve_upper_triangular_in_place;
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatRef, Par, Side};

@@ -8,7 +8,7 @@ use super::{
     classify_rigid, dense, EigenError, EigenOptions, EigenSolution, EigenStats, Progress,
     AUTO_SHIFT_FRACTION, DENSE_LIMIT, MAX_RIGID_BLOCK,
 };
-use crate::sparse::factor::{FactorFailure, FactorKind, Pencil};
+use crate::sparse::{FactorKind, Pencil, SparseError};
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, Par};
 use rayon::prelude::*;
@@ -174,18 +174,15 @@ pub(crate) fn solve(
     // The part count (a sequential union–find over K) runs beside the
     // analysis, whose sequential stretches (the compression of the pattern,
     // the supernodal structure, the entries in tree order) leave a core idle.
-    let (pencil, parts) = rayon::join(
-        || Pencil::with_ordering(k, m, options.ordering),
-        || components(k),
-    );
+    let (pencil, parts) = rayon::join(|| Pencil::try_new(k, m, options.ordering), || components(k));
     let pencil = pencil?;
-    stats.ordering = pencil.ordering;
-    stats.symbolic_seconds = pencil.symbolic_seconds;
+    stats.ordering = pencil.ordering();
+    stats.symbolic_seconds = pencil.seconds();
     stats.factor_nnz = pencil.factor_nnz();
     progress(Progress::Analysed {
         dofs: n,
         factor_nnz: stats.factor_nnz,
-        seconds: pencil.symbolic_seconds,
+        seconds: pencil.seconds(),
     });
 
     // Cutoff: the Sturm count below λ_max is the number of wanted modes.
@@ -473,11 +470,11 @@ pub(crate) type ExtraRhs<'a> = (MatMut<'a, f64>, &'a mut bool);
 
 /// Whether the Sturm count fits comfortably in memory beside the iteration:
 /// the iteration's factor, its basis `V` and `M V` (`basis` entries each),
-/// and the count's estimate ([`Pencil::negatives_memory`]) below 80 % of
+/// and the count's estimate ([`Pencil::negative_pivots_memory`]) below 80 % of
 /// `MemAvailable` (read before the iteration allocates).
 fn room_for_sturm_count(pencil: &Pencil, basis: usize) -> bool {
     let need = 8.0 * (pencil.factor_nnz() + 2 * basis) as f64
-        + pencil.negatives_memory(rayon::current_num_threads());
+        + pencil.negative_pivots_memory(rayon::current_num_threads());
     let available = std::fs::read_to_string("/proc/meminfo").ok().and_then(|s| {
         s.lines()
             .find(|l| l.starts_with("MemAvailable:"))
@@ -521,36 +518,34 @@ fn lanczos_with_shift(
                 progress(Progress::Factorised {
                     shift: sigma,
                     ldlt: false,
-                    seconds: f.seconds,
+                    seconds: f.seconds(),
                 });
                 break f;
             }
-            Err(_) if options.shift.is_some() => {
+            Err(SparseError::NotPositiveDefinite { .. }) if options.shift.is_some() => {
                 // Interior shift: LDLᵀ, modes nearest σ.
                 stats.factorisations += 1;
                 let f = pencil
                     .factor(sigma, FactorKind::Ldlt, par)
                     .map_err(|e| match e {
-                        FactorFailure::ZeroPivot => EigenError::Factorisation {
+                        SparseError::ZeroPivot { .. } => EigenError::Factorisation {
                             shift: sigma,
                             message:
                                 "zero pivot in LDLᵀ: the shift is an eigenvalue; move it slightly"
                                     .into(),
                         },
-                        FactorFailure::NotPositiveDefinite => {
-                            EigenError::NotPositiveDefinite { shift: sigma }
-                        }
+                        e => e.into(),
                     })?;
                 stats.factor_seconds += t.elapsed().as_secs_f64();
                 progress(Progress::Factorised {
                     shift: sigma,
                     ldlt: true,
-                    seconds: f.seconds,
+                    seconds: f.seconds(),
                 });
                 cfg.order = Order::Magnitude;
                 break f;
             }
-            Err(_) => {
+            Err(SparseError::NotPositiveDefinite { .. }) => {
                 stats.factorisations += 1;
                 auto_attempts += 1;
                 if auto_attempts >= 4 {
@@ -558,12 +553,13 @@ fn lanczos_with_shift(
                 }
                 sigma *= 100.0;
             }
+            Err(e) => return Err(e.into()),
         }
     };
     stats.shift = sigma;
     if let Some((b, solved)) = rhs {
         // `K⁻¹ B` with the same factor (σ = 0, LLᵀ only: see `solve_with_rhs`).
-        if sigma == 0.0 && factor.kind == FactorKind::Llt {
+        if sigma == 0.0 && factor.kind() == FactorKind::Llt {
             let t = Instant::now();
             factor.solve_in_place(b.as_mut(), par);
             stats.solve_seconds += t.elapsed().as_secs_f64();

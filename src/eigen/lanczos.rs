@@ -80,7 +80,7 @@ use super::residual::{refine, true_residuals, Residuals};
 use super::ritz::{purified_ritz, reorder, sym_eig};
 use super::{classify_rigid, EigenError, Progress};
 use crate::rng::SplitMix64;
-use crate::sparse::factor::Factor;
+use crate::sparse::Factor;
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, Par};
 use std::time::Instant;
@@ -209,7 +209,7 @@ pub(crate) fn run(
 ) -> Result<Output, EigenError> {
     let n = k.nrows();
     let b = cfg.block;
-    let sigma = factor.sigma;
+    let sigma = factor.shift();
     let nev_of = |rigid: usize| {
         let want = if target.exclude_rigid {
             target.count + rigid

@@ -1,17 +1,17 @@
 //! Lowest modes of the generalised symmetric problem `K φ = λ M φ`.
 //!
-//! Our own shift-invert **block Lanczos** on faer's sparse factorisations —
-//! no ARPACK, no dense solver for large problems (see `DESIGN.md`, "Eigen
-//! solver (arpack-free)").
+//! Our own shift-invert **block Lanczos** on the sparse factorisations of
+//! [`crate::sparse`] — no ARPACK, no dense solver for large problems (see
+//! `DESIGN.md`, "Eigen solver (arpack-free)").
 //!
 //! # Method
 //!
 //! 1. **Pencil.** `A(σ) = K − σM` on the union of the two patterns, lower
 //!    triangle; one symbolic analysis (nested dissection or AMD on the
-//!    compressed node graph, `ordering`; faer's supernodal structure) reused
-//!    for every shift (`factor.rs`). The numeric `LLᵀ` / `LDLᵀ` and the
-//!    triangular solves run the subtrees of the elimination tree in parallel
-//!    (`supernodal`), with results that do not depend on the thread count.
+//!    compressed node graph; faer's supernodal structure) reused for every
+//!    shift ([`crate::sparse::Pencil`]). The numeric `LLᵀ` / `LDLᵀ` and the
+//!    triangular solves run the subtrees of the elimination tree in parallel,
+//!    with results that do not depend on the thread count.
 //! 2. **Shift.** Unless given, `σ = −ε λ_d` with `λ_d = median_i K_ii/M_ii`
 //!    and `ε =` [`AUTO_SHIFT_FRACTION`]. `λ_d` is of the order of the top of
 //!    the spectrum (`c²/h²` for an FE mesh of size `h`); the first elastic
@@ -79,15 +79,15 @@
 //! parts in one block (a block Krylov space holds at most `b` copies of an
 //! eigenvalue).
 //! These figures are from an earlier solver (faer's sequential solve). With
-//! the tree-parallel solves of `supernodal` the eigen phase took 6.0, 6.4
+//! the tree-parallel solves of [`crate::sparse`] the eigen phase took 6.0, 6.4
 //! and 6.9 s at b = 8, 12 and 16 (89, 121 and 145 columns); with the
 //! multifrontal forward pass (0.095 s per 8-column solve instead of 0.135 s)
 //! the whole `eigen_bench` run took 5.7–6.0, 6.6–6.9 and 7.3–8.0 s, so
 //! `b = 8` stays.
 //!
 //! The results are deterministic for a given input and thread count: seeded
-//! start blocks, fixed-order reductions, faer's deterministic
-//! factorisations.
+//! start blocks, fixed-order reductions, the deterministic factorisations of
+//! [`crate::sparse`].
 
 mod block;
 mod constraints;
@@ -100,10 +100,10 @@ mod residual;
 mod ritz;
 pub mod sturm;
 
-pub use crate::sparse::ordering::FillOrdering;
+pub use crate::sparse::FillOrdering;
 pub use constraints::{expand, restrict, ConstraintError};
 pub use deflate::rigid_body_modes;
-pub use sturm::{count_below, sturm_check, SturmCheck};
+pub use sturm::{sturm_check, SturmCheck};
 
 pub(crate) use driver::{diag, validate};
 use faer::sparse::SparseColMatRef;
@@ -344,6 +344,10 @@ pub enum EigenError {
         "too many modes for the problem size: the Krylov basis does not fit in n (use fewer modes)"
     )]
     Capacity,
+    /// The direct solver failed where the eigen solver has nothing to add
+    /// (the analysis of the pattern, an input it refuses).
+    #[error(transparent)]
+    Sparse(#[from] crate::sparse::SparseError),
 }
 
 /// `f = √max(λ, 0) / 2π` (Hz) for `λ = ω²`.
@@ -398,33 +402,6 @@ pub fn solve(
     driver::solve(k, m, options, None, progress)
 }
 
-/// `X = K⁻¹ B` in place (`B` overwritten), with the solver's own symbolic
-/// analysis and supernodal `LLᵀ` of `K` (pattern and ordering as in
-/// [`solve`]): for static solutions where no eigen solve is run. `K` must be
-/// positive definite, else [`EigenError::NotPositiveDefinite`] at σ = 0.
-pub fn solve_static(
-    k: SparseColMatRef<'_, usize, f64>,
-    rhs: MatMut<'_, f64>,
-) -> Result<(), EigenError> {
-    if rhs.nrows() != k.nrows() || k.nrows() != k.ncols() {
-        return Err(EigenError::Dimension(format!(
-            "solve_static: K is {} × {}, the right-hand sides have {} rows",
-            k.nrows(),
-            k.ncols(),
-            rhs.nrows()
-        )));
-    }
-    let par = faer::Par::rayon(0);
-    // The pencil K − σ·K at σ = 0 is K itself (the second matrix only adds
-    // its pattern, which is K's).
-    let pencil = crate::sparse::factor::Pencil::new(k, k)?;
-    let f = pencil
-        .factor(0.0, crate::sparse::factor::FactorKind::Llt, par)
-        .map_err(|_| EigenError::NotPositiveDefinite { shift: 0.0 })?;
-    f.solve_in_place(rhs, par);
-    Ok(())
-}
-
 /// [`solve`], and with the same factorisation also `K⁻¹ B` for a block of
 /// right-hand sides `B` (overwritten in place), so that a caller that needs
 /// both the modes and static solutions of `K` (Craig–Bampton's constraint
@@ -435,7 +412,8 @@ pub fn solve_static(
 /// `K` must be positive definite. Returns `true` in the flag when `rhs` was
 /// solved; `false` (rhs untouched) when no sparse factorisation of `K` was
 /// made: the dense solver path of small problems, or an `LDLᵀ` because `K`
-/// is not positive definite. The caller then solves by other means.
+/// is not positive definite. The caller then solves by other means (e.g.
+/// [`crate::sparse::solve_spd`]).
 pub fn solve_with_rhs(
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,

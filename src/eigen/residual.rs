@@ -23,10 +23,10 @@
 
 use super::classify_rigid;
 use super::lanczos::{Config, Counters};
-use super::ops::{col_norms, gram, mul, sym_spmm, sym_spmm_abs};
+use super::ops::{col_norms, gram, mul};
 use super::ritz::sym_eig;
 use super::EigenError;
-use crate::sparse::factor::Factor;
+use crate::sparse::{sym_spmm, sym_spmm_abs, Factor};
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_upper_triangular_in_place,
 };

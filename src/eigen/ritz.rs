@@ -115,9 +115,8 @@ pub(super) fn reorder(
 mod tests {
     use super::*;
     use crate::eigen::lanczos::{Config, Counters};
-    use crate::eigen::ops::sym_spmm;
     use crate::rng::SplitMix64;
-    use crate::sparse::factor::{FactorKind, Pencil};
+    use crate::sparse::{sym_spmm, FactorKind, FillOrdering, Pencil};
     use faer::sparse::{SparseColMat, Triplet};
 
     /// 5-point Laplacian on a g × g grid (spectrum ≈ (0, 8)) and a graded
@@ -169,7 +168,7 @@ mod tests {
     fn purified_ritz_residuals_match_the_estimates() {
         let (k, m) = pencil(40);
         let n = k.nrows();
-        let pencil = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
+        let pencil = Pencil::try_new(k.as_ref(), m.as_ref(), FillOrdering::Auto).unwrap();
         let factor = pencil.factor(-1e-3, FactorKind::Llt, Par::Seq).unwrap();
         let cfg = Config {
             block: 4,

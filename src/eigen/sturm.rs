@@ -15,17 +15,17 @@
 //! `ν(σ'_hi) − ν(σ'_lo) = #{returned λ in [σ'_lo, σ'_hi)}`.
 //!
 //! The count is an `LDLᵀ` on the solver's symbolic structure that keeps no
-//! factor (multifrontal, `supernodal/inertia.rs`): it holds the update
-//! matrices of the tree instead of a second factor (on the 122k-DOF
-//! benchmark beam 84 MB instead of 550 MB, on the 829k-DOF beam 1.30 GB
-//! instead of 8.7 GB), so it fits beside the iteration's factor. Inside
+//! factor (multifrontal, [`crate::sparse::Pencil::negative_pivots`]): it
+//! holds the update matrices of the tree instead of a second factor (on the
+//! 122k-DOF benchmark beam 84 MB instead of 550 MB, on the 829k-DOF beam
+//! 1.30 GB instead of 8.7 GB), so it fits beside the iteration's factor. Inside
 //! [`super::solve`] it usually runs concurrently with the end of the Lanczos
 //! iteration, at a σ' predicted from converging Ritz values; a count at any
 //! σ' above the last returned eigenvalue that equals the number returned
 //! below σ' is a proof, so the prediction only has to be good, not exact.
 
 use super::{diag, validate, EigenError, EigenOptions, Progress};
-use crate::sparse::factor::{FactorFailure, Pencil};
+use crate::sparse::{FillOrdering, Pencil, SparseError};
 use faer::sparse::SparseColMatRef;
 use faer::Par;
 
@@ -64,11 +64,10 @@ pub(crate) fn negatives_near(
 ) -> Result<(f64, usize), EigenError> {
     let mut s = shift;
     for _ in 0..4 {
-        match pencil.negatives(s, par) {
+        match pencil.negative_pivots(s, par) {
             Ok(count) => return Ok((s, count)),
-            Err(FactorFailure::ZeroPivot) | Err(FactorFailure::NotPositiveDefinite) => {
-                s += 1e-9 * s.abs().max(f64::MIN_POSITIVE);
-            }
+            Err(SparseError::ZeroPivot { .. }) => s += 1e-9 * s.abs().max(f64::MIN_POSITIVE),
+            Err(e) => return Err(e.into()),
         }
     }
     Err(EigenError::Factorisation {
@@ -188,7 +187,7 @@ pub fn sturm_check(
             "the Sturm check needs a non-empty list of finite eigenvalues".into(),
         ));
     }
-    let pencil = Pencil::new(k, m)?;
+    let pencil = Pencil::try_new(k, m, FillOrdering::Auto)?;
     let floor = 1e-10 * lambda_diag(k, m);
     Ok(check_with(
         &pencil,
@@ -201,33 +200,4 @@ pub fn sturm_check(
         &mut |_| {},
     )?
     .verdict)
-}
-
-/// `ν(σ)`: the number of eigenvalues of `K φ = λ M φ` below σ.
-pub fn count_below(
-    k: SparseColMatRef<'_, usize, f64>,
-    m: SparseColMatRef<'_, usize, f64>,
-    sigma: f64,
-) -> Result<usize, EigenError> {
-    validate(
-        k,
-        m,
-        &EigenOptions {
-            count: 1,
-            ..Default::default()
-        },
-    )?;
-    if !sigma.is_finite() {
-        return Err(EigenError::InvalidOption(format!(
-            "shift {sigma} is not finite"
-        )));
-    }
-    let pencil = Pencil::new(k, m)?;
-    match pencil.negatives(sigma, Par::rayon(0)) {
-        Ok(count) => Ok(count),
-        Err(_) => Err(EigenError::Factorisation {
-            shift: sigma,
-            message: "zero pivot: σ is (numerically) an eigenvalue".into(),
-        }),
-    }
 }

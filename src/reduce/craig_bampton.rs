@@ -46,6 +46,7 @@ use super::spec::{Method, ReductionConfig, Reference};
 use super::{Basis, ModeInfo, ModeKind, ReduceError, ReduceProgress, ReductionReport};
 use crate::eigen::{self, eigenvalue_of_hz, frequency_hz, EigenOptions};
 use crate::mesh::Mesh;
+use crate::sparse::{solve_spd, SparseError};
 use faer::sparse::linalg::matmul::sparse_dense_matmul;
 use faer::{Accum, Mat, Par};
 use std::time::Instant;
@@ -161,12 +162,9 @@ pub(crate) fn basis(
     });
     let t = Instant::now();
     if !psi_solved {
-        eigen::solve_static(k_ii.as_ref(), psi.as_mut()).map_err(|source| match source {
-            eigen::EigenError::NotPositiveDefinite { .. } => not_restrained(),
-            source => ReduceError::Eigen {
-                stage: "constraint modes",
-                source,
-            },
+        solve_spd(k_ii.as_ref(), psi.as_mut(), par).map_err(|source| match source {
+            SparseError::NotPositiveDefinite { .. } => not_restrained(),
+            source => ReduceError::Factorisation(format!("constraint modes: {source}")),
         })?;
     }
     // Reduced stiffness of the constraint modes, one-sided (no Ψᵀ K_ii Ψ):

@@ -1,15 +1,15 @@
-//! The shifted pencil `A(σ) = K − σ M` and its sparse factorisations.
+//! The pencil `A(σ) = K − σM` with its symbolic analysis ([`Pencil`]), and
+//! its numeric factorisations ([`Factor`]).
 //!
 //! * The pattern of `A(σ)` is the union of the patterns of `K` and `M`; only
-//!   its lower triangle is stored (faer's symbolic analysis reads
-//!   `Side::Lower`). The values of `K` and `M` are stored once in the order
-//!   in which the factorisation scatters them into its supernodes, so
-//!   `A(σ)` for any σ is formed on the fly, `k − σ m`.
+//!   its lower triangle is stored (`union.rs`). The values of `K` and `M` are
+//!   stored once in the order in which the factorisation scatters them into
+//!   its supernodes, so `A(σ)` for any σ is formed on the fly, `k − σ m`.
 //! * The symbolic factorisation (fill-reducing ordering, elimination tree,
 //!   supernodes: faer's analysis of the quotient graph of supervariables,
 //!   expanded, `supernodal/structure.rs`) is computed once and reused for
 //!   every shift, by the Cholesky `LLᵀ` of an SPD shift and by the `LDLᵀ` of
-//!   an interior shift or of a Sturm count.
+//!   an interior shift or of an inertia count.
 //! * The numeric factorisations and the triangular solves run on that
 //!   structure, in faer's storage layout, with the subtrees of the
 //!   elimination tree in parallel (`supernodal`): faer's own numeric
@@ -18,35 +18,32 @@
 //!   compressed node graph, whichever needs fewer flops (`ordering`).
 //! * Inertia: `LDLᵀ` without pivoting is a congruence, so by Sylvester's law
 //!   the number of negative entries of `D` is the number of negative
-//!   eigenvalues of `A(σ)`, i.e. the number of eigenvalues of `K φ = λ M φ`
-//!   below σ (M SPD).
+//!   eigenvalues of `A(σ)`.
 
+use super::error::SparseError;
+#[cfg(test)]
+use super::kind::FactorFailure;
+use super::kind::FactorKind;
 use super::ordering::{self, FillOrdering};
 use super::supernodal::{Entries, Structure, Tree, RELAX};
-use crate::eigen::EigenError;
+use super::union::{lower_union, Union};
 #[cfg(test)]
 use faer::sparse::linalg::cholesky::SymbolicCholesky;
 use faer::sparse::SparseColMatRef;
-#[cfg(test)]
-use faer::sparse::SymbolicSparseColMatRef;
-#[cfg(test)]
-use faer::Side;
 use faer::{MatMut, Par};
-use rayon::prelude::*;
 use std::time::Instant;
 
-/// Which numeric factorisation of `A(σ)` to compute.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub(crate) enum FactorKind {
-    /// `A = L Lᵀ` (fails unless `A` is numerically SPD).
-    Llt,
-    /// `A = L D Lᵀ`, no pivoting (works for indefinite `A` with nonzero
-    /// leading minors in the chosen order).
-    Ldlt,
-}
+#[cfg(test)]
+mod reference;
 
-/// `K − σM` on the union pattern, with its symbolic factorisation.
-pub(crate) struct Pencil {
+/// `K − σM` on the union pattern of `K` and `M`, with its symbolic
+/// analysis: made once ([`Pencil::try_new`]), factored at any number of
+/// shifts ([`Pencil::factor`]) and counted ([`Pencil::negative_pivots`]).
+///
+/// It holds the lower-triangle values of `K` and `M` (in the factor's
+/// order), the elimination tree and the scatter map of the entries into the
+/// factor; no factor.
+pub struct Pencil {
     /// Lower-triangle values of `K` and `M` in the tree's order
     /// ([`Entries::gather`]).
     k_tree: Vec<f64>,
@@ -54,7 +51,7 @@ pub(crate) struct Pencil {
     /// The union pattern and values in their original order (the reference
     /// factorisation of the tests).
     #[cfg(test)]
-    original: (Vec<usize>, Vec<usize>, Vec<f64>, Vec<f64>),
+    original: Union,
     /// faer's analysis of the whole pattern, when the structure comes from it
     /// (`Pencil::with_faer_analysis`: faer's numeric factorisation and solve
     /// are the references of the tests).
@@ -63,125 +60,23 @@ pub(crate) struct Pencil {
     /// Elimination tree and scatter map for the tree-parallel numeric
     /// factorisation (`supernodal`).
     tree: Tree,
+    n: usize,
     /// The fill-reducing ordering used (never `Auto`).
-    pub ordering: FillOrdering,
+    ordering: FillOrdering,
     /// Seconds spent on the pattern union and symbolic analysis.
-    pub symbolic_seconds: f64,
+    seconds: f64,
 }
 
-/// A numeric factorisation of `A(σ)`.
-pub(crate) struct Factor<'a> {
+/// A numeric factorisation `P (K − σM) Pᵀ = L Lᵀ` or `L D Lᵀ` on the
+/// structure of its [`Pencil`], which it borrows: solves with any number of
+/// right-hand sides ([`Factor::solve_in_place`]) and its inertia
+/// ([`Factor::negative_pivots`]).
+pub struct Factor<'a> {
     pencil: &'a Pencil,
     values: Vec<f64>,
-    pub kind: FactorKind,
-    pub sigma: f64,
-    /// Seconds spent in the numeric factorisation.
-    pub seconds: f64,
-}
-
-/// Why a numeric factorisation failed.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub(crate) enum FactorFailure {
-    /// LLᵀ met a non-positive pivot: `A(σ)` is not SPD.
-    NotPositiveDefinite,
-    /// LDLᵀ met an exactly zero pivot (σ is an eigenvalue, or an unlucky
-    /// leading minor).
-    ZeroPivot,
-}
-
-/// Columns per task of [`lower_union`].
-const UNION_CHUNK: usize = 2048;
-
-/// The lower triangle of the union pattern of `K` and `M` (structural
-/// diagonal always present, rows sorted per column) and the values of `K`
-/// and `M` on it (duplicates summed). Columns in parallel, in chunks: a count
-/// pass, then each chunk fills its own range.
-fn lower_union(
-    k: SparseColMatRef<'_, usize, f64>,
-    m: SparseColMatRef<'_, usize, f64>,
-) -> (Vec<usize>, Vec<usize>, Vec<f64>, Vec<f64>) {
-    let n = k.nrows();
-    // Sorted distinct rows `i ≥ j` of column `j` into `buf`: a merge when
-    // both columns are sorted (as assembled), else a sort.
-    let column = |j: usize, buf: &mut Vec<usize>| {
-        buf.clear();
-        buf.push(j);
-        let (kr, mr) = (k.row_idx_of_col_raw(j), m.row_idx_of_col_raw(j));
-        if !(kr.is_sorted() && mr.is_sorted()) {
-            buf.extend(kr.iter().chain(mr).filter(|&&i| i > j));
-            buf.sort_unstable();
-            buf.dedup();
-            return;
-        }
-        let (mut a, mut b) = (
-            kr.partition_point(|&i| i <= j),
-            mr.partition_point(|&i| i <= j),
-        );
-        loop {
-            let i = match (kr.get(a), mr.get(b)) {
-                (Some(&x), Some(&y)) => x.min(y),
-                (Some(&x), None) => x,
-                (None, Some(&y)) => y,
-                (None, None) => break,
-            };
-            while kr.get(a) == Some(&i) {
-                a += 1;
-            }
-            while mr.get(b) == Some(&i) {
-                b += 1;
-            }
-            buf.push(i);
-        }
-    };
-    let mut col_ptr = vec![0usize; n + 1];
-    col_ptr[1..]
-        .par_chunks_mut(UNION_CHUNK)
-        .enumerate()
-        .for_each(|(c, counts)| {
-            let mut buf = Vec::new();
-            for (q, count) in counts.iter_mut().enumerate() {
-                column(c * UNION_CHUNK + q, &mut buf);
-                *count = buf.len();
-            }
-        });
-    for j in 0..n {
-        col_ptr[j + 1] += col_ptr[j];
-    }
-    let nnz = col_ptr[n];
-    let mut row_idx = vec![0usize; nnz];
-    let mut k_val = vec![0.0f64; nnz];
-    let mut m_val = vec![0.0f64; nnz];
-    // Each chunk of columns owns one range of the three arrays.
-    let mut parts = Vec::with_capacity(n.div_ceil(UNION_CHUNK));
-    let (mut rows, mut kv, mut mv) = (&mut row_idx[..], &mut k_val[..], &mut m_val[..]);
-    for first in (0..n).step_by(UNION_CHUNK) {
-        let last = (first + UNION_CHUNK).min(n);
-        let len = col_ptr[last] - col_ptr[first];
-        let (r, rest_r) = std::mem::take(&mut rows).split_at_mut(len);
-        let (a, rest_k) = std::mem::take(&mut kv).split_at_mut(len);
-        let (b, rest_m) = std::mem::take(&mut mv).split_at_mut(len);
-        (rows, kv, mv) = (rest_r, rest_k, rest_m);
-        parts.push((first..last, r, a, b));
-    }
-    parts.into_par_iter().for_each(|(cols, rows, kv, mv)| {
-        let base = col_ptr[cols.start];
-        let mut buf = Vec::new();
-        for j in cols {
-            let range = col_ptr[j] - base..col_ptr[j + 1] - base;
-            column(j, &mut buf);
-            rows[range.clone()].copy_from_slice(&buf);
-            let rows = &rows[range.clone()];
-            for (dst, a) in [(&mut kv[range.clone()], k), (&mut mv[range], m)] {
-                for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
-                    if i >= j {
-                        // `i` is in the column's rows by construction.
-                        dst[rows.binary_search(&i).unwrap_or(0)] += v;
-                    }
-                }
-            }
-        }
-    });
-    (col_ptr, row_idx, k_val, m_val)
+    kind: FactorKind,
+    shift: f64,
+    seconds: f64,
 }
 
 /// What the analysis keeps besides the structure: faer's symbolic
@@ -215,31 +110,27 @@ fn faer_analysis(
 }
 
 impl Pencil {
-    /// Builds the union pattern and the symbolic factorisation with the
-    /// automatic ordering.
-    pub(crate) fn new(
+    /// The union pattern of `K` and `M` and its symbolic analysis with the
+    /// fill-reducing ordering `ordering` (CHOLMOD's `analyze`). Only the
+    /// lower triangles (`i ≥ j`) of `K` and `M` are read; duplicate entries
+    /// are summed. Fails on matrices that are not square of one size, on
+    /// an empty pattern, on a non-finite value in the lower triangles, and
+    /// when the ordering cannot be made ([`SparseError::Analysis`]).
+    pub fn try_new(
         k: SparseColMatRef<'_, usize, f64>,
         m: SparseColMatRef<'_, usize, f64>,
-    ) -> Result<Self, EigenError> {
-        Self::with_ordering(k, m, FillOrdering::Auto)
+        ordering: FillOrdering,
+    ) -> Result<Self, SparseError> {
+        Self::build(k, m, ordering, Analysis::Quotient)
     }
 
-    /// Builds the union pattern and the symbolic factorisation.
-    pub(crate) fn with_ordering(
-        k: SparseColMatRef<'_, usize, f64>,
-        m: SparseColMatRef<'_, usize, f64>,
-        choice: FillOrdering,
-    ) -> Result<Self, EigenError> {
-        Self::build(k, m, choice, Analysis::Quotient)
-    }
-
-    /// [`Pencil::with_ordering`] (automatic) with the structure of faer's
+    /// [`Pencil::try_new`] (automatic) with the structure of faer's
     /// analysis of the whole pattern, kept for faer's own factorisation.
     #[cfg(test)]
     pub(crate) fn with_faer_analysis(
         k: SparseColMatRef<'_, usize, f64>,
         m: SparseColMatRef<'_, usize, f64>,
-    ) -> Result<Self, EigenError> {
+    ) -> Result<Self, SparseError> {
         Self::build(k, m, FillOrdering::Auto, Analysis::Faer)
     }
 
@@ -248,11 +139,14 @@ impl Pencil {
         m: SparseColMatRef<'_, usize, f64>,
         choice: FillOrdering,
         analysis: Analysis,
-    ) -> Result<Self, EigenError> {
+    ) -> Result<Self, SparseError> {
         let start = Instant::now();
-        let n = k.nrows();
-        let (col_ptr, row_idx, k_val, m_val) = lower_union(k, m);
-        let ord = ordering::select(n, &col_ptr, &row_idx, choice)?;
+        let n = square_pair(k, m)?;
+        let union = lower_union(k, m)?;
+        let Union {
+            col_ptr, row_idx, ..
+        } = &union;
+        let ord = ordering::select(n, col_ptr, row_idx, choice)?;
         let mut perm_inv = vec![0usize; n];
         for (new, &old) in ord.perm.iter().enumerate() {
             perm_inv[old] = new;
@@ -264,77 +158,102 @@ impl Pencil {
                 Analysis::Quotient => Structure::of_quotient(&ord.quotient, Some(&RELAX))
                     .map(|s| (s, Kept::default())),
                 #[cfg(test)]
-                Analysis::Faer => faer_analysis(&col_ptr, &row_idx, &ord.perm),
+                Analysis::Faer => faer_analysis(col_ptr, row_idx, &ord.perm),
             },
             || {
-                let entries = Entries::new(&perm_inv, &col_ptr, &row_idx);
-                let k_tree = entries.gather(&k_val);
-                let m_tree = entries.gather(&m_val);
+                let entries = Entries::new(&perm_inv, col_ptr, row_idx);
+                let k_tree = entries.gather(&union.k_val);
+                let m_tree = entries.gather(&union.m_val);
                 (entries, k_tree, m_tree)
             },
         );
-        let failed = |message| EigenError::Factorisation {
-            shift: f64::NAN,
-            message,
-        };
         #[cfg_attr(not(test), allow(clippy::let_unit_value, unused_variables))]
-        let (structure, faer) = analysed.map_err(failed)?;
-        let tree = Tree::new(structure, entries).map_err(failed)?;
+        let (structure, faer) = analysed.map_err(SparseError::Analysis)?;
+        let tree = Tree::new(structure, entries).map_err(SparseError::Analysis)?;
         Ok(Self {
             k_tree,
             m_tree,
             #[cfg(test)]
-            original: (col_ptr, row_idx, k_val, m_val),
+            original: union,
             #[cfg(test)]
             faer,
             tree,
+            n,
             ordering: ord.used,
-            symbolic_seconds: start.elapsed().as_secs_f64(),
-        })
-    }
-
-    /// Number of stored entries of the factor `L`.
-    pub(crate) fn factor_nnz(&self) -> usize {
-        self.tree.len_val()
-    }
-
-    /// Numeric factorisation of `K − σM` reusing the symbolic structure
-    /// (tree-parallel, `supernodal`; the result does not depend on the
-    /// number of threads below the largest supernodes).
-    pub(crate) fn factor(
-        &self,
-        sigma: f64,
-        kind: FactorKind,
-        par: Par,
-    ) -> Result<Factor<'_>, FactorFailure> {
-        let start = Instant::now();
-        let values = self
-            .tree
-            .factor(&self.k_tree, &self.m_tree, sigma, kind, par)?;
-        Ok(Factor {
-            pencil: self,
-            values,
-            kind,
-            sigma,
             seconds: start.elapsed().as_secs_f64(),
         })
     }
 
-    /// The number of negative pivots of the `LDLᵀ` of `K − σM` (the number
-    /// of eigenvalues below σ), counted without keeping the factor
-    /// (multifrontal, `supernodal/inertia.rs`).
-    pub(crate) fn negatives(&self, sigma: f64, par: Par) -> Result<usize, FactorFailure> {
-        self.tree.negatives(&self.k_tree, &self.m_tree, sigma, par)
+    /// The order `n` of `K − σM`.
+    pub fn dim(&self) -> usize {
+        self.n
     }
 
-    /// The memory (bytes) of [`Pencil::negatives`] on `threads` threads:
-    /// exact on one, an estimate on more ([`Tree::negatives_memory`]).
-    pub(crate) fn negatives_memory(&self, threads: usize) -> f64 {
+    /// The fill-reducing ordering used (never [`FillOrdering::Auto`]).
+    pub fn ordering(&self) -> FillOrdering {
+        self.ordering
+    }
+
+    /// Stored entries of the factor `L` (dense diagonal blocks of the
+    /// supernodes included): `8 ×` that many bytes per factor.
+    pub fn factor_nnz(&self) -> usize {
+        self.tree.len_val()
+    }
+
+    /// Seconds spent on the pattern union and the symbolic analysis.
+    pub fn seconds(&self) -> f64 {
+        self.seconds
+    }
+
+    /// The numeric factorisation of `K − σM` (σ = `shift`) of kind `kind` on
+    /// the symbolic structure (CHOLMOD's `factorize`): tree-parallel on the
+    /// threads of `par` (see the module documentation of
+    /// [`crate::sparse`] for its determinism). Fails on a non-finite
+    /// shift, on a non-positive pivot of `LLᵀ`
+    /// ([`SparseError::NotPositiveDefinite`]) and on a zero pivot of `LDLᵀ`
+    /// ([`SparseError::ZeroPivot`]).
+    pub fn factor(
+        &self,
+        shift: f64,
+        kind: FactorKind,
+        par: Par,
+    ) -> Result<Factor<'_>, SparseError> {
+        finite_shift(shift)?;
+        let start = Instant::now();
+        let values = self
+            .tree
+            .factor(&self.k_tree, &self.m_tree, shift, kind, par)
+            .map_err(|f| f.at(shift))?;
+        Ok(Factor {
+            pencil: self,
+            values,
+            kind,
+            shift,
+            seconds: start.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// `ν(σ)`: the number of negative pivots of the `LDLᵀ` of `K − σM`, i.e.
+    /// its number of negative eigenvalues, counted without keeping the
+    /// factor (multifrontal: the memory of the update matrices of the tree,
+    /// a fraction of the factor's, see [`Pencil::negative_pivots_memory`]).
+    /// Fails on a non-finite shift and on an exactly zero pivot
+    /// ([`SparseError::ZeroPivot`]).
+    pub fn negative_pivots(&self, shift: f64, par: Par) -> Result<usize, SparseError> {
+        finite_shift(shift)?;
+        self.tree
+            .negatives(&self.k_tree, &self.m_tree, shift, par)
+            .map_err(|f| f.at(shift))
+    }
+
+    /// The memory (bytes) of [`Pencil::negative_pivots`] on `threads`
+    /// threads: exact on one, an estimate on more.
+    pub fn negative_pivots_memory(&self, threads: usize) -> f64 {
         self.tree.negatives_memory(threads)
     }
 
-    /// [`Pencil::negatives`] with subtrees below `task_flops` as one task,
-    /// and the peak of its memory (bytes).
+    /// [`Pencil::negative_pivots`] with subtrees below `task_flops` as one
+    /// task, and the peak of its memory (bytes).
     #[cfg(test)]
     pub(crate) fn tree_negatives(
         &self,
@@ -364,114 +283,98 @@ impl Pencil {
         self.tree
             .factor_in_tasks(&self.k_tree, &self.m_tree, sigma, kind, par, task_flops)
     }
-
-    /// faer's own (sequential over supernodes) numeric factorisation, the
-    /// reference of the tests.
-    #[cfg(test)]
-    pub(crate) fn faer_factor(&self, sigma: f64, kind: FactorKind) -> Option<Vec<f64>> {
-        use faer::dyn_stack::{MemBuffer, MemStack};
-        let (col_ptr, row_idx, k_val, m_val) = &self.original;
-        let n = col_ptr.len() - 1;
-        let a_val: Vec<f64> = k_val
-            .iter()
-            .zip(m_val)
-            .map(|(&k, &m)| k - sigma * m)
-            .collect();
-        let a = SparseColMatRef::new(
-            unsafe { SymbolicSparseColMatRef::new_unchecked(n, n, col_ptr, None, row_idx) },
-            &a_val,
-        );
-        let symbolic = self.faer.as_ref().expect("built by with_faer_analysis");
-        let mut values = vec![0.0f64; symbolic.len_val()];
-        let par = Par::Seq;
-        let ok = match kind {
-            FactorKind::Llt => {
-                let req = symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default());
-                let mut mem = MemBuffer::new(req);
-                symbolic
-                    .factorize_numeric_llt(
-                        &mut values,
-                        a,
-                        Side::Lower,
-                        faer::linalg::cholesky::llt::factor::LltRegularization::default(),
-                        par,
-                        MemStack::new(&mut mem),
-                        Default::default(),
-                    )
-                    .is_ok()
-            }
-            FactorKind::Ldlt => {
-                let req = symbolic.factorize_numeric_ldlt_scratch::<f64>(par, Default::default());
-                let mut mem = MemBuffer::new(req);
-                symbolic
-                    .factorize_numeric_ldlt(
-                        &mut values,
-                        a,
-                        Side::Lower,
-                        faer::linalg::cholesky::ldlt::factor::LdltRegularization::default(),
-                        par,
-                        MemStack::new(&mut mem),
-                        Default::default(),
-                    )
-                    .is_ok()
-            }
-        };
-        ok.then_some(values)
-    }
 }
 
 impl Factor<'_> {
-    /// `X ← (K − σM)⁻¹ X` for a block of right-hand sides: tree-parallel
-    /// supernodal solves (`supernodal/solve.rs`), the same result on any
-    /// number of threads.
-    pub(crate) fn solve_in_place(&self, x: MatMut<'_, f64>, par: Par) {
+    /// [`FactorKind::Llt`] or [`FactorKind::Ldlt`].
+    pub fn kind(&self) -> FactorKind {
+        self.kind
+    }
+
+    /// The shift σ of `K − σM`.
+    pub fn shift(&self) -> f64 {
+        self.shift
+    }
+
+    /// Seconds spent in the numeric factorisation.
+    pub fn seconds(&self) -> f64 {
+        self.seconds
+    }
+
+    /// `X ← (K − σM)⁻¹ X` for a block of right-hand sides (CHOLMOD's
+    /// `solve`): tree-parallel supernodal solves, at most 32 columns per
+    /// pass, the same bits on any number of threads.
+    ///
+    /// # Panics
+    /// If `x` does not have [`Pencil::dim`] rows
+    /// ([`Factor::try_solve_in_place`] returns an error instead).
+    pub fn solve_in_place(&self, x: MatMut<'_, f64>, par: Par) {
+        assert_eq!(
+            x.nrows(),
+            self.pencil.n,
+            "the right-hand sides must have as many rows as K − σM"
+        );
         self.pencil
             .tree
             .solve_in_place(&self.values, self.kind, x, par);
+    }
+
+    /// [`Factor::solve_in_place`], with [`SparseError::Dimension`] for
+    /// right-hand sides of the wrong height.
+    pub fn try_solve_in_place(&self, x: MatMut<'_, f64>, par: Par) -> Result<(), SparseError> {
+        if x.nrows() != self.pencil.n {
+            return Err(SparseError::Dimension(format!(
+                "K − σM is {0} × {0}, the right-hand sides have {1} rows",
+                self.pencil.n,
+                x.nrows()
+            )));
+        }
+        self.solve_in_place(x, par);
+        Ok(())
+    }
+
+    /// The inertia count of the factor: the number of negative entries of
+    /// `D` of an `LDLᵀ` (= negative eigenvalues of `K − σM`, Sylvester), 0
+    /// for an `LLᵀ`.
+    pub fn negative_pivots(&self) -> usize {
+        match self.kind {
+            FactorKind::Llt => 0,
+            FactorKind::Ldlt => self.pencil.tree.negative_pivots(&self.values),
+        }
     }
 
     #[cfg(test)]
     pub(crate) fn values(&self) -> &[f64] {
         &self.values
     }
+}
 
-    /// faer's solve with this factor (the reference of the tests).
-    #[cfg(test)]
-    pub(crate) fn faer_solve_in_place(&self, x: MatMut<'_, f64>) {
-        use faer::dyn_stack::{MemBuffer, MemStack};
-        use faer::sparse::linalg::cholesky::{LdltRef, LltRef};
-        use faer::Conj;
-        let symbolic = self
-            .pencil
-            .faer
-            .as_ref()
-            .expect("built by with_faer_analysis");
-        let req = symbolic.solve_in_place_scratch::<f64>(x.ncols(), Par::Seq);
-        let mut mem = MemBuffer::new(req);
-        let stack = MemStack::new(&mut mem);
-        match self.kind {
-            FactorKind::Llt => LltRef::new(symbolic, &self.values).solve_in_place_with_conj(
-                Conj::No,
-                x,
-                Par::Seq,
-                stack,
-            ),
-            FactorKind::Ldlt => LdltRef::new(symbolic, &self.values).solve_in_place_with_conj(
-                Conj::No,
-                x,
-                Par::Seq,
-                stack,
-            ),
-        }
+/// The order of `K` and `M`, square of one size and not empty.
+fn square_pair(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+) -> Result<usize, SparseError> {
+    let n = k.nrows();
+    if k.ncols() != n || m.nrows() != n || m.ncols() != n {
+        return Err(SparseError::Dimension(format!(
+            "K is {} × {} and M is {} × {}: both must be square of the same size",
+            k.nrows(),
+            k.ncols(),
+            m.nrows(),
+            m.ncols()
+        )));
     }
+    if n == 0 {
+        return Err(SparseError::Dimension("K and M have no rows".into()));
+    }
+    Ok(n)
+}
 
-    /// Number of negative pivots of an `LDLᵀ` factorisation (0 for `LLᵀ`).
-    #[cfg(test)]
-    pub(crate) fn negative_pivots(&self) -> usize {
-        match self.kind {
-            FactorKind::Llt => 0,
-            FactorKind::Ldlt => self.pencil.tree.negative_pivots(&self.values),
-        }
+fn finite_shift(shift: f64) -> Result<(), SparseError> {
+    if shift.is_finite() {
+        Ok(())
+    } else {
+        Err(SparseError::InvalidShift { shift })
     }
 }
 
@@ -493,90 +396,6 @@ mod tests {
         SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
     }
 
-    /// The union pattern and its values against dense sums, for sorted and
-    /// unsorted columns, duplicate entries and entries of `M` outside `K`'s
-    /// pattern (a fixed-seed generator, spread over several chunks).
-    #[test]
-    fn lower_union_matches_dense_sums() {
-        let n = 2 * UNION_CHUNK + 37;
-        let mut state = 0x1234_5678_9abc_def0u64;
-        let mut next = move |bound: usize| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state % bound as u64) as usize
-        };
-        let (mut tk, mut tm) = (Vec::new(), Vec::new());
-        for j in 0..n {
-            tk.push(Triplet::new(j, j, 4.0));
-            for _ in 0..3 {
-                let i = (j + next(9)).min(n - 1);
-                let v = 1.0 + next(5) as f64;
-                tk.push(Triplet::new(i, j, v));
-                tk.push(Triplet::new(j, i, v));
-                let i = (j + next(13)).min(n - 1);
-                tm.push(Triplet::new(i, j, 0.5));
-                tm.push(Triplet::new(j, i, 0.5));
-            }
-        }
-        let sorted_k = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &tk).unwrap();
-        let sorted_m = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &tm).unwrap();
-        // The same matrices with every column reversed and one entry split
-        // into two duplicates.
-        let unsorted = |a: &SparseColMat<usize, f64>| {
-            let (mut col_ptr, mut rows, mut vals) = (vec![0usize], Vec::new(), Vec::new());
-            for j in 0..n {
-                let (r, v) = (a.row_idx_of_col_raw(j), a.val_of_col(j));
-                for q in (0..r.len()).rev() {
-                    rows.push(r[q]);
-                    vals.push(v[q] / 2.0);
-                    rows.push(r[q]);
-                    vals.push(v[q] / 2.0);
-                }
-                col_ptr.push(rows.len());
-            }
-            let sym =
-                faer::sparse::SymbolicSparseColMat::new_unsorted_checked(n, n, col_ptr, None, rows);
-            SparseColMat::new(sym, vals)
-        };
-        let (unsorted_k, unsorted_m) = (unsorted(&sorted_k), unsorted(&sorted_m));
-        let dense = |a: &SparseColMat<usize, f64>| {
-            let mut d = std::collections::BTreeMap::new();
-            for j in 0..n {
-                for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
-                    if i >= j {
-                        *d.entry((j, i)).or_insert(0.0) += v;
-                    }
-                }
-            }
-            d
-        };
-        let (dk, dm) = (dense(&sorted_k), dense(&sorted_m));
-        for (k, m) in [(&sorted_k, &sorted_m), (&unsorted_k, &unsorted_m)] {
-            let (col_ptr, rows, kv, mv) = lower_union(k.as_ref(), m.as_ref());
-            let mut seen = 0;
-            for j in 0..n {
-                let col = &rows[col_ptr[j]..col_ptr[j + 1]];
-                assert_eq!(col[0], j, "diagonal first in column {j}");
-                assert!(col.windows(2).all(|w| w[0] < w[1]), "column {j} sorted");
-                for (q, &i) in col.iter().enumerate() {
-                    let p = col_ptr[j] + q;
-                    let (ek, em) = (dk.get(&(j, i)), dm.get(&(j, i)));
-                    assert!(
-                        i == j || ek.is_some() || em.is_some(),
-                        "({i}, {j}) in neither"
-                    );
-                    assert_eq!(kv[p], ek.copied().unwrap_or(0.0), "K({i}, {j})");
-                    assert_eq!(mv[p], em.copied().unwrap_or(0.0), "M({i}, {j})");
-                    seen += 1;
-                }
-            }
-            let union: std::collections::BTreeSet<_> = dk.keys().chain(dm.keys()).collect();
-            let diagonal_only = (0..n).filter(|&j| !union.contains(&(j, j))).count();
-            assert_eq!(seen, union.len() + diagonal_only);
-        }
-    }
-
     #[test]
     fn inertia_of_shifted_laplacian() {
         // eigenvalues of tridiag(-1, 2, -1): 2 - 2 cos(kπ/(n+1))
@@ -587,7 +406,7 @@ mod tests {
             t.push(Triplet::new(i, i, 1.0));
         }
         let m = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
-        let p = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
+        let p = Pencil::try_new(k.as_ref(), m.as_ref(), FillOrdering::Auto).unwrap();
         for sigma in [0.01, 0.5, 1.01, 2.5, 3.9] {
             let f = p.factor(sigma, FactorKind::Ldlt, Par::Seq).unwrap();
             let exact = (1..=n)
@@ -597,7 +416,7 @@ mod tests {
                 .count();
             assert_eq!(f.negative_pivots(), exact, "sigma {sigma}");
             assert_eq!(
-                p.negatives(sigma, Par::Seq).unwrap(),
+                p.negative_pivots(sigma, Par::Seq).unwrap(),
                 exact,
                 "sigma {sigma}"
             );

@@ -2,9 +2,10 @@
 //! columns, bound by the memory traffic of `A`:
 //!
 //! * `Y = A B` and `Y ← Y + A B`, `B` small ([`mul_nn`], [`mul_add_nn`]):
-//!   the solves' contribution blocks `L[P_s, J_s] Z[J_s]` (`supernodal/solve.rs`),
-//!   and the Lanczos basis times a coefficient block, `V C`
-//!   (`ops::mul`, `ops::sub_mul`);
+//!   the solves' contribution blocks `L[P_s, J_s] Z[J_s]`
+//!   (`supernodal/solve.rs`), and, re-exported by the module, the tall
+//!   products of the eigen solver (its Lanczos basis times a coefficient
+//!   block, `V C`);
 //! * `Y ← Y − Aᵀ X`, `X` gathered by rows (at most [`ROW`] columns): the
 //!   backward solve ([`sub_mul_tn`]).
 //!

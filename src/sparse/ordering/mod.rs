@@ -67,7 +67,7 @@
 mod nd;
 mod separator;
 
-use crate::eigen::EigenError;
+use super::error::SparseError;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::amd;
 use faer::sparse::SymbolicSparseColMatRef;
@@ -134,16 +134,13 @@ pub(crate) fn select(
     col_ptr: &[usize],
     row_idx: &[usize],
     choice: FillOrdering,
-) -> Result<Ordering, EigenError> {
+) -> Result<Ordering, SparseError> {
     if row_idx.len() >= GRAPH_LIMIT {
-        return Err(EigenError::Factorisation {
-            shift: f64::NAN,
-            message: format!(
-                "the matrix has {} stored entries in its lower triangle; the ordering \
-                 handles fewer than 2³¹",
-                row_idx.len()
-            ),
-        });
+        return Err(SparseError::Analysis(format!(
+            "the matrix has {} stored entries in its lower triangle; the ordering \
+             handles fewer than 2³¹",
+            row_idx.len()
+        )));
     }
     let c = compress(n, col_ptr, row_idx);
     let ng = c.graph.n();
@@ -299,7 +296,7 @@ fn lower_pattern(g: &Graph) -> (Vec<usize>, Vec<usize>) {
 
 /// AMD on the quotient graph, given by its lower triangle with the diagonal
 /// ([`lower_pattern`]; AMD symmetrises `A + Aᵀ` itself).
-fn amd_order(ng: usize, q_ptr: &[usize], q_idx: &[usize]) -> Result<Vec<usize>, EigenError> {
+fn amd_order(ng: usize, q_ptr: &[usize], q_idx: &[usize]) -> Result<Vec<usize>, SparseError> {
     let q = unsafe { SymbolicSparseColMatRef::new_unchecked(ng, ng, q_ptr, None, q_idx) };
     let mut perm = vec![0usize; ng];
     let mut perm_inv = vec![0usize; ng];
@@ -312,10 +309,7 @@ fn amd_order(ng: usize, q_ptr: &[usize], q_idx: &[usize]) -> Result<Vec<usize>, 
         amd::Control::default(),
         MemStack::new(&mut mem),
     )
-    .map_err(|e| EigenError::Factorisation {
-        shift: f64::NAN,
-        message: format!("AMD ordering failed: {e:?}"),
-    })?;
+    .map_err(|e| SparseError::Analysis(format!("AMD ordering failed: {e:?}")))?;
     Ok(perm)
 }
 

@@ -1,5 +1,6 @@
 //! The inertia of `A = K − σM` without keeping its factor: a multifrontal
-//! `LDLᵀ` that only counts the negative pivots (the Sturm check).
+//! `LDLᵀ` that only counts the negative pivots (the inertia count of
+//! [`crate::sparse::Pencil::negative_pivots`], e.g. a Sturm check).
 //!
 //! Supernode `s` (columns `J_s`, rows `J_s ∪ P_s`) assembles its front from
 //! the entries of `A` and the update matrices `U_c` of its children
@@ -26,10 +27,10 @@
 //! matrices not yet added (on the 122k-DOF benchmark beam a peak of 84 MB
 //! on two threads, against 550 MB for the factor; on the 829k-DOF beam
 //! 1.30 GB against 8.7 GB; with square update matrices it was 117 MB and
-//! 1.5 GB), which lets the count run beside the iteration that holds the
-//! first factor. It is also no slower than the left-looking
-//! `LDLᵀ` (1.6–1.7 s against 1.7–1.8 s on the benchmark beam, two
-//! threads). Subtrees run in parallel ([`Tree::visit`]); as in
+//! 1.5 GB), which lets the count run beside a computation that holds a
+//! first factor (the eigen solver's iteration). It is also no slower than
+//! the left-looking `LDLᵀ` (1.6–1.7 s against 1.7–1.8 s on the benchmark
+//! beam, two threads). Subtrees run in parallel ([`Tree::visit`]); as in
 //! `numeric.rs`, the children of a supernode are added in ascending order
 //! and only the largest supernodes use threaded dense kernels, so the
 //! arithmetic of a supernode does not depend on the schedule.

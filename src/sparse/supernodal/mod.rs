@@ -7,7 +7,7 @@
 //! took 2.5 s on one thread and 2.6 s on two); its solve is sequential too.
 //! This module computes the same factor, in faer's storage layout (so that
 //! faer's solve, the reference of the tests, and
-//! [`super::factor::Factor::negative_pivots`] read it unchanged), with the
+//! [`super::Factor::negative_pivots`] read it unchanged), with the
 //! parallelism of the elimination tree (1.3–1.5 s on two threads there):
 //!
 //! * Supernode `s` (columns `J_s`, rows `J_s ∪ P_s`) is computed
@@ -26,7 +26,7 @@
 //!   [`TASK_FLOPS`]) sequentially in postorder ([`Tree::visit`]). The
 //!   solves (`solve.rs`) go up the tree (multifrontal: each supernode
 //!   passes a contribution block to its parent) and down again the same
-//!   way, reading every entry of `L` once per pass. The Sturm count
+//!   way, reading every entry of `L` once per pass. The inertia count
 //!   (`inertia.rs`) is a multifrontal `LDLᵀ` on the same tree that keeps
 //!   no factor.
 //! * The arithmetic of a supernode does not depend on the schedule: the
@@ -41,7 +41,7 @@
 //! supernode its own entries ([`Entries`], [`Tree::new`]), which also
 //! replaces faer's permutation of `A` before every factorisation.
 
-use super::factor::{FactorFailure, FactorKind};
+use super::kind::{FactorFailure, FactorKind};
 use rayon::prelude::*;
 
 mod inertia;
@@ -405,9 +405,8 @@ impl Tree {
     }
 
     /// Negative entries of `D` in an `LDLᵀ` factor `values` (the diagonal of
-    /// each supernode's diagonal block), the reference of the multifrontal
-    /// count of the Sturm check (`inertia.rs`).
-    #[cfg(test)]
+    /// each supernode's diagonal block); the tests' reference of the
+    /// multifrontal count (`inertia.rs`).
     pub(crate) fn negative_pivots(&self, values: &[f64]) -> usize {
         (0..self.n_supernodes())
             .map(|s| {

@@ -1,9 +1,10 @@
 //! The tree-parallel factor against faer's sequential one, its
 //! independence of the schedule, and its failures.
 
-use super::super::factor::{FactorFailure, FactorKind, Pencil};
-use super::super::ordering::tests::grid;
 use super::*;
+use crate::sparse::kind::FactorFailure;
+use crate::sparse::ordering::tests::grid;
+use crate::sparse::{FactorKind, FillOrdering, Pencil, SparseError};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::Par;
 
@@ -60,7 +61,7 @@ fn in_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
 #[test]
 fn tree_has_a_valid_postorder_and_update_lists() {
     let (k, m) = grid_pencil(9, 8, 7);
-    let p = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
+    let p = Pencil::try_new(k.as_ref(), m.as_ref(), FillOrdering::Auto).unwrap();
     let t = p.tree();
     let ns = t.n_supernodes();
     assert!(ns > 20, "{ns} supernodes: the test needs a real tree");
@@ -151,7 +152,7 @@ fn equals_faer_factorisation() {
 #[test]
 fn independent_of_threads_and_tasks() {
     let (k, m) = grid_pencil(10, 9, 8);
-    let p = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
+    let p = Pencil::try_new(k.as_ref(), m.as_ref(), FillOrdering::Auto).unwrap();
     for (sigma, kind) in [(-0.5, FactorKind::Llt), (1.3, FactorKind::Ldlt)] {
         let sequential = p.tree_factor(sigma, kind, Par::Seq, TASK_FLOPS).unwrap();
         for threads in [1, 2, 3] {
@@ -223,7 +224,7 @@ fn solves_equal_faer_and_do_not_depend_on_threads() {
 #[test]
 fn quotient_analysis_solves_like_faers() {
     let (k, m) = grid_pencil(11, 7, 5);
-    let ours = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
+    let ours = Pencil::try_new(k.as_ref(), m.as_ref(), FillOrdering::Auto).unwrap();
     let theirs = Pencil::with_faer_analysis(k.as_ref(), m.as_ref()).unwrap();
     let (a, b) = (ours.factor_nnz(), theirs.factor_nnz());
     assert!(
@@ -251,7 +252,7 @@ fn quotient_analysis_solves_like_faers() {
 fn failures_are_reported() {
     // Interior shift: LLᵀ fails, on every schedule.
     let (k, m) = grid_pencil(6, 5, 4);
-    let p = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
+    let p = Pencil::try_new(k.as_ref(), m.as_ref(), FillOrdering::Auto).unwrap();
     for par in [Par::Seq, Par::rayon(2)] {
         assert_eq!(
             in_pool(2, || p.tree_factor(1.3, FactorKind::Llt, par, 0.0)).err(),
@@ -268,10 +269,10 @@ fn failures_are_reported() {
         SparseColMat::try_new_from_triplets(v.len(), v.len(), &t).unwrap()
     };
     let (k, m) = (diag(&[1.0, 2.0, 3.0, 4.0]), diag(&[1.0; 4]));
-    let p = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
+    let p = Pencil::try_new(k.as_ref(), m.as_ref(), FillOrdering::Auto).unwrap();
     assert!(matches!(
         p.factor(2.0, FactorKind::Ldlt, Par::Seq),
-        Err(FactorFailure::ZeroPivot)
+        Err(SparseError::ZeroPivot { shift }) if shift == 2.0
     ));
     assert_eq!(
         p.factor(2.5, FactorKind::Ldlt, Par::Seq)
@@ -279,8 +280,11 @@ fn failures_are_reported() {
             .negative_pivots(),
         2
     );
-    assert_eq!(p.negatives(2.0, Par::Seq), Err(FactorFailure::ZeroPivot));
-    assert_eq!(p.negatives(2.5, Par::Seq), Ok(2));
+    assert_eq!(
+        p.negative_pivots(2.0, Par::Seq),
+        Err(SparseError::ZeroPivot { shift: 2.0 })
+    );
+    assert_eq!(p.negative_pivots(2.5, Par::Seq), Ok(2));
 }
 
 /// The multifrontal count (`inertia.rs`) against the pivots of the stored
@@ -290,7 +294,7 @@ fn failures_are_reported() {
 #[test]
 fn inertia_count_equals_factor_pivots() {
     let (k, m) = grid_pencil(10, 9, 8);
-    let p = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
+    let p = Pencil::try_new(k.as_ref(), m.as_ref(), FillOrdering::Auto).unwrap();
     let mut previous = 0;
     // 1e3 is above the spectrum (Gershgorin: λ ≤ max row sum of |K| / min of M's).
     for sigma in [-0.5, 0.2, 1.3, 2.7, 6.0, 20.0, 1e3] {
