@@ -4,10 +4,12 @@
 
 use super::config::{Config, Counters};
 use super::error::EigenError;
-use super::factor::Factor;
-use super::ops::{col_norms, copy, gram, mul, sub_mul, sym_spmm, SplitMix64};
+use super::ops::{col_norms, copy, gram, mul, sub_mul};
 use super::rigid::classify_rigid;
 use super::sym_eig::sym_eig;
+use crate::rng::SplitMix64;
+use crate::sparse::sym_spmm;
+use crate::sparse::Factor;
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, MatRef, Par};
 use std::time::Instant;
@@ -79,7 +81,7 @@ impl<'a> State<'a> {
             .subcols_mut(0, r)
             .copy_from(&known.m_vectors);
         for (i, &l) in known.lambda.iter().enumerate() {
-            self.h[(i, i)] = 1.0 / (l - self.factor.sigma);
+            self.h[(i, i)] = 1.0 / (l - self.factor.shift());
         }
         self.locked = r;
         r
@@ -288,7 +290,7 @@ impl<'a> State<'a> {
     /// Returns the new basis size, or `None` when there is nothing to do.
     pub(super) fn purify_rigid(&mut self, p: usize) -> Result<Option<usize>, EigenError> {
         let b = self.b;
-        let sigma = self.factor.sigma;
+        let sigma = self.factor.shift();
         let (y, theta) = sym_eig(self.h.as_ref().submatrix(0, 0, p, p).to_owned())?;
         let coupling = self.h.as_ref().submatrix(p, 0, b, p).to_owned();
         let by = mul(coupling.as_ref(), y.as_ref(), Par::Seq);

@@ -14,9 +14,10 @@
 //! second disconnected piece) are still found by the iteration.
 
 use super::error::EigenError;
-use super::ops::{gram, mul, sym_spmm};
+use super::ops::{gram, mul};
 use super::rigid::RIGID_ABSOLUTE;
 use super::sym_eig::sym_eig;
+use crate::sparse::sym_spmm;
 use faer::linalg::triangular_solve::solve_upper_triangular_in_place;
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatRef, Par, Side};

@@ -4,7 +4,6 @@
 
 use super::config::Target;
 use super::error::EigenError;
-use super::factor::Pencil;
 use super::input::{components, Problem};
 use super::options::EigenOptions;
 use super::pairs::Output;
@@ -15,6 +14,7 @@ use super::shift::{self, ExtraRhs};
 use super::solution::{EigenSolution, EigenStats};
 use super::sturm;
 use super::verdict::{cutoff_verdict, sturm_verdict, Beside};
+use crate::sparse::Pencil;
 use faer::sparse::SparseColMatRef;
 use faer::{ColRef, Mat};
 use std::time::Instant;
@@ -118,17 +118,17 @@ fn analyse(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<(Pencil, usize), EigenError> {
     let (pencil, parts) = rayon::join(
-        || Pencil::with_ordering(pb.k, pb.m, pb.options.ordering),
+        || Pencil::try_new(pb.k, pb.m, pb.options.ordering),
         || components(pb.k),
     );
     let pencil = pencil?;
-    stats.ordering = pencil.ordering;
-    stats.symbolic_seconds = pencil.symbolic_seconds;
+    stats.ordering = pencil.ordering();
+    stats.symbolic_seconds = pencil.seconds();
     stats.factor_nnz = pencil.factor_nnz();
     progress(Progress::Analysed {
         dofs: pb.n(),
         factor_nnz: stats.factor_nnz,
-        seconds: pencil.symbolic_seconds,
+        seconds: pencil.seconds(),
     });
     Ok((pencil, parts))
 }

@@ -30,4 +30,8 @@ pub enum EigenError {
         "too many modes for the problem size: the Krylov basis does not fit in n (use fewer modes)"
     )]
     Capacity,
+    /// The direct solver failed where the eigen solver has nothing to add
+    /// (the analysis of the pattern, an input it refuses).
+    #[error(transparent)]
+    Sparse(#[from] crate::sparse::SparseError),
 }

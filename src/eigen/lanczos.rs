@@ -78,13 +78,13 @@
 use super::block::State;
 use super::config::{preferred_basis, Config, Counters, Order, Target};
 use super::error::EigenError;
-use super::factor::Factor;
 use super::pairs::{Output, Residuals};
 use super::progress::Progress;
 use super::residual::{refine, true_residuals};
 use super::rigid::classify_rigid;
 use super::ritz::{reorder, Ritz};
 use super::sturm;
+use crate::sparse::Factor;
 use faer::sparse::SparseColMatRef;
 use faer::Mat;
 use std::time::Instant;
@@ -394,7 +394,7 @@ impl<'a> Iteration<'a> {
         if accepted + limited < nev {
             return Ok(None);
         }
-        let (res, x) = reorder(res, x, cfg.order, self.st.factor.sigma);
+        let (res, x) = reorder(res, x, cfg.order, self.st.factor.shift());
         let warning = (limited > 0).then(|| {
             format!(
                 "{limited} mode(s) have a residual above the tolerance {tol:e} (worst \

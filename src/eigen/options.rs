@@ -1,6 +1,6 @@
 //! What a solve computes and how: the options and the solver's constants.
 
-use super::ordering::FillOrdering;
+use crate::sparse::FillOrdering;
 use faer::Mat;
 
 /// Default block size (see the `eigen` module documentation, "Why a block

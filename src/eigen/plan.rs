@@ -5,9 +5,9 @@
 use super::config::{basis_size, preferred_basis, Config, Order, Target};
 use super::deflate;
 use super::error::EigenError;
-use super::factor::Pencil;
 use super::input::Problem;
 use super::options::MAX_RIGID_BLOCK;
+use crate::sparse::Pencil;
 
 /// How a solve proceeds after the analysis.
 pub(crate) struct Plan {
@@ -81,11 +81,11 @@ impl Plan {
 
 /// Whether the Sturm count fits comfortably in memory beside the iteration:
 /// the iteration's factor, its basis `V` and `M V` (`basis` entries each),
-/// and the count's estimate ([`Pencil::negatives_memory`]) below 80 % of
+/// and the count's estimate ([`Pencil::negative_pivots_memory`]) below 80 % of
 /// `MemAvailable` (read before the iteration allocates).
 fn room_for_sturm_count(pencil: &Pencil, basis: usize) -> bool {
     let need = 8.0 * (pencil.factor_nnz() + 2 * basis) as f64
-        + pencil.negatives_memory(rayon::current_num_threads());
+        + pencil.negative_pivots_memory(rayon::current_num_threads());
     let available = std::fs::read_to_string("/proc/meminfo").ok().and_then(|s| {
         s.lines()
             .find(|l| l.starts_with("MemAvailable:"))

@@ -23,12 +23,13 @@
 
 use super::config::{Config, Counters};
 use super::error::EigenError;
-use super::factor::Factor;
-use super::ops::{col_norms, gram, mul, sym_spmm, sym_spmm_abs};
+use super::ops::{col_norms, gram, mul};
 use super::options::AUTO_SHIFT_FRACTION;
 use super::pairs::Residuals;
 use super::rigid::classify_rigid;
 use super::sym_eig::sym_eig;
+use crate::sparse::Factor;
+use crate::sparse::{sym_spmm, sym_spmm_abs};
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_upper_triangular_in_place,
 };

@@ -41,7 +41,7 @@ pub(super) struct Ritz {
 impl Ritz {
     /// Rayleigh–Ritz of the first `p` columns of the basis of `st`.
     pub(super) fn of(st: &State<'_>, p: usize) -> Result<Self, EigenError> {
-        let (lk, b, sigma) = (st.locked, st.b, st.factor.sigma);
+        let (lk, b, sigma) = (st.locked, st.b, st.factor.shift());
         let (ya, theta_a) = sym_eig(st.h.as_ref().submatrix(lk, lk, p - lk, p - lk).to_owned())?;
         let mut y = Mat::zeros(p, p);
         let mut theta = vec![0.0; p];
@@ -167,8 +167,7 @@ pub(super) fn reorder(
 mod tests {
     use super::*;
     use crate::eigen::config::{Config, Counters};
-    use crate::eigen::factor::{FactorKind, Pencil};
-    use crate::eigen::ops::sym_spmm;
+    use crate::sparse::{sym_spmm, FactorKind, FillOrdering, Pencil};
     use faer::sparse::{SparseColMat, Triplet};
 
     /// 5-point Laplacian on a g × g grid (spectrum ≈ (0, 8)) and a graded
@@ -220,7 +219,7 @@ mod tests {
     fn purified_ritz_residuals_match_the_estimates() {
         let (k, m) = pencil(40);
         let n = k.nrows();
-        let pencil = Pencil::new(k.as_ref(), m.as_ref()).unwrap();
+        let pencil = Pencil::try_new(k.as_ref(), m.as_ref(), FillOrdering::Auto).unwrap();
         let factor = pencil.factor(-1e-3, FactorKind::Llt, Par::Seq).unwrap();
         let cfg = Config {
             block: 4,

@@ -4,7 +4,6 @@
 use super::config::{Counters, Order};
 use super::dense::dense_solve;
 use super::error::EigenError;
-use super::factor::{Factor, FactorFailure, FactorKind, Pencil};
 use super::input::Problem;
 use super::lanczos;
 use super::options::{AUTO_SHIFT_FRACTION, DENSE_LIMIT};
@@ -12,6 +11,7 @@ use super::pairs::Output;
 use super::plan::Plan;
 use super::progress::Progress;
 use super::solution::EigenStats;
+use crate::sparse::{Factor, FactorKind, Pencil, SparseError};
 use faer::MatMut;
 use std::time::Instant;
 
@@ -55,11 +55,11 @@ pub(crate) fn lanczos_with_shift(
     rhs: Option<&mut ExtraRhs<'_>>,
 ) -> Result<Output, EigenError> {
     let factor = factor_at_shift(pb, pencil, plan, stats, progress)?;
-    let sigma = factor.sigma;
+    let sigma = factor.shift();
     stats.shift = sigma;
     if let Some((b, solved)) = rhs {
         // `K⁻¹ B` with the same factor (σ = 0, LLᵀ only: see `solve_with_rhs`).
-        if sigma == 0.0 && factor.kind == FactorKind::Llt {
+        if sigma == 0.0 && factor.kind() == FactorKind::Llt {
             let t = Instant::now();
             factor.solve_in_place(b.as_mut(), plan.cfg.par);
             stats.solve_seconds += t.elapsed().as_secs_f64();
@@ -114,36 +114,34 @@ fn factor_at_shift<'p>(
                 progress(Progress::Factorised {
                     shift: sigma,
                     ldlt: false,
-                    seconds: f.seconds,
+                    seconds: f.seconds(),
                 });
                 return Ok(f);
             }
-            Err(_) if pb.options.shift.is_some() => {
+            Err(SparseError::NotPositiveDefinite { .. }) if pb.options.shift.is_some() => {
                 // Interior shift: LDLᵀ, modes nearest σ.
                 stats.factorisations += 1;
                 let f = pencil
                     .factor(sigma, FactorKind::Ldlt, par)
                     .map_err(|e| match e {
-                        FactorFailure::ZeroPivot => EigenError::Factorisation {
+                        SparseError::ZeroPivot { .. } => EigenError::Factorisation {
                             shift: sigma,
                             message:
                                 "zero pivot in LDLᵀ: the shift is an eigenvalue; move it slightly"
                                     .into(),
                         },
-                        FactorFailure::NotPositiveDefinite => {
-                            EigenError::NotPositiveDefinite { shift: sigma }
-                        }
+                        e => e.into(),
                     })?;
                 stats.factor_seconds += t.elapsed().as_secs_f64();
                 progress(Progress::Factorised {
                     shift: sigma,
                     ldlt: true,
-                    seconds: f.seconds,
+                    seconds: f.seconds(),
                 });
                 plan.cfg.order = Order::Magnitude;
                 return Ok(f);
             }
-            Err(_) => {
+            Err(SparseError::NotPositiveDefinite { .. }) => {
                 stats.factorisations += 1;
                 auto_attempts += 1;
                 if auto_attempts >= 4 {
@@ -151,6 +149,7 @@ fn factor_at_shift<'p>(
                 }
                 sigma *= 100.0;
             }
+            Err(e) => return Err(e.into()),
         }
     }
 }

@@ -1,8 +1,8 @@
 //! What a solve returns: the modes, their residuals and rigid flags, the
 //! Sturm verdict and the solve's counters and timings.
 
-use super::ordering::FillOrdering;
 use super::sturm::SturmCheck;
+use crate::sparse::FillOrdering;
 use faer::Mat;
 
 /// Counters and timings of one solve.

@@ -4,11 +4,11 @@
 
 use super::config::Order;
 use super::error::EigenError;
-use super::factor::Pencil;
 use super::plan::Plan;
 use super::progress::Progress;
 use super::solution::EigenStats;
 use super::sturm::{self, SturmCheck};
+use crate::sparse::Pencil;
 use faer::Par;
 use std::thread::{Scope, ScopedJoinHandle};
 use std::time::Instant;
