@@ -3,74 +3,19 @@
 //! wrong tensor shape or dtype, or come from a newer format version.
 
 mod body_common;
+mod body_edit;
 mod common;
 
-use ffr_reduce::body::{Body, BodyError, BodySource, Damping, ElementSet};
-use ffr_reduce::fem::MaterialAssignment;
-use ffr_reduce::mesh::Mesh;
-use serde_json::{Map, Value};
+use body_edit::{redigest, rewrite, sample_body as body, sample_mesh as mesh};
+use ffr_reduce::body::{Body, BodyError};
+use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-fn mesh() -> Mesh {
-    let mut mesh = common::box_hex8([0.5, 0.1, 0.08], [6, 2, 2], [0.0, 0.0, 0.0]);
-    for (tag, name, x) in [(2, "root", 0.0), (3, "tip", 0.5)] {
-        common::add_x_face_group(&mut mesh, tag, name, x);
-    }
-    mesh
-}
-
-fn body(full: bool) -> Body {
-    let mesh = mesh();
-    let (asm, basis) = body_common::free_basis(
-        &mesh,
-        &MaterialAssignment::default(),
-        5,
-        body_common::Frame::CenterOfMass,
-        &["root", "tip"],
-    );
-    let source = BodySource {
-        mesh_name: "box.msh".into(),
-        mesh_sha256: "00".repeat(32),
-        config: serde_json::json!({"method": "modal", "modes": 5, "a": [1, 2, {"z": null, "b": true}]}),
-    };
-    let elements = full.then(|| ElementSet::from_mesh(&mesh));
-    Body::from_basis(
-        &basis,
-        asm.scalar_mass.as_ref(),
-        source,
-        &Damping::Rayleigh {
-            alpha: 0.5,
-            beta: 2e-5,
-        },
-        elements,
-    )
-    .unwrap()
-}
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("ffr-body-file-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir.join(name)
-}
-
-/// The JSON header of a body file and the data after it.
-fn split(bytes: &[u8]) -> (Map<String, Value>, &[u8]) {
-    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
-    let head: Value = serde_json::from_slice(&bytes[8..8 + n]).unwrap();
-    (head.as_object().unwrap().clone(), &bytes[8 + n..])
-}
-
-/// Re-encodes a container with an edited header and the same data.
-fn rewrite(bytes: &[u8], edit: impl FnOnce(&mut Map<String, Value>)) -> Vec<u8> {
-    let (mut head, data) = split(bytes);
-    edit(&mut head);
-    let mut json = serde_json::to_vec(&Value::Object(head)).unwrap();
-    json.resize(json.len().next_multiple_of(8), b' ');
-    let mut out = (json.len() as u64).to_le_bytes().to_vec();
-    out.extend_from_slice(&json);
-    out.extend_from_slice(data);
-    out
 }
 
 fn load_err(bytes: &[u8]) -> BodyError {
@@ -107,7 +52,7 @@ fn layout_is_safetensors_with_sorted_names_and_metadata() {
     assert_eq!(meta_len, n);
     let md = meta.metadata().as_ref().unwrap();
     assert_eq!(md["format"], "ffrb");
-    assert_eq!(md["format_version"], "1");
+    assert_eq!(md["format_version"], "2");
     let doc: Value = serde_json::from_str(&md["ffrb"]).unwrap();
     assert_eq!(doc["units"]["length"], "m");
     assert_eq!(doc["mode_count"], 5);
@@ -245,24 +190,24 @@ fn wrong_shapes_dtypes_and_missing_tensors() {
         msg.contains("'modes/node_tags' has dtype F64, expected I64"),
         "{msg}"
     );
-    let renamed = rewrite(&bytes, |h| {
+    let renamed = redigest(&rewrite(&bytes, |h| {
         let v = h.remove("invariants/D_ff").unwrap();
         h.insert("invariants/D_fx".into(), v);
-    });
+    }));
     let msg = load_err(&renamed).to_string();
     assert!(msg.contains("tensor 'invariants/D_ff' is missing"), "{msg}");
     let bad_offsets = rewrite(&bytes, |h| {
         h["invariants/mass"]["data_offsets"] = serde_json::json!([0, 4])
     });
     assert!(matches!(load_err(&bad_offsets), BodyError::Corrupt { .. }));
-    let bad_doc = rewrite(&bytes, |h| {
+    let bad_doc = redigest(&rewrite(&bytes, |h| {
         let md = h["__metadata__"].as_object_mut().unwrap();
         let doc = md["ffrb"]
             .as_str()
             .unwrap()
             .replace("\"mode_count\":5", "\"mode_count\":4");
         md.insert("ffrb".into(), Value::String(doc));
-    });
+    }));
     let msg = load_err(&bad_doc).to_string();
     assert!(
         msg.contains("mode table has 5 entries, mode_count is 4"),
@@ -281,19 +226,20 @@ fn wrong_shapes_dtypes_and_missing_tensors() {
 fn newer_format_version_is_refused() {
     let bytes = body(false).to_bytes().unwrap();
     let newer = rewrite(&bytes, |h| {
-        h["__metadata__"]["format_version"] = Value::String("2".into());
+        h["__metadata__"]["format_version"] = Value::String("3".into());
     });
     let e = load_err(&newer);
-    assert!(matches!(e, BodyError::NewerVersion { version: 2, .. }));
+    assert!(matches!(e, BodyError::NewerVersion { version: 3, .. }));
     assert!(
         e.to_string()
-            .contains("written by a newer ffr-reduce (format_version 2 > 1)"),
+            .contains("written by a newer ffr-reduce (format_version 3 > 2)"),
         "{e}"
     );
 }
 
 /// Deterministic pseudo-random mutations: truncations, byte flips in the
-/// header and the data, overwritten length fields. Nothing may panic.
+/// header and the data, overwritten length fields. Nothing may panic, and
+/// every changed file is refused (the content digests).
 #[test]
 fn corrupted_files_never_panic() {
     let bytes = body(true).to_bytes().unwrap();
@@ -325,12 +271,11 @@ fn corrupted_files_never_panic() {
             let len = next() % (2 * b.len() as u64);
             b[..8].copy_from_slice(&len.to_le_bytes());
         }
-        if Body::from_bytes(&b, Path::new("flip.ffrb")).is_ok() {
+        if b != bytes && Body::from_bytes(&b, Path::new("flip.ffrb")).is_ok() {
             accepted += 1;
         }
     }
-    // data flips may give a valid (different) body; header flips almost never do
-    assert!(accepted < 1500, "every corruption accepted");
+    assert_eq!(accepted, 0, "changed files accepted");
 }
 
 #[test]

@@ -1,7 +1,17 @@
 //! Errors of the body stage. Reading a bad file never panics: every problem
 //! is one of these, naming the file.
 
+use super::integrity::HEADER_DOCUMENT;
 use std::path::PathBuf;
+
+/// `tensor 'name'`, or the header document.
+fn describe(name: &str) -> String {
+    if name == HEADER_DOCUMENT {
+        format!("the header document {HEADER_DOCUMENT}")
+    } else {
+        format!("tensor '{name}'")
+    }
+}
 
 /// What went wrong building, reading, writing or exporting a body.
 #[derive(Debug, thiserror::Error)]
@@ -34,8 +44,29 @@ pub enum BodyError {
         version: u64,
         supported: u64,
     },
+    /// Data that does not match its content digest in the header: the file
+    /// was changed after it was written. `name` is the tensor, or
+    /// [`HEADER_DOCUMENT`](super::integrity::HEADER_DOCUMENT) for the
+    /// header document; the digests are lowercase hex.
+    #[error(
+        "{} is a corrupt body file: the bytes of {} do not match its {algorithm} digest \
+         in the header (stored {}…, computed {}…); the file was changed after it was written",
+        path.display(),
+        describe(name),
+        &stored[..stored.len().min(16)],
+        &computed[..computed.len().min(16)]
+    )]
+    DigestMismatch {
+        path: PathBuf,
+        name: String,
+        algorithm: &'static str,
+        stored: String,
+        computed: String,
+    },
     /// A body file whose content is inconsistent (missing tensor, wrong
-    /// shape or dtype, bad header field, non-finite value).
+    /// shape or dtype, bad header field, non-finite value, a matrix that is
+    /// not symmetric, an inertia that is not positive definite, a malformed
+    /// digest entry).
     #[error("{} is a corrupt body file: {reason}", path.display())]
     Corrupt { path: PathBuf, reason: String },
     /// An export needs something the body does not hold.

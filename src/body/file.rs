@@ -1,4 +1,5 @@
-//! The body file (`.ffrb`): a [safetensors] container.
+//! The body file (`.ffrb`): a [safetensors] container whose data proves its
+//! integrity.
 //!
 //! ```text
 //! u64 (LE)  N = length of the JSON header (a multiple of 8)
@@ -8,11 +9,33 @@
 //!
 //! The header maps each tensor name to `{"dtype", "shape", "data_offsets"}`
 //! (offsets relative to the end of the header) and holds `__metadata__`, a
-//! string → string map with `format = "ffrb"`, `format_version = "1"` and
-//! `ffrb`, a JSON document (see [`super::header`]) with the units (SI), tool
-//! version, source mesh name and SHA-256, configuration, body frame, damping,
-//! the mode table (frequency, kind), the interface names and couplings and
-//! the full-mode layout.
+//! string → string map (safetensors allows nothing else there):
+//!
+//! | key | value |
+//! |---|---|
+//! | `format` | `"ffrb"` |
+//! | `format_version` | `"2"` (`"1"`: files without content hash, still read) |
+//! | `ffrb` | a JSON document (see [`super::header`]) with the units (SI), tool version, source mesh name and SHA-256, configuration, body frame, damping, the mode table (frequency, kind), the interface names and couplings and the full-mode layout |
+//! | `hash` | `"blake3"`: the content hash (`"sha256"` is read too) |
+//! | `tensor_digests` | JSON object text: tensor name → lowercase hex digest of its data bytes, for every tensor |
+//! | `ffrb_digest` | lowercase hex digest of the `ffrb` document text |
+//!
+//! # Loading
+//!
+//! [`Body::load`] checks, in this order, and names the file in every error:
+//! the container (length field, header, offsets, truncation), the format name
+//! and version; the digests ([`super::integrity`]: a digest for every tensor
+//! and none for a missing one, then each tensor's bytes against its digest,
+//! naming the first tensor that does not match — [`BodyError::DigestMismatch`]);
+//! each tensor's presence, dtype and shape against the header's mode and
+//! node counts, all values finite; then the semantic checks of
+//! [`super::check`] (mass > 0, `m_ff`, `K_ff`, `D_ff`, `I`, `S̄_kl` symmetric,
+//! inertia tensor positive definite). Format-version-1 files have no
+//! digests and get every other check ([`Integrity::Absent`]).
+//! [`Body::load_with`] can skip the hashing, for trusted files and for
+//! measuring its cost: with 1 GB of full modes, hashing takes 0.6–0.8 s and
+//! loading 7–9 s, of which the check is 5–13 % (median difference of
+//! alternating loads with and without it; `examples/body_integrity_bench.rs`).
 //!
 //! # Tensors
 //!
@@ -38,42 +61,32 @@
 //! | `mesh/elements/<kind>/tags` | I64 | `[e]` | gmsh element tags |
 //!
 //! The `modes/` and `mesh/` tensors are present only with full modes.
-//! Unknown tensors are ignored on reading.
+//! Unknown tensors are ignored on reading (in a version-2 file they need a
+//! digest all the same).
 //!
 //! # Determinism
 //!
 //! Tensor names are sorted, so are all JSON keys (serde_json's map is a
 //! B-tree), and the header is written by this module rather than by the
 //! safetensors crate (whose `__metadata__` is a `HashMap` with a random
-//! iteration order): the same body always gives the same bytes.
+//! iteration order); the digests do not depend on the thread count: the
+//! same body always gives the same bytes. [`Body::to_bytes`] refuses a body
+//! that loading would refuse (non-finite values, the semantic checks).
 //!
 //! [safetensors]: https://huggingface.co/docs/safetensors
 
-use super::header::{self, FullLayout, Layout, FORMAT, FORMAT_VERSION};
-use super::types::{Body, ElementSet, FullModes, Interface, Invariants};
+use super::check;
+use super::header::{self, FORMAT, FORMAT_VERSION};
+#[cfg(doc)]
+use super::integrity::Integrity;
+use super::integrity::{self, FileInfo, HashAlgorithm, LoadOptions};
+use super::reader::{self, Dtype};
+use super::types::Body;
 use super::BodyError;
 use faer::Mat;
 use serde_json::{json, Map, Value};
 use std::io::Write;
 use std::path::Path;
-
-/// Largest JSON header accepted (as the safetensors crate).
-const MAX_HEADER: u64 = 100_000_000;
-
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-enum Dtype {
-    F64,
-    I64,
-}
-
-impl Dtype {
-    fn name(self) -> &'static str {
-        match self {
-            Dtype::F64 => "F64",
-            Dtype::I64 => "I64",
-        }
-    }
-}
 
 struct Tensor {
     name: String,
@@ -200,8 +213,24 @@ fn tensors(body: &Body) -> Vec<Tensor> {
     t
 }
 
+/// The semantic checks of loading ([`super::check`]) on the tensors about
+/// to be written.
+fn loadable(body: &Body, tensors: &[Tensor]) -> Result<(), String> {
+    for t in tensors.iter().filter(|t| t.dtype == Dtype::F64) {
+        let values = t
+            .data
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")));
+        check::finite(&t.name, values)?;
+    }
+    check::invariants(&body.invariants)
+}
+
 impl Body {
-    /// The body file's bytes (deterministic: see the module documentation).
+    /// The body file's bytes (deterministic: see the module documentation),
+    /// with a [`HashAlgorithm::WRITTEN`] digest of every tensor and of the
+    /// header document. A body that [`Body::load`] would refuse (non-finite
+    /// values, the semantic checks of [`super::check`]) is not written.
     pub fn to_bytes(&self) -> Result<Vec<u8>, BodyError> {
         let tensors = tensors(self);
         for w in tensors.windows(2) {
@@ -212,10 +241,20 @@ impl Body {
                 )));
             }
         }
+        loadable(self, &tensors)
+            .map_err(|e| BodyError::Invalid(format!("the body file would not load: {e}")))?;
+        let doc = header::document(self).to_string();
+        let data: Vec<(&str, &[u8])> = tensors
+            .iter()
+            .map(|t| (t.name.as_str(), t.data.as_slice()))
+            .collect();
         let mut meta = Map::new();
+        for (key, value) in integrity::metadata_entries(HashAlgorithm::WRITTEN, &doc, &data) {
+            meta.insert(key.into(), json!(value));
+        }
         meta.insert("format".into(), json!(FORMAT));
         meta.insert("format_version".into(), json!(FORMAT_VERSION.to_string()));
-        meta.insert("ffrb".into(), json!(header::document(self).to_string()));
+        meta.insert("ffrb".into(), json!(doc));
         let mut head = Map::new();
         head.insert("__metadata__".into(), Value::Object(meta));
         let mut offset = 0usize;
@@ -251,296 +290,36 @@ impl Body {
         })
     }
 
-    /// Reads and checks a body file.
+    /// Reads and checks a body file (every check of the module
+    /// documentation, the content digests included).
     pub fn load(path: &Path) -> Result<Body, BodyError> {
+        Ok(Body::load_with(path, LoadOptions::default())?.0)
+    }
+
+    /// [`Body::load`] with options, and what was found out about the file
+    /// (its format version and whether its digests were verified).
+    /// `LoadOptions { verify_digests: false }` skips the hashing only: for
+    /// trusted files and for measuring the cost of the check.
+    pub fn load_with(path: &Path, opts: LoadOptions) -> Result<(Body, FileInfo), BodyError> {
         let bytes = std::fs::read(path).map_err(|source| BodyError::Io {
             path: path.to_path_buf(),
             source,
         })?;
-        Body::from_bytes(&bytes, path)
+        Body::from_bytes_with(&bytes, path, opts)
     }
 
-    /// Parses body-file bytes; `path` names the file in errors. Checks the
-    /// container (length field, header, offsets, truncation), the format name
-    /// and version, and every tensor's presence, dtype, shape and values.
+    /// Parses body-file bytes with every check of [`Body::load`]; `path`
+    /// names the file in errors.
     pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Body, BodyError> {
-        Reader::new(bytes, path)?.body()
-    }
-}
-
-/// A checked view of the container.
-struct Reader<'a> {
-    path: &'a Path,
-    st: safetensors::SafeTensors<'a>,
-    meta: Map<String, Value>,
-}
-
-impl<'a> Reader<'a> {
-    fn corrupt(&self, reason: impl Into<String>) -> BodyError {
-        BodyError::Corrupt {
-            path: self.path.to_path_buf(),
-            reason: reason.into(),
-        }
+        Ok(Body::from_bytes_with(bytes, path, LoadOptions::default())?.0)
     }
 
-    fn new(bytes: &'a [u8], path: &'a Path) -> Result<Reader<'a>, BodyError> {
-        let not_body = |reason: String| BodyError::NotBodyFile {
-            path: path.to_path_buf(),
-            reason,
-        };
-        let truncated = |reason: String| BodyError::Truncated {
-            path: path.to_path_buf(),
-            reason,
-        };
-        let corrupt = |reason: String| BodyError::Corrupt {
-            path: path.to_path_buf(),
-            reason,
-        };
-        let len = bytes.len() as u64;
-        if len < 8 {
-            return Err(not_body(format!(
-                "{len} bytes is too short for a safetensors container"
-            )));
-        }
-        let hlen = u64::from_le_bytes(bytes[..8].try_into().expect("8 bytes"));
-        if bytes.len() > 8 && bytes[8] != b'{' {
-            return Err(not_body(
-                "no safetensors JSON header after the length field".into(),
-            ));
-        }
-        if hlen == 0 || hlen > MAX_HEADER {
-            return Err(not_body(format!(
-                "header length field {hlen} is not that of a safetensors container"
-            )));
-        }
-        if 8 + hlen > len {
-            return Err(truncated(format!(
-                "the header needs {hlen} bytes but only {} follow the length field",
-                len - 8
-            )));
-        }
-        let text = &bytes[8..8 + hlen as usize];
-        let head: Value = serde_json::from_slice(text).map_err(|e| {
-            // A damaged header of one of ours still names the format.
-            if text.windows(15).any(|w| w == br#""format":"ffrb""#) {
-                corrupt(format!("the header is not valid JSON ({e})"))
-            } else {
-                not_body(format!("the header is not valid JSON ({e})"))
-            }
-        })?;
-        let head = head
-            .as_object()
-            .ok_or_else(|| not_body("the header is not a JSON object".into()))?;
-        let meta = match head.get("__metadata__") {
-            Some(Value::Object(m)) => m.clone(),
-            _ => {
-                return Err(not_body(
-                    "safetensors file without __metadata__ (no ffrb format name)".into(),
-                ))
-            }
-        };
-        match meta.get("format").and_then(Value::as_str) {
-            Some(FORMAT) => {}
-            Some(other) => {
-                return Err(not_body(format!(
-                    "safetensors file of format '{other}', expected '{FORMAT}'"
-                )))
-            }
-            None => {
-                return Err(not_body(format!(
-                    "safetensors file without format = \"{FORMAT}\""
-                )))
-            }
-        }
-        let version = meta
-            .get("format_version")
-            .and_then(Value::as_str)
-            .and_then(|v| v.trim().parse::<u64>().ok())
-            .ok_or_else(|| {
-                corrupt("__metadata__.format_version is missing or not an integer".into())
-            })?;
-        if version > FORMAT_VERSION {
-            return Err(BodyError::NewerVersion {
-                path: path.to_path_buf(),
-                version,
-                supported: FORMAT_VERSION,
-            });
-        }
-        if version == 0 {
-            return Err(corrupt("format_version 0 does not exist".into()));
-        }
-        // Data extent announced by the header, before the crate's own checks.
-        let mut end = 0u64;
-        for (name, info) in head.iter().filter(|(k, _)| *k != "__metadata__") {
-            let off = info
-                .get("data_offsets")
-                .and_then(Value::as_array)
-                .filter(|a| a.len() == 2)
-                .and_then(|a| Some((a[0].as_u64()?, a[1].as_u64()?)))
-                .ok_or_else(|| corrupt(format!("tensor '{name}' has no valid data_offsets")))?;
-            end = end.max(off.1);
-        }
-        let have = len - 8 - hlen;
-        if end > have {
-            return Err(truncated(format!(
-                "the header announces {end} bytes of tensor data but the file holds {have} (file size {len})"
-            )));
-        }
-        if end < have {
-            return Err(corrupt(format!(
-                "{} unexpected bytes after the last tensor",
-                have - end
-            )));
-        }
-        let st = safetensors::SafeTensors::deserialize(bytes)
-            .map_err(|e| corrupt(format!("invalid container: {e}")))?;
-        Ok(Reader { path, st, meta })
-    }
-
-    /// The raw bytes of tensor `name`, checked for dtype and shape.
-    fn raw(&self, name: &str, dtype: Dtype, shape: &[usize]) -> Result<&'a [u8], BodyError> {
-        let t = self
-            .st
-            .tensor(name)
-            .map_err(|_| self.corrupt(format!("tensor '{name}' is missing")))?;
-        let want = match dtype {
-            Dtype::F64 => safetensors::Dtype::F64,
-            Dtype::I64 => safetensors::Dtype::I64,
-        };
-        if t.dtype() != want {
-            return Err(self.corrupt(format!(
-                "tensor '{name}' has dtype {:?}, expected {}",
-                t.dtype(),
-                dtype.name()
-            )));
-        }
-        if t.shape() != shape {
-            return Err(self.corrupt(format!(
-                "tensor '{name}' has shape {:?}, expected {shape:?}",
-                t.shape()
-            )));
-        }
-        Ok(t.data())
-    }
-
-    fn f64s(&self, name: &str, shape: &[usize]) -> Result<Vec<f64>, BodyError> {
-        let v: Vec<f64> = self
-            .raw(name, Dtype::F64, shape)?
-            .chunks_exact(8)
-            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
-            .collect();
-        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-            return Err(self.corrupt(format!(
-                "tensor '{name}' holds a non-finite value at flat index {i}"
-            )));
-        }
-        Ok(v)
-    }
-
-    fn i64s(&self, name: &str, shape: &[usize]) -> Result<Vec<i64>, BodyError> {
-        Ok(self
-            .raw(name, Dtype::I64, shape)?
-            .chunks_exact(8)
-            .map(|c| i64::from_le_bytes(c.try_into().expect("8 bytes")))
-            .collect())
-    }
-
-    fn mat(&self, name: &str, r: usize, c: usize) -> Result<Mat<f64>, BodyError> {
-        let v = self.f64s(name, &[r, c])?;
-        Ok(Mat::from_fn(r, c, |i, j| v[i * c + j]))
-    }
-
-    fn body(self) -> Result<Body, BodyError> {
-        let doc_text = self
-            .meta
-            .get("ffrb")
-            .and_then(Value::as_str)
-            .ok_or_else(|| self.corrupt("__metadata__ has no 'ffrb' header document"))?;
-        let doc: Value = serde_json::from_str(doc_text)
-            .map_err(|e| self.corrupt(format!("the ffrb header is not valid JSON ({e})")))?;
-        let (metadata, layout) = header::parse(&doc).map_err(|e| self.corrupt(e))?;
-        let Layout {
-            mode_count: m,
-            interfaces: names,
-            full,
-        } = layout;
-        let mass = self.f64s("invariants/mass", &[])?[0];
-        if mass <= 0.0 {
-            return Err(self.corrupt(format!("mass {mass} is not positive")));
-        }
-        let fm = self.f64s("invariants/first_moment", &[3])?;
-        let sm = self.f64s("invariants/second_moment", &[3, 3])?;
-        let ikl = self.f64s("invariants/I_kl", &[3, 3, m])?;
-        let skl = self.f64s("invariants/S_kl", &[3, 3, m, m])?;
-        let invariants = Invariants {
-            mass,
-            first_moment: [fm[0], fm[1], fm[2]],
-            second_moment: std::array::from_fn(|k| std::array::from_fn(|l| sm[3 * k + l])),
-            s_bar: self.mat("invariants/S_bar", 3, m)?,
-            s_kl: std::array::from_fn(|kl| Mat::from_fn(m, m, |i, j| skl[(kl * m + i) * m + j])),
-            i_kl: std::array::from_fn(|kl| ikl[kl * m..(kl + 1) * m].to_vec()),
-            m_ff: self.mat("invariants/m_ff", m, m)?,
-            k_ff: self.mat("invariants/K_ff", m, m)?,
-            d_ff: self.mat("invariants/D_ff", m, m)?,
-        };
-        let mut interfaces = Vec::with_capacity(names.len());
-        for (name, coupling) in names {
-            let p = format!("interfaces/{name}");
-            let pos = self.f64s(&format!("{p}/position"), &[3])?;
-            interfaces.push(Interface {
-                translation: self.mat(&format!("{p}/translation"), 3, m)?,
-                rotation: self.mat(&format!("{p}/rotation"), 3, m)?,
-                position: [pos[0], pos[1], pos[2]],
-                coupling,
-                name,
-            });
-        }
-        let full_modes = match full {
-            None => None,
-            Some(f) => Some(self.full_modes(&f, m)?),
-        };
-        Ok(Body {
-            metadata,
-            invariants,
-            interfaces,
-            full_modes,
-        })
-    }
-
-    fn full_modes(&self, f: &FullLayout, m: usize) -> Result<FullModes, BodyError> {
-        let n = f.node_count;
-        let tags = self.i64s("modes/node_tags", &[n])?;
-        if let Some(t) = tags.iter().find(|&&t| t < 0) {
-            return Err(self.corrupt(format!("negative node tag {t}")));
-        }
-        let pos = self.f64s("modes/positions", &[n, 3])?;
-        let full = self.f64s("modes/full", &[n, 3, m])?;
-        let lumped_mass = self.f64s("modes/lumped_mass", &[n])?;
-        let mut elements = Vec::with_capacity(f.blocks.len());
-        for &(kind, count) in &f.blocks {
-            let p = format!("mesh/elements/{}", kind.name());
-            let conn = self.i64s(&format!("{p}/connectivity"), &[count, kind.node_count()])?;
-            if let Some(bad) = conn.iter().find(|&&i| i < 0 || i as u64 >= n as u64) {
-                return Err(self.corrupt(format!(
-                    "{kind} connectivity refers to node index {bad} of {n}"
-                )));
-            }
-            let etags = self.i64s(&format!("{p}/tags"), &[count])?;
-            if let Some(t) = etags.iter().find(|&&t| t < 0) {
-                return Err(self.corrupt(format!("negative element tag {t}")));
-            }
-            elements.push(ElementSet {
-                kind,
-                tags: etags.into_iter().map(|t| t as u64).collect(),
-                connectivity: conn.into_iter().map(|i| i as usize).collect(),
-            });
-        }
-        Ok(FullModes {
-            node_tags: tags.into_iter().map(|t| t as u64).collect(),
-            positions: pos.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
-            modes: Mat::from_fn(3 * n, m, |r, j| full[r * m + j]),
-            elements,
-            lumped_mass,
-        })
+    /// [`Body::from_bytes`] with options, and the file's [`FileInfo`].
+    pub fn from_bytes_with(
+        bytes: &[u8],
+        path: &Path,
+        opts: LoadOptions,
+    ) -> Result<(Body, FileInfo), BodyError> {
+        reader::read(bytes, path, opts)
     }
 }

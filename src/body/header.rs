@@ -9,8 +9,10 @@ use serde_json::{json, Map, Value};
 
 /// Format name in the header.
 pub const FORMAT: &str = "ffrb";
-/// The format version this build writes and the newest it reads.
-pub const FORMAT_VERSION: u64 = 1;
+/// The format version this build writes and the newest it reads: 2 (content
+/// digests, [`super::integrity`]); version-1 files, without digests, are
+/// still read.
+pub const FORMAT_VERSION: u64 = 2;
 
 /// The header fields that describe tensors (shapes are checked against them).
 #[derive(Clone, Debug, PartialEq)]

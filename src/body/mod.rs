@@ -9,21 +9,27 @@
 //!   invariants, interfaces, optional full mode shapes with the element
 //!   connectivity, and the header metadata.
 //! * [`file`](mod@file) — [`Body::save`] / [`Body::load`]: the safetensors layout
-//!   (tensor names and shapes are documented there).
+//!   (tensor names and shapes are documented there); [`integrity`] — the
+//!   content digests that prove a file unchanged; [`check`] — the semantic
+//!   checks of a loaded body.
 //! * [`export`] — SID (SIMPACK / MBSim standard input data), MBDyn modal
 //!   `.fem`, gmsh `.msh` and VTK `.vtu` mode-shape views, JSON.
 
 mod build;
+pub mod check;
 pub mod damping;
 mod error;
 pub mod export;
 pub mod file;
 pub mod header;
+pub mod integrity;
 pub mod invariants;
+mod reader;
 mod types;
 
 pub use build::{sha256_hex, BodySource};
 pub use damping::Damping;
 pub use error::BodyError;
 pub use header::{FORMAT, FORMAT_VERSION};
+pub use integrity::{FileInfo, HashAlgorithm, Integrity, LoadOptions};
 pub use types::{Body, BodyMetadata, ElementSet, FullModes, Interface, Invariants};
