@@ -39,6 +39,7 @@ def test_inspect_json(body_file, ffr_bin):
     assert out["damping"] == {"kind": "rayleigh", "alpha": 0.1, "beta": 1e-6}
     assert out["full_modes"]["node_count"] == len(b.tags)
     assert out["format"] == "ffrb" and out["format_version"] == 2
+    assert out["content_hash"] == {"algorithm": "blake3", "status": "verified"}
 
 
 def test_inspect_table(body_file, ffr_bin):

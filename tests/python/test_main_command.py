@@ -31,6 +31,10 @@ def test_summary_equals_inspect(shipped, ffr_bin):
     d, table, out = shipped
     path = d / "b.ffrb"
     insp = json.loads(ffr.run(ffr_bin, "inspect", path, "--json").stdout)
+    # the same summary, but inspect verified the digests the main command wrote
+    assert insp["content_hash"] == {"algorithm": "blake3", "status": "verified"}
+    assert out["content_hash"] == {"algorithm": "blake3", "status": "written"}
+    insp["content_hash"]["status"] = "written"
     for key, value in insp.items():
         assert out[key] == value, key
     assert out["file"] == str(path) and out["size_bytes"] == path.stat().st_size
@@ -38,7 +42,8 @@ def test_summary_equals_inspect(shipped, ffr_bin):
     assert (d / "table.ffrb").read_bytes() == path.read_bytes()
     # the table contains inspect's table verbatim (for the file it wrote)
     insp_table = ffr.run(ffr_bin, "inspect", d / "table.ffrb").stdout
-    assert insp_table in table
+    assert "content hash     blake3 (verified: every tensor and the header document)\n" in insp_table
+    assert insp_table.replace("(verified:", "(written:") in table
     for words in ("mass ", "centre of mass", "inertia tensor", "frequency [Hz]", "interfaces       2",
                   "bolt", "hole", f"file size        {path.stat().st_size} bytes", "time ", "read ",
                   "assemble ", "invariants ", "write ", "total "):

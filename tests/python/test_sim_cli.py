@@ -6,7 +6,7 @@ and the body file's full modes (TR05 eq. 5); errors for bad scenario files
 status 1, no panic); Newton failure reported with time and residual; no
 panic on closed output pipes.
 
-The binary: $FFR_SIM_BIN, else target/release/ffr-sim (built if absent).
+The binary: the `sim_bin` fixture of conftest.py.
 """
 
 import math
@@ -22,19 +22,6 @@ import pytest
 import ffr
 import meshgen
 from test_body_helpers import Body, write_body
-
-SIM_BIN = ffr.REPO / "target" / "release" / "ffr-sim"
-
-
-@pytest.fixture(scope="module")
-def sim_bin() -> Path:
-    env = os.environ.get("FFR_SIM_BIN")
-    if env:
-        return Path(env)
-    if not SIM_BIN.is_file():
-        subprocess.run(["cargo", "build", "--release", "--bin", "ffr-sim"], cwd=ffr.REPO, check=True)
-    return SIM_BIN
-
 
 @pytest.fixture(scope="module")
 def beam_body(meshes) -> Path:

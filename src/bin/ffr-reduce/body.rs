@@ -9,7 +9,7 @@
 //! effective configuration without the output path, so the same input gives
 //! the same bytes wherever the file goes.
 
-use crate::inspect::{json_summary, print_summary};
+use crate::inspect::{json_summary, print_summary, FileStatus};
 use crate::reduce::{prepare_with, ReduceArgs};
 use anyhow::{bail, Result};
 use clap::Args;
@@ -166,7 +166,7 @@ pub fn run(a: BodyArgs) -> Result<()> {
         verbose: r.verbose,
     };
     if r.json {
-        let mut v = json_summary(&out, &body);
+        let mut v = json_summary(&out, &body, &FileStatus::written());
         let m = v.as_object_mut().expect("object");
         m.insert("size_bytes".into(), json!(size));
         m.insert("mesh_file".into(), json!(r.mesh.display().to_string()));
@@ -226,7 +226,7 @@ fn print_table(o: &mut dyn Write, w: &Written, body: &Body) -> io::Result<()> {
             |p| p.display().to_string()
         )
     )?;
-    print_summary(o, w.file, body)?;
+    print_summary(o, w.file, body, &FileStatus::written())?;
     writeln!(o, "file size        {} bytes", w.size)?;
     let t: Vec<String> = rep
         .timings

@@ -1,12 +1,15 @@
-//! `ffr-reduce inspect`: the summary of a body file. [`print_summary`] and
+//! `ffr-reduce inspect`: the summary of a body file, after every check of
+//! `Body::load` (content digests included). [`print_summary`] and
 //! [`json_summary`] are shared with the main command, which prints the same
 //! summary of the body it wrote.
 
 use crate::fmt::{g, v3};
 use anyhow::Result;
 use clap::Args;
-use ffr_reduce::body::{export::json, header, Body};
-use serde_json::Value;
+use ffr_reduce::body::{
+    export::json, header, Body, FileInfo, HashAlgorithm, Integrity, LoadOptions,
+};
+use serde_json::{json, Value};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
@@ -20,30 +23,91 @@ pub struct InspectArgs {
 }
 
 pub fn run(a: InspectArgs) -> Result<()> {
-    let body = Body::load(&a.body)?;
+    let (body, info) = Body::load_with(&a.body, LoadOptions::default())?;
+    let status = FileStatus::loaded(info);
     let mut o = crate::out::stdout();
     if a.json {
-        let v = json_summary(&a.body, &body);
+        let v = json_summary(&a.body, &body, &status);
         writeln!(o, "{}", serde_json::to_string_pretty(&v)?)?;
     } else {
-        print_summary(&mut o, &a.body, &body)?;
+        print_summary(&mut o, &a.body, &body, &status)?;
     }
     o.flush()?;
     Ok(())
 }
 
-/// The JSON summary of `body` (`json::summary`) with its `file` path.
-pub fn json_summary(file: &Path, body: &Body) -> Value {
+/// A body file's format version and content-hash status, as the summary
+/// shows them.
+pub struct FileStatus {
+    pub format_version: u64,
+    /// The hash algorithm; `None`: the file carries no content hash.
+    pub algorithm: Option<&'static str>,
+    /// `verified`, `not checked`, `written` (by this process) or `absent`.
+    pub status: &'static str,
+}
+
+impl FileStatus {
+    /// What loading found.
+    pub fn loaded(info: FileInfo) -> FileStatus {
+        let status = match info.integrity {
+            Integrity::Verified(_) => "verified",
+            Integrity::NotChecked(_) => "not checked",
+            Integrity::Absent => "absent",
+        };
+        FileStatus {
+            format_version: info.format_version,
+            algorithm: info.integrity.algorithm().map(HashAlgorithm::name),
+            status,
+        }
+    }
+
+    /// A file this process has just written.
+    pub fn written() -> FileStatus {
+        FileStatus {
+            format_version: header::FORMAT_VERSION,
+            algorithm: Some(HashAlgorithm::WRITTEN.name()),
+            status: "written",
+        }
+    }
+
+    /// The `content hash` line of the table.
+    fn describe(&self) -> String {
+        match self.algorithm {
+            Some(a) => format!(
+                "{a} ({}: every tensor and the header document)",
+                self.status
+            ),
+            None => format!(
+                "none (format version {} files carry no content hash: the data cannot be checked)",
+                self.format_version
+            ),
+        }
+    }
+}
+
+/// The JSON summary of `body` (`json::summary`) with its `file` path, the
+/// file's `format_version` and `content_hash` (`{"algorithm": name or null,
+/// "status": ...}`, see [`FileStatus`]).
+pub fn json_summary(file: &Path, body: &Body, status: &FileStatus) -> Value {
     let mut v = json::summary(body);
-    v.as_object_mut()
-        .expect("object")
-        .insert("file".into(), file.display().to_string().into());
+    let o = v.as_object_mut().expect("object");
+    o.insert("file".into(), file.display().to_string().into());
+    o.insert("format_version".into(), json!(status.format_version));
+    o.insert(
+        "content_hash".into(),
+        json!({"algorithm": status.algorithm, "status": status.status}),
+    );
     v
 }
 
-/// The table: header, body frame, mass properties, damping, mode table,
-/// interfaces, full modes.
-pub fn print_summary(o: &mut dyn Write, file: &Path, body: &Body) -> io::Result<()> {
+/// The table: header, content hash, body frame, mass properties, damping,
+/// mode table, interfaces, full modes.
+pub fn print_summary(
+    o: &mut dyn Write,
+    file: &Path,
+    body: &Body,
+    status: &FileStatus,
+) -> io::Result<()> {
     let md = &body.metadata;
     let mp = body.invariants.mass_properties();
     writeln!(o, "body file        {}", file.display())?;
@@ -51,9 +115,10 @@ pub fn print_summary(o: &mut dyn Write, file: &Path, body: &Body) -> io::Result<
         o,
         "format           {} {} (written by ffr-reduce {})",
         header::FORMAT,
-        header::FORMAT_VERSION,
+        status.format_version,
         md.tool_version
     )?;
+    writeln!(o, "content hash     {}", status.describe())?;
     writeln!(
         o,
         "mesh             {} (sha256 {})",
