@@ -1,8 +1,11 @@
 //! Errors of the body stage. Reading a bad file never panics: every problem
 //! is one of these, naming the file.
 
-use super::integrity::HEADER_DOCUMENT;
 use std::path::PathBuf;
+
+/// How errors name the header document (the `ffrb` entry of `__metadata__`,
+/// whose digest is checked like a tensor's).
+pub const HEADER_DOCUMENT: &str = "__metadata__.ffrb";
 
 /// `tensor 'name'`, or the header document.
 fn describe(name: &str) -> String {
@@ -46,7 +49,7 @@ pub enum BodyError {
     },
     /// Data that does not match its content digest in the header: the file
     /// was changed after it was written. `name` is the tensor, or
-    /// [`HEADER_DOCUMENT`](super::integrity::HEADER_DOCUMENT) for the
+    /// [`HEADER_DOCUMENT`] for the
     /// header document; the digests are lowercase hex.
     #[error(
         "{} is a corrupt body file: the bytes of {} do not match its {algorithm} digest \

@@ -27,6 +27,7 @@
 //! Version-1 files carry no digests ([`Integrity::Absent`]); one that has
 //! digest keys is refused (a damaged version field).
 
+use super::error::HEADER_DOCUMENT;
 use super::BodyError;
 use rayon::prelude::*;
 use serde_json::{Map, Value};
@@ -38,8 +39,6 @@ pub const HASH_KEY: &str = "hash";
 pub const TENSOR_DIGESTS_KEY: &str = "tensor_digests";
 /// `__metadata__` key of the header document's digest.
 pub const DOCUMENT_DIGEST_KEY: &str = "ffrb_digest";
-/// How errors name the header document.
-pub const HEADER_DOCUMENT: &str = "__metadata__.ffrb";
 
 /// Data at least this long is hashed on rayon threads (one tensor: BLAKE3
 /// only; the tensors of a file: each on its own).
