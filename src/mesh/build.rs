@@ -4,7 +4,7 @@
 use super::error::{Location, MeshError};
 use super::kind::{gmsh_type_info, ElementKind};
 use super::raw::RawMesh;
-use super::{ElementBlock, Mesh, PhysicalGroup};
+use super::types::{ElementBlock, Mesh, PhysicalGroup};
 use std::collections::BTreeMap;
 use std::path::Path;
 

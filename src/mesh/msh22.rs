@@ -271,15 +271,19 @@ fn read_elements(
 
 #[cfg(test)]
 mod tests {
-    use super::super::raw::parse as parse_raw;
+    use super::super::raw::RawMesh;
+    use super::super::scan::Scanner;
     use std::path::Path;
 
     #[test]
     fn per_group_copies_are_merged() {
-        let text = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n4\n1 0 0 0\n2 1 0 0\n3 0 1 0\n\
+        // The sections after `$MeshFormat` of an ASCII 2.2 file.
+        let text = "$Nodes\n4\n1 0 0 0\n2 1 0 0\n3 0 1 0\n\
                     4 0 0 1\n$EndNodes\n$Elements\n4\n1 4 2 1 1 1 2 3 4\n2 4 2 5 1 1 2 3 4\n\
                     3 4 2 1 1 1 2 4 3\n4 2 2 9 1 1 2 3\n$EndElements\n";
-        let raw = parse_raw(Path::new("m.msh"), text.as_bytes()).unwrap();
+        let mut s = Scanner::new(Path::new("m.msh"), text.as_bytes());
+        let mut raw = RawMesh::new();
+        super::parse(&mut s, &mut raw).unwrap();
         // Elements 1 and 2 are one element in groups 1 and 5; 3 is another.
         assert_eq!(raw.blocks.len(), 2);
         assert_eq!(raw.blocks[0].tags, [1, 3]);

@@ -1,5 +1,5 @@
-//! The intermediate mesh both format parsers fill, the `$MeshFormat`
-//! dispatch, and the shared `$PhysicalNames` reader.
+//! The intermediate mesh both format parsers fill, the section loop they
+//! share, and the shared `$PhysicalNames` reader.
 //!
 //! [`RawMesh`] holds everything read from the file in file order: all nodes
 //! (with their gmsh tags), element blocks of every dimension (node references
@@ -8,10 +8,8 @@
 //! public [`Mesh`](super::Mesh).
 
 use super::error::{Location, MeshError};
-use super::scan::{show, Scanner, Section};
-use super::{msh22, msh41};
+use super::scan::{Scanner, Section};
 use std::collections::{BTreeMap, HashMap};
-use std::path::Path;
 
 /// Map from a gmsh tag to a 0-based index, dense for compact tags and
 /// hashed for tags far beyond the announced count (sparse numbering).
@@ -114,7 +112,8 @@ pub(super) struct RawMesh {
 }
 
 impl RawMesh {
-    fn new() -> Self {
+    /// An empty mesh, before any section is read.
+    pub fn new() -> Self {
         RawMesh {
             names: Vec::new(),
             entity_physicals: BTreeMap::new(),
@@ -178,114 +177,6 @@ impl RawMesh {
             v.push(phys);
         }
     }
-}
-
-/// Parses a gmsh file: `$MeshFormat`, then the sections of its version.
-///
-/// `$MeshFormat` holds `version file-type data-size`; file-type 1 (binary)
-/// is followed by the binary int `1` that reveals the byte order (both
-/// little- and big-endian files are read). Versions 2.2 and 4.1 are
-/// supported; data-size must be 8.
-pub(super) fn parse(path: &Path, bytes: &[u8]) -> Result<RawMesh, MeshError> {
-    let mut s = Scanner::new(path, bytes);
-    match s.peek_nonspace() {
-        None => {
-            return Err(MeshError::new(
-                path,
-                Location::None,
-                "the file is empty; expected a gmsh mesh starting with '$MeshFormat'",
-            ))
-        }
-        Some(b'$') => {}
-        Some(_) => {
-            let loc = s.loc();
-            let line = s.rest_of_line();
-            return Err(s.error_at(
-                loc,
-                format!(
-                    "not a gmsh mesh file: expected '$MeshFormat', found '{}'",
-                    show(line)
-                ),
-            ));
-        }
-    }
-    let sec = s
-        .next_section()?
-        .ok_or_else(|| s.error("expected '$MeshFormat'"))?;
-    if sec.name != "MeshFormat" {
-        return Err(s.error_at(
-            sec.loc,
-            format!(
-                "not a gmsh mesh file: expected '$MeshFormat' first, found '${}'",
-                sec.name
-            ),
-        ));
-    }
-    let (vtok, vloc) = s.token("the MSH format version")?;
-    let v: Option<f64> = std::str::from_utf8(vtok).ok().and_then(|t| t.parse().ok());
-    let version = match v {
-        Some(2.2) => "2.2",
-        Some(4.1) => "4.1",
-        _ => {
-            return Err(s.error_at(
-                vloc,
-                format!(
-                    "MSH format version '{}' is not supported; supported versions are 2.2 and \
-                     4.1 (ASCII or binary): re-export the mesh from gmsh with \
-                     Mesh.MshFileVersion = 4.1 (or 2.2)",
-                    show(vtok)
-                ),
-            ))
-        }
-    };
-    let ftype: i32 = s.parse("the file type (0 for ASCII, 1 for binary)")?;
-    if ftype != 0 && ftype != 1 {
-        return Err(s.error(format!(
-            "file type {ftype}: expected 0 (ASCII) or 1 (binary)"
-        )));
-    }
-    let dloc = s.loc();
-    let dsize: i32 = s.parse("the data size (8)")?;
-    if dsize != 8 {
-        return Err(s.error_at(
-            dloc,
-            format!(
-                "data size {dsize} is not supported; expected 8 (bytes of a double and a size_t)"
-            ),
-        ));
-    }
-    if ftype == 1 {
-        s.end_line("the $MeshFormat line")?;
-        s.set_binary(false);
-        let loc = s.loc();
-        let b = s.bytes(4, "the binary int 1 that gives the byte order")?;
-        let b4 = [b[0], b[1], b[2], b[3]];
-        let swap = if i32::from_le_bytes(b4) == 1 {
-            false
-        } else if i32::from_be_bytes(b4) == 1 {
-            true
-        } else {
-            return Err(s.error_at(
-                loc,
-                format!(
-                    "expected the binary int 1 that gives the byte order, found bytes {}",
-                    show(b)
-                ),
-            ));
-        };
-        s.set_binary(swap);
-    }
-    s.end_section(&sec, "the format line")?;
-    let mut raw = RawMesh::new();
-    if s.is_swapped() {
-        raw.warnings
-            .push("the binary data is big-endian; it was byte-swapped".to_string());
-    }
-    match version {
-        "2.2" => msh22::parse(&mut s, &mut raw)?,
-        _ => msh41::parse(&mut s, &mut raw)?,
-    }
-    Ok(raw)
 }
 
 /// Runs the section loop shared by both versions: `handle` reads the
@@ -408,17 +299,5 @@ mod tests {
         assert_eq!(m.get(4), None);
         assert_eq!(m.get(1_000_000), None);
         assert!(m.dense.len() <= 4);
-    }
-
-    #[test]
-    fn format_line_errors() {
-        let p = Path::new("f.msh");
-        let e = |t: &str| parse(p, t.as_bytes()).err().unwrap().to_string();
-        assert!(e("$MeshFormat\n4.1 2 8\n$EndMeshFormat\n").contains("file type 2"));
-        assert!(e("$MeshFormat\n2.2 0 8\n").contains("'$EndMeshFormat'"));
-        assert!(e("$MeshFormat\n4.1 1 8\n\x01\x00").contains("truncated"));
-        assert!(e("$Nodes\n").contains("expected '$MeshFormat' first, found '$Nodes'"));
-        assert!(e("$MeshFormat\n2.2 0 8\n$EndMeshFormat\n").contains("no $Nodes section"));
-        assert!(e(" \n\t\n").contains("empty"));
     }
 }
