@@ -1,9 +1,11 @@
 //! Checks of a configuration against the mesh and the reduction: group
 //! names, and reduction errors located at the key they are about.
 
-use super::{Config, ConfigError, Reference};
+use super::error::ConfigError;
+use super::schema::Config;
 use crate::mesh::Mesh;
 use crate::reduce::ReduceError;
+use crate::reduce::Reference;
 
 impl Config {
     /// Checks every group name against the mesh; errors list the valid

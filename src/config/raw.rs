@@ -1,7 +1,7 @@
 //! The file layout of the configuration (serde, `deny_unknown_fields`), the
 //! key paths of parse errors, and the value checks of materials and damping.
 
-use super::Damping;
+use super::schema::Damping;
 use crate::fem::Material;
 use serde::Deserialize;
 use std::collections::BTreeMap;
