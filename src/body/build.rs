@@ -1,7 +1,7 @@
 //! Building a [`Body`] from the reduction stage's [`ReducedBasis`].
 
 use super::damping::Damping;
-use super::types::{Body, BodyMetadata, ElementSet, FullModes, Interface, Invariants};
+use super::types::{Body, BodyMetadata, ElementSet, FullModes, Invariants};
 use super::BodyError;
 use crate::reduce::ReducedBasis;
 use faer::sparse::SparseColMatRef;
@@ -91,17 +91,7 @@ impl Body {
             )));
         }
         let invariants = Invariants::compute(basis, scalar_mass, damping)?;
-        let interfaces: Vec<Interface> = basis
-            .interfaces
-            .iter()
-            .map(|s| Interface {
-                name: s.name.clone(),
-                coupling: s.coupling,
-                position: s.position,
-                translation: s.translation.clone(),
-                rotation: s.rotation.clone(),
-            })
-            .collect();
+        let interfaces = basis.interfaces.clone();
         for (i, a) in interfaces.iter().enumerate() {
             if interfaces[..i].iter().any(|b| b.name == a.name) {
                 return Err(BodyError::Invalid(format!(

@@ -3,7 +3,7 @@
 use super::damping::Damping;
 use crate::fem::MassProperties;
 use crate::mesh::ElementKind;
-use crate::reduce::{Coupling, ModeInfo};
+use crate::reduce::ModeInfo;
 use faer::{Mat, MatRef};
 
 /// The inertia invariants of DESIGN.md ("Inertia invariants"; TR05 §2.2,
@@ -107,20 +107,9 @@ impl Invariants {
     }
 }
 
-/// An interface master node as stored in a body file.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Interface {
-    /// Physical group name.
-    pub name: String,
-    /// RBE2 or RBE3.
-    pub coupling: Coupling,
-    /// Master node position in the body frame \[m\].
-    pub position: [f64; 3],
-    /// Translation of the master per modal coordinate (3 × m), body axes.
-    pub translation: Mat<f64>,
-    /// Small rotation of the master per modal coordinate (3 × m), body axes.
-    pub rotation: Mat<f64>,
-}
+/// An interface master node as stored in a body file: the type the
+/// reduction makes, so that a body keeps its basis's interfaces as they are.
+pub use crate::reduce::Interface;
 
 /// The volume elements of one kind, for drawing full mode shapes.
 #[derive(Clone, Debug, PartialEq)]

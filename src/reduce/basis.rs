@@ -78,9 +78,12 @@ pub enum Coupling {
     Rbe3,
 }
 
-/// An interface: a physical group represented by a 6-DOF master node.
+/// An interface: a physical group represented by a 6-DOF master node, with
+/// the master's motion per basis vector. The reduction makes it; a body file
+/// stores it and the runtime's joints and loads act on it (re-exported as
+/// `body::Interface`).
 #[derive(Clone, Debug, PartialEq)]
-pub struct InterfaceShapes {
+pub struct Interface {
     /// Physical group name.
     pub name: String,
     /// RBE2 or RBE3.
@@ -111,5 +114,5 @@ pub struct ReducedBasis {
     /// One entry per basis vector.
     pub mode_info: Vec<ModeInfo>,
     /// Interfaces in configuration order.
-    pub interfaces: Vec<InterfaceShapes>,
+    pub interfaces: Vec<Interface>,
 }

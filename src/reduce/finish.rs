@@ -15,7 +15,7 @@
 //!   For RBE2 they are the group's rigid motion, for RBE3 its weighted
 //!   least-squares rigid fit, for every kind of basis.
 
-use super::basis::{InterfaceShapes, ModeKind, ReducedBasis};
+use super::basis::{Interface, ModeKind, ReducedBasis};
 use super::model::ConstrainedModel;
 use super::sparse::spmm;
 use super::{Basis, MeanAxisCheck};
@@ -83,7 +83,7 @@ pub(crate) fn finish(
         .interfaces
         .iter()
         .enumerate()
-        .map(|(k, g)| InterfaceShapes {
+        .map(|(k, g)| Interface {
             name: g.name.clone(),
             coupling: g.coupling,
             position: model.frame.to_body(g.master),

@@ -29,7 +29,7 @@ pub mod model;
 mod sparse;
 mod spec;
 
-pub use basis::{BodyFrame, Coupling, InterfaceShapes, ModeInfo, ModeKind, ReducedBasis};
+pub use basis::{BodyFrame, Coupling, Interface, ModeInfo, ModeKind, ReducedBasis};
 pub use error::ReduceError;
 pub use finish::mean_axis_check;
 pub use model::{ConstrainedModel, DofKind};

@@ -9,7 +9,7 @@ use faer::Mat;
 use ffr_reduce::eigen::{self, EigenOptions};
 use ffr_reduce::fem::{self, Assembly, MassProperties, MaterialAssignment};
 use ffr_reduce::mesh::Mesh;
-use ffr_reduce::reduce::{BodyFrame, Coupling, InterfaceShapes, ModeInfo, ModeKind, ReducedBasis};
+use ffr_reduce::reduce::{BodyFrame, Coupling, Interface, ModeInfo, ModeKind, ReducedBasis};
 
 /// Where the test body frame sits.
 #[derive(Clone, Copy, Debug)]
@@ -282,12 +282,7 @@ pub fn synthetic_basis(
 }
 
 /// Least-squares rigid motion of the group's nodes: `u_i ≈ t + θ × r_i`.
-pub fn rigid_fit(
-    name: &str,
-    group: &[usize],
-    nodes: &[[f64; 3]],
-    phi: &Mat<f64>,
-) -> InterfaceShapes {
+pub fn rigid_fit(name: &str, group: &[usize], nodes: &[[f64; 3]], phi: &Mat<f64>) -> Interface {
     let k = group.len() as f64;
     let mut p = [0.0; 3];
     for &i in group {
@@ -333,7 +328,7 @@ pub fn rigid_fit(
             rotation[(a, col)] = (0..3).map(|b| jinv[a][b] * h[b]).sum();
         }
     }
-    InterfaceShapes {
+    Interface {
         name: name.to_string(),
         coupling: Coupling::Rbe3,
         position: p,
