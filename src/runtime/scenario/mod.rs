@@ -51,134 +51,30 @@
 //! Unknown keys are errors; every error names the key path (e.g.
 //! `joint[0].a.interface`) and what was expected.
 
+// Each file uses only those below it: `build` makes a scenario in steps
+// (`simulation`, `body`, `joint`, `force`, `outputs`) from the file layout of
+// `raw`, with the value readers of `values`, into the types of `types`;
+// `error` and `keypath` are leaves.
+mod body;
 mod build;
+mod error;
+mod force;
+mod joint;
 mod keypath;
 mod outputs;
 mod raw;
+mod simulation;
+mod types;
 mod values;
 
+pub use error::ScenarioError;
 pub use keypath::key_path_at;
+pub use types::{AnimationSpec, OutputSpec, Scenario, Sensor};
 
-use super::integrator::{Options, State};
-use super::joints::Marker;
-use super::system::System;
 use crate::body::Body;
+use error::Ctx;
 use keypath::line_col;
-use std::fmt;
-use std::path::{Path, PathBuf};
-
-/// An error in a scenario file: the key path and what is wrong.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ScenarioError {
-    /// The scenario file.
-    pub file: PathBuf,
-    /// Key path such as `joint[0].axis` (empty for the whole file).
-    pub key: String,
-    /// Line and column (1-based) when known.
-    pub location: Option<(usize, usize)>,
-    /// What is wrong / what was expected.
-    pub message: String,
-}
-
-impl fmt::Display for ScenarioError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file.display())?;
-        if let Some((l, c)) = self.location {
-            write!(f, ":{l}:{c}")?;
-        }
-        if !self.key.is_empty() {
-            write!(f, ": `{}`", self.key)?;
-        }
-        write!(f, ": {}", self.message)
-    }
-}
-
-impl std::error::Error for ScenarioError {}
-
-// ------------------------------------------------------- resolved scenario
-
-/// What a CSV column group records.
-#[derive(Clone, Debug)]
-pub enum Sensor {
-    /// Frame origin R of body i.
-    Position(usize),
-    /// Euler parameters of body i.
-    Orientation(usize),
-    /// Ṙ of body i.
-    Velocity(usize),
-    /// Angular velocity (global) of body i.
-    AngularVelocity(usize),
-    /// Global position of a marker (interface master node or body point).
-    Marker(Marker),
-    /// Modal coordinates (0-based indices) of body i.
-    Modal(usize, Vec<usize>),
-    /// Constraint violation: one column per joint, then the largest
-    /// Euler-parameter normalisation error.
-    ConstraintViolation,
-    /// Kinetic, strain, potential and total energy.
-    Energy,
-    /// Linear momentum and angular momentum about the origin.
-    Momentum,
-    /// Rotation angle of a revolute joint (index): `atan2(x_a·y_b, x_a·x_b)`,
-    /// marker a about the joint axis relative to marker b, in (−π, π].
-    JointAngle(usize),
-}
-
-/// The CSV output.
-#[derive(Clone, Debug)]
-pub struct OutputSpec {
-    /// CSV path.
-    pub file: PathBuf,
-    /// Write every this many steps.
-    pub every: usize,
-    /// Column groups.
-    pub sensors: Vec<Sensor>,
-}
-
-/// The deformed-mesh animation.
-#[derive(Clone, Debug)]
-pub struct AnimationSpec {
-    /// Output path (`.msh`: gmsh, `.pvd`: VTU series); one file per body,
-    /// `<stem>_<body>.<ext>`, when several bodies are animated.
-    pub file: PathBuf,
-    /// Write every this many steps.
-    pub every: usize,
-    /// Bodies (indices) to draw.
-    pub bodies: Vec<usize>,
-    /// Deformation amplification (1 = true scale).
-    pub scale: f64,
-}
-
-/// A scenario ready to run.
-pub struct Scenario {
-    /// The system.
-    pub system: System,
-    /// Initial state (before projection onto the constraints).
-    pub state: State,
-    /// Integrator options.
-    pub options: Options,
-    /// End time \[s\].
-    pub end_time: f64,
-    /// CSV output.
-    pub output: OutputSpec,
-    /// Optional animation.
-    pub animation: Option<AnimationSpec>,
-}
-
-pub(crate) struct Ctx<'a> {
-    pub(crate) file: &'a Path,
-}
-
-impl Ctx<'_> {
-    pub(crate) fn err(&self, key: impl Into<String>, message: impl Into<String>) -> ScenarioError {
-        ScenarioError {
-            file: self.file.to_path_buf(),
-            key: key.into(),
-            location: None,
-            message: message.into(),
-        }
-    }
-}
+use std::path::Path;
 
 impl Scenario {
     /// Reads and builds a scenario file; body files are read with

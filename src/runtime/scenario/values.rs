@@ -1,8 +1,8 @@
 //! Values of a scenario file: vectors, time functions, orientations and
 //! markers, checked with key-path errors.
 
+use super::error::{Ctx, ScenarioError};
 use super::raw::*;
-use super::{Ctx, ScenarioError};
 use crate::runtime::joints::Marker;
 use crate::runtime::kinematics::{from_axis_angle, from_matrix, rotation, Quat, M3, V3};
 use crate::runtime::system::System;
