@@ -49,7 +49,7 @@
 //! translation·q`, `phi = translation`, `psi = rotation`, `AP = 1 + Σ_j
 //! skew(psi_j) q_j`.
 
-use super::super::types::Body;
+use super::super::types::{Body, Interface, Invariants};
 use crate::reduce::ModeKind;
 use std::io::{self, Write};
 
@@ -171,20 +171,29 @@ pub fn fortran(v: f64) -> String {
     )
 }
 
-/// Writes the SID_FEM file of `body`.
-#[allow(clippy::needless_range_loop)]
+/// Writes the SID_FEM file of `body`: the header line, `refmod`, the
+/// frame nodes and the modal objects (see the module documentation).
 pub fn write(body: &Body, w: &mut dyn Write) -> io::Result<()> {
+    write_refmod(body, w)?;
+    writeln!(w, "{OBJ}frame")?;
+    for (k, i) in body.interfaces.iter().enumerate() {
+        write_frame_node(k, i, body.mode_count(), w)?;
+    }
+    writeln!(w, "{OBJ}end frame")?;
+    let mut modal = Modal::new(body.mode_count());
+    modal.set_inertia(&body.invariants);
+    modal.set_products(&body.invariants);
+    modal.write(w)?;
+    writeln!(w, "      end modal")?;
+    writeln!(w, " end part")
+}
+
+/// The header line, `part`, `new modal` and the `refmod` object: mass and
+/// the mode table.
+fn write_refmod(body: &Body, w: &mut dyn Write) -> io::Result<()> {
     let inv = &body.invariants;
     let m = inv.mode_count();
     let md = &body.metadata;
-    let r = |j: usize, a: usize, b: usize| inv.i_kl(a, b)[j];
-    let s = |k: usize, l: usize, i: usize, j: usize| inv.s_kl(k, l)[(i, j)];
-    // Kr_k[i, j]: Kr_x = −S_yz + S_yzᵀ, Kr_y = −S_zx + S_zxᵀ, Kr_z = −S_xy + S_xyᵀ
-    let kr = |k: usize, i: usize, j: usize| {
-        let (a, b) = [(1, 2), (2, 0), (0, 1)][k];
-        -s(a, b, i, j) + s(a, b, j, i)
-    };
-
     let names: Vec<String> = body
         .interfaces
         .iter()
@@ -225,132 +234,221 @@ pub fn write(body: &Body, w: &mut dyn Write) -> io::Result<()> {
         )?;
     }
     writeln!(w, "{OBJ}end refmod")?;
+    Ok(())
+}
 
-    writeln!(w, "{OBJ}frame")?;
-    for (k, i) in body.interfaces.iter().enumerate() {
-        writeln!(w, "                {:<32}={:>8}", "new node", k + 1)?;
-        writeln!(w, "{NODE}{:<27}=    body ref", "rframe")?;
-        let mut origin = Taylor::new("origin", NODE, 1, 3, 1, m, 3);
-        let mut phi = Taylor::new("phi", NODE, 0, 3, m, m, 3);
-        let mut psi = Taylor::new("psi", NODE, 0, 3, m, m, 3);
-        let mut ap = Taylor::new("AP", NODE, 1, 3, 3, m, 3);
-        for a in 0..3 {
-            origin.set0(a, 0, i.position[a]);
-            ap.set0(a, a, 1.0);
-            for j in 0..m {
-                origin.set1(a, j, 0, i.translation[(a, j)]);
-                phi.set0(a, j, i.translation[(a, j)]);
-                psi.set0(a, j, i.rotation[(a, j)]);
-            }
-        }
+/// Frame node `k + 1` of interface `i`: `origin`, `phi`, `psi` and `AP`.
+#[allow(clippy::needless_range_loop)]
+fn write_frame_node(k: usize, i: &Interface, m: usize, w: &mut dyn Write) -> io::Result<()> {
+    writeln!(w, "                {:<32}={:>8}", "new node", k + 1)?;
+    writeln!(w, "{NODE}{:<27}=    body ref", "rframe")?;
+    let mut origin = Taylor::new("origin", NODE, 1, 3, 1, m, 3);
+    let mut phi = Taylor::new("phi", NODE, 0, 3, m, m, 3);
+    let mut psi = Taylor::new("psi", NODE, 0, 3, m, m, 3);
+    let mut ap = Taylor::new("AP", NODE, 1, 3, 3, m, 3);
+    for a in 0..3 {
+        origin.set0(a, 0, i.position[a]);
+        ap.set0(a, a, 1.0);
         for j in 0..m {
-            let t = [i.rotation[(0, j)], i.rotation[(1, j)], i.rotation[(2, j)]];
-            let sk = [[0.0, -t[2], t[1]], [t[2], 0.0, -t[0]], [-t[1], t[0], 0.0]];
-            for a in 0..3 {
-                for b in 0..3 {
-                    ap.set1(a, j, b, sk[a][b]);
-                }
-            }
+            origin.set1(a, j, 0, i.translation[(a, j)]);
+            phi.set0(a, j, i.translation[(a, j)]);
+            psi.set0(a, j, i.rotation[(a, j)]);
         }
-        for t in [&origin, &phi, &psi, &ap] {
-            t.write(w)?;
-        }
-        writeln!(w, "                end node")?;
-    }
-    writeln!(w, "{OBJ}end frame")?;
-
-    let mut md_cm = Taylor::new("mdCM", OBJ, 1, 3, 1, m, 3);
-    let mut jt = Taylor::new("J", OBJ, 1, 6, 1, m, 3);
-    let mut ct = Taylor::new("Ct", OBJ, 0, m, 3, m, 3);
-    let mut cr = Taylor::new("Cr", OBJ, 1, m, 3, m, 3);
-    let mut me = Taylor::new("Me", OBJ, 0, m, m, m, 2);
-    let mut gr = Taylor::new("Gr", OBJ, 1, 3, 3 * m, m, 3);
-    let mut ge = Taylor::new("Ge", OBJ, 0, m, 3 * m, m, 3);
-    let mut oe = Taylor::new("Oe", OBJ, 1, m, 6, m, 3);
-    let ksigma = Taylor::new("ksigma", OBJ, 0, m, 1, m, 3);
-    let mut ke = Taylor::new("Ke", OBJ, 0, m, m, m, 2);
-    let mut de = Taylor::new("De", OBJ, 0, m, m, m, 2);
-
-    let j0 = inv.inertia_about_origin();
-    let voigt = |a: [[f64; 3]; 3]| [a[0][0], a[1][1], a[2][2], a[0][1], a[0][2], a[1][2]];
-    for (c, v) in voigt(j0).into_iter().enumerate() {
-        jt.set0(c, 0, v);
-    }
-    for k in 0..3 {
-        md_cm.set0(k, 0, inv.first_moment[k]);
     }
     for j in 0..m {
-        let rj: [[f64; 3]; 3] = std::array::from_fn(|a| std::array::from_fn(|b| r(j, a, b)));
-        let tr = rj[0][0] + rj[1][1] + rj[2][2];
-        let sym: [[f64; 3]; 3] = std::array::from_fn(|a| {
-            std::array::from_fn(|b| if a == b { 2.0 * tr } else { 0.0 } - (rj[a][b] + rj[b][a]))
-        });
-        for (c, v) in voigt(sym).into_iter().enumerate() {
-            jt.set1(c, j, 0, v);
-        }
-        for k in 0..3 {
-            md_cm.set1(k, j, 0, inv.s_bar[(k, j)]);
-            ct.set0(j, k, inv.s_bar[(k, j)]);
-        }
-        cr.set0(j, 0, rj[1][2] - rj[2][1]);
-        cr.set0(j, 1, rj[2][0] - rj[0][2]);
-        cr.set0(j, 2, rj[0][1] - rj[1][0]);
+        let t = [i.rotation[(0, j)], i.rotation[(1, j)], i.rotation[(2, j)]];
+        let sk = [[0.0, -t[2], t[1]], [t[2], 0.0, -t[0]], [-t[1], t[0], 0.0]];
         for a in 0..3 {
             for b in 0..3 {
-                gr.set0(
-                    a,
-                    3 * j + b,
-                    2.0 * (if a == b { tr } else { 0.0 } - rj[b][a]),
-                );
+                ap.set1(a, j, b, sk[a][b]);
             }
-        }
-        let oe0 = [
-            -rj[2][2] - rj[1][1],
-            -rj[2][2] - rj[0][0],
-            -rj[1][1] - rj[0][0],
-            rj[0][1] + rj[1][0],
-            rj[1][2] + rj[2][1],
-            rj[2][0] + rj[0][2],
-        ];
-        for (c, v) in oe0.into_iter().enumerate() {
-            oe.set0(j, c, v);
         }
     }
-    for i in 0..m {
+    for t in [&origin, &phi, &psi, &ap] {
+        t.write(w)?;
+    }
+    writeln!(w, "                end node")?;
+    Ok(())
+}
+
+/// `R_j[a][b] = Ī_ab[j]`.
+fn r(inv: &Invariants, j: usize, a: usize, b: usize) -> f64 {
+    inv.i_kl(a, b)[j]
+}
+
+/// `S_kl[i, j]`.
+fn s(inv: &Invariants, k: usize, l: usize, i: usize, j: usize) -> f64 {
+    inv.s_kl(k, l)[(i, j)]
+}
+
+/// `Kr_k[i, j]`: `Kr_x = −S_yz + S_yzᵀ`, `Kr_y = −S_zx + S_zxᵀ`, `Kr_z = −S_xy + S_xyᵀ`.
+fn kr(inv: &Invariants, k: usize, i: usize, j: usize) -> f64 {
+    let (a, b) = [(1, 2), (2, 0), (0, 1)][k];
+    -s(inv, a, b, i, j) + s(inv, a, b, j, i)
+}
+
+/// The modal objects of SID's `new modal`, in file order.
+struct Modal {
+    md_cm: Taylor,
+    jt: Taylor,
+    ct: Taylor,
+    cr: Taylor,
+    me: Taylor,
+    gr: Taylor,
+    ge: Taylor,
+    oe: Taylor,
+    ksigma: Taylor,
+    ke: Taylor,
+    de: Taylor,
+}
+
+#[allow(clippy::needless_range_loop)]
+impl Modal {
+    /// Empty objects for `m` modes.
+    fn new(m: usize) -> Modal {
+        Modal {
+            md_cm: Taylor::new("mdCM", OBJ, 1, 3, 1, m, 3),
+            jt: Taylor::new("J", OBJ, 1, 6, 1, m, 3),
+            ct: Taylor::new("Ct", OBJ, 0, m, 3, m, 3),
+            cr: Taylor::new("Cr", OBJ, 1, m, 3, m, 3),
+            me: Taylor::new("Me", OBJ, 0, m, m, m, 2),
+            gr: Taylor::new("Gr", OBJ, 1, 3, 3 * m, m, 3),
+            ge: Taylor::new("Ge", OBJ, 0, m, 3 * m, m, 3),
+            oe: Taylor::new("Oe", OBJ, 1, m, 6, m, 3),
+            ksigma: Taylor::new("ksigma", OBJ, 0, m, 1, m, 3),
+            ke: Taylor::new("Ke", OBJ, 0, m, m, m, 2),
+            de: Taylor::new("De", OBJ, 0, m, m, m, 2),
+        }
+    }
+
+    /// The terms of `s̄`, `J₀` and the `R_j`: `mdCM`, `J`, `Ct`, `Cr0`,
+    /// `Gr0` and `Oe0`.
+    fn set_inertia(&mut self, inv: &Invariants) {
+        let m = inv.mode_count();
+        let Modal {
+            md_cm,
+            jt,
+            ct,
+            cr,
+            gr,
+            oe,
+            ..
+        } = self;
+        let j0 = inv.inertia_about_origin();
+        let voigt = |a: [[f64; 3]; 3]| [a[0][0], a[1][1], a[2][2], a[0][1], a[0][2], a[1][2]];
+        for (c, v) in voigt(j0).into_iter().enumerate() {
+            jt.set0(c, 0, v);
+        }
+        for k in 0..3 {
+            md_cm.set0(k, 0, inv.first_moment[k]);
+        }
         for j in 0..m {
-            me.set0(i, j, inv.m_ff[(i, j)]);
-            ke.set0(i, j, inv.k_ff[(i, j)]);
-            de.set0(i, j, inv.d_ff[(i, j)]);
+            let rj: [[f64; 3]; 3] =
+                std::array::from_fn(|a| std::array::from_fn(|b| r(inv, j, a, b)));
+            let tr = rj[0][0] + rj[1][1] + rj[2][2];
+            let sym: [[f64; 3]; 3] = std::array::from_fn(|a| {
+                std::array::from_fn(|b| if a == b { 2.0 * tr } else { 0.0 } - (rj[a][b] + rj[b][a]))
+            });
+            for (c, v) in voigt(sym).into_iter().enumerate() {
+                jt.set1(c, j, 0, v);
+            }
             for k in 0..3 {
-                cr.set1(i, j, k, kr(k, i, j));
-                ge.set0(i, 3 * j + k, 2.0 * kr(k, i, j));
+                md_cm.set1(k, j, 0, inv.s_bar[(k, j)]);
+                ct.set0(j, k, inv.s_bar[(k, j)]);
             }
-            let oe1 = [
-                -s(1, 1, i, j) - s(2, 2, i, j),
-                -s(2, 2, i, j) - s(0, 0, i, j),
-                -s(0, 0, i, j) - s(1, 1, i, j),
-                s(0, 1, i, j) + s(0, 1, j, i),
-                s(1, 2, i, j) + s(1, 2, j, i),
-                s(2, 0, i, j) + s(2, 0, j, i),
-            ];
-            for (c, v) in oe1.into_iter().enumerate() {
-                oe.set1(i, j, c, v);
-            }
-            // Gr first order: block l = j, expansion mode k = i.
-            let trace = s(0, 0, i, j) + s(1, 1, i, j) + s(2, 2, i, j);
+            cr.set0(j, 0, rj[1][2] - rj[2][1]);
+            cr.set0(j, 1, rj[2][0] - rj[0][2]);
+            cr.set0(j, 2, rj[0][1] - rj[1][0]);
             for a in 0..3 {
                 for b in 0..3 {
-                    let v = 2.0 * (if a == b { trace } else { 0.0 } - s(b, a, i, j));
-                    gr.set1(a, i, 3 * j + b, v);
+                    gr.set0(
+                        a,
+                        3 * j + b,
+                        2.0 * (if a == b { tr } else { 0.0 } - rj[b][a]),
+                    );
+                }
+            }
+            let oe0 = [
+                -rj[2][2] - rj[1][1],
+                -rj[2][2] - rj[0][0],
+                -rj[1][1] - rj[0][0],
+                rj[0][1] + rj[1][0],
+                rj[1][2] + rj[2][1],
+                rj[2][0] + rj[0][2],
+            ];
+            for (c, v) in oe0.into_iter().enumerate() {
+                oe.set0(j, c, v);
+            }
+        }
+    }
+
+    /// The terms of the `S_kl` and the matrices: `Me`, `Ke`, `De`, `Cr1`,
+    /// `Ge`, `Oe1` and `Gr1`.
+    fn set_products(&mut self, inv: &Invariants) {
+        let m = inv.mode_count();
+        let s = |k: usize, l: usize, i: usize, j: usize| s(inv, k, l, i, j);
+        let kr = |k: usize, i: usize, j: usize| kr(inv, k, i, j);
+        let Modal {
+            cr,
+            me,
+            gr,
+            ge,
+            oe,
+            ke,
+            de,
+            ..
+        } = self;
+        for i in 0..m {
+            for j in 0..m {
+                me.set0(i, j, inv.m_ff[(i, j)]);
+                ke.set0(i, j, inv.k_ff[(i, j)]);
+                de.set0(i, j, inv.d_ff[(i, j)]);
+                for k in 0..3 {
+                    cr.set1(i, j, k, kr(k, i, j));
+                    ge.set0(i, 3 * j + k, 2.0 * kr(k, i, j));
+                }
+                let oe1 = [
+                    -s(1, 1, i, j) - s(2, 2, i, j),
+                    -s(2, 2, i, j) - s(0, 0, i, j),
+                    -s(0, 0, i, j) - s(1, 1, i, j),
+                    s(0, 1, i, j) + s(0, 1, j, i),
+                    s(1, 2, i, j) + s(1, 2, j, i),
+                    s(2, 0, i, j) + s(2, 0, j, i),
+                ];
+                for (c, v) in oe1.into_iter().enumerate() {
+                    oe.set1(i, j, c, v);
+                }
+                // Gr first order: block l = j, expansion mode k = i.
+                let trace = s(0, 0, i, j) + s(1, 1, i, j) + s(2, 2, i, j);
+                for a in 0..3 {
+                    for b in 0..3 {
+                        let v = 2.0 * (if a == b { trace } else { 0.0 } - s(b, a, i, j));
+                        gr.set1(a, i, 3 * j + b, v);
+                    }
                 }
             }
         }
     }
-    for t in [&md_cm, &jt, &ct, &cr, &me, &gr, &ge, &oe, &ksigma, &ke, &de] {
-        t.write(w)?;
+
+    /// Writes the objects in file order.
+    fn write(&self, w: &mut dyn Write) -> io::Result<()> {
+        for t in [
+            &self.md_cm,
+            &self.jt,
+            &self.ct,
+            &self.cr,
+            &self.me,
+            &self.gr,
+            &self.ge,
+            &self.oe,
+            &self.ksigma,
+            &self.ke,
+            &self.de,
+        ] {
+            t.write(w)?;
+        }
+        Ok(())
     }
-    writeln!(w, "      end modal")?;
-    writeln!(w, " end part")
 }
 
 #[cfg(test)]
