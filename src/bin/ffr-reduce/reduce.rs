@@ -9,10 +9,11 @@ use ffr_reduce::config::{Config, Overrides};
 use ffr_reduce::fem::{self, Assembly, Material};
 use ffr_reduce::mesh::{LengthUnit, Mesh};
 use ffr_reduce::reduce::{
-    self, Coupling, InterfaceSpec, Method, ModeKind, ReduceProgress, Reduction, Reference,
+    self, Coupling, InterfaceSpec, Method, ModeKind, ReduceProgress, Reduction, ReductionReport,
+    Reference,
 };
 use serde_json::json;
-use std::io::Write as _;
+use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -262,35 +263,68 @@ fn coupling_name(c: Coupling) -> &'static str {
 pub fn run(a: ReduceArgs) -> Result<()> {
     let mut o = crate::out::stdout();
     let (mesh, config, r) = prepare(&a)?;
-    let (b, rep) = (&r.basis, &r.report);
+    let done = Outcome {
+        args: &a,
+        mesh: &mesh,
+        config: &config,
+        reduction: &r,
+    };
     if a.json {
+        writeln!(o, "{}", serde_json::to_string_pretty(&done.json())?)?;
+        return Ok(());
+    }
+    if !a.quiet {
+        for w in &r.report.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
+    done.print_setup(&mut o)?;
+    print_interfaces(&mut o, &r.report)?;
+    done.print_modes(&mut o)?;
+    Ok(())
+}
+
+/// What the `reduce` command reports on: its arguments, the mesh, the
+/// effective configuration and the reduction.
+struct Outcome<'a> {
+    args: &'a ReduceArgs,
+    mesh: &'a Mesh,
+    config: &'a Config,
+    reduction: &'a Reduction,
+}
+
+impl Outcome<'_> {
+    /// Everything as one JSON document (`--json`).
+    fn json(&self) -> serde_json::Value {
+        let (a, mesh, config) = (self.args, self.mesh, self.config);
+        let (b, rep) = (&self.reduction.basis, &self.reduction.report);
         let modes: Vec<_> = b
-            .mode_info
-            .iter()
-            .enumerate()
-            .map(|(i, m)| {
-                let (kind, iface, dof) = match &m.kind {
-                    ModeKind::Elastic => ("elastic", None, None),
-                    ModeKind::FixedInterface => ("fixed-interface", None, None),
-                    ModeKind::Constraint { interface, dof } => ("constraint", Some(interface.clone()), Some(*dof)),
-                };
-                json!({ "mode": i + 1, "frequency_hz": m.frequency_hz, "kind": kind, "interface": iface, "dof": dof })
-            })
-            .collect();
+        .mode_info
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let (kind, iface, dof) = match &m.kind {
+                ModeKind::Elastic => ("elastic", None, None),
+                ModeKind::FixedInterface => ("fixed-interface", None, None),
+                ModeKind::Constraint { interface, dof } => ("constraint", Some(interface.clone()), Some(*dof)),
+            };
+            json!({ "mode": i + 1, "frequency_hz": m.frequency_hz, "kind": kind, "interface": iface, "dof": dof })
+        })
+        .collect();
         let interfaces: Vec<_> = rep
-            .interfaces
-            .iter()
-            .map(|i| {
-                json!({ "name": i.name, "coupling": coupling_name(i.coupling), "nodes": i.nodes, "weights": i.weights,
-                        "measure": i.measure, "master_mesh": i.master_mesh, "master_body": i.master_body })
-            })
-            .collect();
+        .interfaces
+        .iter()
+        .map(|i| {
+            json!({ "name": i.name, "coupling": coupling_name(i.coupling), "nodes": i.nodes, "weights": i.weights,
+                    "measure": i.measure, "master_mesh": i.master_mesh, "master_body": i.master_body })
+        })
+        .collect();
         let eigen: Vec<_> = rep
-            .eigen
-            .iter()
-            .map(|e| json!({ "stage": e.stage, "modes": e.modes, "max_residual": e.max_residual, "sturm_passed": e.sturm_passed, "seconds": e.stats.total_seconds }))
-            .collect();
-        let out = json!({
+        .eigen
+        .iter()
+        .map(|e| json!({ "stage": e.stage, "modes": e.modes, "max_residual": e.max_residual, "sturm_passed": e.sturm_passed, "seconds": e.stats.total_seconds }))
+        .collect();
+        json!({
             "mesh": a.mesh.display().to_string(),
             "nodes": mesh.nodes.len(),
             "config_file": config.source.as_ref().map(|p| p.display().to_string()),
@@ -305,73 +339,102 @@ pub fn run(a: ReduceArgs) -> Result<()> {
             "eigen": eigen,
             "timings": rep.timings.iter().map(|(k, v)| json!({ "stage": k, "seconds": v })).collect::<Vec<_>>(),
             "warnings": rep.warnings,
-        });
-        writeln!(o, "{}", serde_json::to_string_pretty(&out)?)?;
-        return Ok(());
+        })
     }
-    if !a.quiet {
-        for w in &rep.warnings {
-            eprintln!("warning: {w}");
+
+    /// Mesh, configuration, reference condition, body frame and method.
+    fn print_setup(&self, o: &mut dyn Write) -> std::io::Result<()> {
+        let (a, mesh, config) = (self.args, self.mesh, self.config);
+        let (b, rep) = (&self.reduction.basis, &self.reduction.report);
+        let cfg = config.reduction();
+        writeln!(
+            o,
+            "mesh         {} ({} nodes, {} DOF; {} retained after constraints)",
+            a.mesh.display(),
+            mesh.nodes.len(),
+            rep.full_dofs,
+            rep.constrained_dofs
+        )?;
+        writeln!(
+            o,
+            "config       {}",
+            config.source.as_ref().map_or_else(
+                || "defaults (no configuration file)".to_string(),
+                |p| p.display().to_string()
+            )
+        )?;
+        let reference = match &cfg.reference {
+            Reference::Free => "free (mean axes: centre of mass, principal axes)".to_string(),
+            Reference::Clamped { interface } => format!("clamped at '{interface}'"),
+            Reference::ThreePoint { points } => format!(
+                "three-point A '{}', B '{}', C '{}'",
+                points[0], points[1], points[2]
+            ),
+        };
+        writeln!(o, "reference    {reference}")?;
+        writeln!(
+            o,
+            "frame        origin {} m, axes x̄ {} ȳ {} z̄ {}",
+            v3(b.frame.origin, 6),
+            v3(b.frame.axes[0], 6),
+            v3(b.frame.axes[1], 6),
+            v3(b.frame.axes[2], 6)
+        )?;
+        let size = match (cfg.method, cfg.modes, cfg.fmax) {
+            (Method::Guyan, _, _) => String::new(),
+            (_, _, Some(f)) => format!(
+                ", modes below {} Hz{}",
+                g(f, 6),
+                cfg.modes
+                    .map_or(String::new(), |n| format!(" (at most {n})"))
+            ),
+            _ => format!(", {} modes", cfg.mode_count()),
+        };
+        let ortho = if cfg.method == Method::Modal {
+            String::new()
+        } else {
+            format!(", orthonormalize {}", cfg.orthonormalize)
+        };
+        writeln!(
+            o,
+            "method       {}{size}{ortho}: {} basis vectors",
+            cfg.method.name(),
+            b.modes.ncols()
+        )?;
+        if !rep.dropped_rigid_hz.is_empty() {
+            writeln!(o, "rigid modes  6 dropped (mean axes); mean-axis residuals {:.1e} (translation), {:.1e} (rotation)", rep.mean_axis.translation, rep.mean_axis.rotation)?;
         }
+        Ok(())
     }
-    let cfg = config.reduction();
-    writeln!(
-        o,
-        "mesh         {} ({} nodes, {} DOF; {} retained after constraints)",
-        a.mesh.display(),
-        mesh.nodes.len(),
-        rep.full_dofs,
-        rep.constrained_dofs
-    )?;
-    writeln!(
-        o,
-        "config       {}",
-        config.source.as_ref().map_or_else(
-            || "defaults (no configuration file)".to_string(),
-            |p| p.display().to_string()
-        )
-    )?;
-    let reference = match &cfg.reference {
-        Reference::Free => "free (mean axes: centre of mass, principal axes)".to_string(),
-        Reference::Clamped { interface } => format!("clamped at '{interface}'"),
-        Reference::ThreePoint { points } => format!(
-            "three-point A '{}', B '{}', C '{}'",
-            points[0], points[1], points[2]
-        ),
-    };
-    writeln!(o, "reference    {reference}")?;
-    writeln!(
-        o,
-        "frame        origin {} m, axes x̄ {} ȳ {} z̄ {}",
-        v3(b.frame.origin, 6),
-        v3(b.frame.axes[0], 6),
-        v3(b.frame.axes[1], 6),
-        v3(b.frame.axes[2], 6)
-    )?;
-    let size = match (cfg.method, cfg.modes, cfg.fmax) {
-        (Method::Guyan, _, _) => String::new(),
-        (_, _, Some(f)) => format!(
-            ", modes below {} Hz{}",
-            g(f, 6),
-            cfg.modes
-                .map_or(String::new(), |n| format!(" (at most {n})"))
-        ),
-        _ => format!(", {} modes", cfg.mode_count()),
-    };
-    let ortho = if cfg.method == Method::Modal {
-        String::new()
-    } else {
-        format!(", orthonormalize {}", cfg.orthonormalize)
-    };
-    writeln!(
-        o,
-        "method       {}{size}{ortho}: {} basis vectors",
-        cfg.method.name(),
-        b.modes.ncols()
-    )?;
-    if !rep.dropped_rigid_hz.is_empty() {
-        writeln!(o, "rigid modes  6 dropped (mean axes); mean-axis residuals {:.1e} (translation), {:.1e} (rotation)", rep.mean_axis.translation, rep.mean_axis.rotation)?;
+
+    /// The mode table, then (`--verbose`) the timings and eigen solves.
+    fn print_modes(&self, o: &mut dyn Write) -> std::io::Result<()> {
+        let (b, rep) = (&self.reduction.basis, &self.reduction.report);
+        writeln!(o, "{:>5} {:>16}  kind", "mode", "frequency [Hz]")?;
+        for (i, m) in b.mode_info.iter().enumerate() {
+            writeln!(
+                o,
+                "{:>5} {:>16}  {}",
+                i + 1,
+                g(m.frequency_hz, 9),
+                kind_name(&m.kind)
+            )?;
+        }
+        if self.args.verbose {
+            let t: Vec<String> = rep
+                .timings
+                .iter()
+                .map(|(k, v)| format!("{k} {v:.3} s"))
+                .collect();
+            writeln!(o, "time         {}", t.join(", "))?;
+            print_eigen(o, rep, "eigen        ")?;
+        }
+        Ok(())
     }
+}
+
+/// The interfaces: coupling, nodes, weights and master node in both frames.
+fn print_interfaces(o: &mut dyn Write, rep: &ReductionReport) -> std::io::Result<()> {
     if !rep.interfaces.is_empty() {
         writeln!(o, "interfaces")?;
         writeln!(
@@ -398,25 +461,6 @@ pub fn run(a: ReduceArgs) -> Result<()> {
                 v3(i.master_body, 6)
             )?;
         }
-    }
-    writeln!(o, "{:>5} {:>16}  kind", "mode", "frequency [Hz]")?;
-    for (i, m) in b.mode_info.iter().enumerate() {
-        writeln!(
-            o,
-            "{:>5} {:>16}  {}",
-            i + 1,
-            g(m.frequency_hz, 9),
-            kind_name(&m.kind)
-        )?;
-    }
-    if a.verbose {
-        let t: Vec<String> = rep
-            .timings
-            .iter()
-            .map(|(k, v)| format!("{k} {v:.3} s"))
-            .collect();
-        writeln!(o, "time         {}", t.join(", "))?;
-        print_eigen(&mut o, rep, "eigen        ")?;
     }
     Ok(())
 }
