@@ -21,10 +21,10 @@
 //! the result does not depend on the number of threads.
 
 use super::element;
+use super::error::FemError;
 use super::material::{Material, MaterialAssignment};
 use super::pattern::{colour_elements, NodePattern};
 use super::quadrature;
-use super::FemError;
 use crate::mesh::{ElementKind, Mesh};
 use faer::sparse::SparseColMat;
 use rayon::prelude::*;

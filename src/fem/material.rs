@@ -1,6 +1,6 @@
 //! Isotropic linear elastic materials and their assignment to elements.
 
-use super::FemError;
+use super::error::FemError;
 use crate::mesh::Mesh;
 
 /// Isotropic linear elastic material, SI units.
