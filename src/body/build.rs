@@ -1,8 +1,8 @@
 //! Building a [`Body`] from the reduction stage's [`ReducedBasis`].
 
 use super::damping::Damping;
+use super::error::BodyError;
 use super::types::{Body, BodyMetadata, ElementSet, FullModes, Invariants};
-use super::BodyError;
 use crate::reduce::ReducedBasis;
 use faer::sparse::SparseColMatRef;
 use sha2::{Digest, Sha256};

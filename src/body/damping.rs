@@ -17,7 +17,7 @@
 //!   reduced mode in ascending frequency. Modes with `ω_i² ≤ 0` (rigid) get
 //!   no damping.
 
-use super::BodyError;
+use super::error::BodyError;
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{Mat, MatRef, Par, Side};
 

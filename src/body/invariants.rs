@@ -42,8 +42,8 @@
 //! `S̄_kk`, `m_ff` and `I` are exactly symmetric.
 
 use super::damping::Damping;
+use super::error::BodyError;
 use super::types::Invariants;
-use super::BodyError;
 use crate::reduce::ReducedBasis;
 use faer::linalg::matmul::matmul;
 use faer::sparse::SparseColMatRef;

@@ -30,7 +30,7 @@
 //! file when all FE nodes are exported, and vanish with interface nodes only.
 
 use super::super::types::Body;
-use super::ExportOptions;
+use super::options::ExportOptions;
 use std::io::{self, Write};
 
 fn num(v: f64) -> String {

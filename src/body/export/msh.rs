@@ -8,7 +8,8 @@
 //! [`crate::io::msh`]'s.
 
 use super::super::types::Body;
-use super::{mode_title, FrameMap, OutputFrame};
+use super::frame::{mode_title, FrameMap};
+use super::options::OutputFrame;
 use crate::io::msh::{self, ElementBlock};
 use std::io::{self, Write};
 

@@ -6,7 +6,8 @@
 //! data. The file layout is [`crate::io::vtu`]'s.
 
 use super::super::types::Body;
-use super::{FrameMap, OutputFrame};
+use super::frame::FrameMap;
+use super::options::OutputFrame;
 use crate::fem::element::{gmsh_to_vtk, vtk_cell_type};
 use crate::io::vtu::{self, CellBlock, Field, Grid};
 use std::io::{self, Write};
