@@ -14,46 +14,18 @@
 //! FE code. Files are written under temporary names and renamed on
 //! [`Animation::finish`].
 
+// Each file uses only those below it: the writers `msh` and `vtu` place
+// the nodes with `nodes`; this file dispatches to them.
 pub mod msh;
+mod nodes;
 pub mod vtu;
 
 use super::bodies::SimBody;
-use super::kinematics::{rotation, Quat, M3, V3};
 use std::io;
 use std::path::{Path, PathBuf};
 
 pub use msh::MshAnimation;
 pub use vtu::VtuAnimation;
-
-/// Frame placement `(R, A)` of body `b` in `q`.
-pub(crate) fn placed(b: &SimBody, q: &[f64]) -> (V3, M3) {
-    let o = b.offset;
-    (
-        V3::new(q[o], q[o + 1], q[o + 2]),
-        rotation(&Quat::new(q[o + 3], q[o + 4], q[o + 5], q[o + 6])),
-    )
-}
-
-/// Global nodal positions `r_i = R + A (x_i + s Φ_i q_f)` of body `b`
-/// (which must have full modes).
-pub(crate) fn nodal_positions(b: &SimBody, q: &[f64], scale: f64) -> Vec<V3> {
-    let f = b
-        .full_modes
-        .as_ref()
-        .expect("animated bodies have full modes");
-    let (r, a) = placed(b, q);
-    let qf = &q[b.offset + 7..b.offset + 7 + b.nm()];
-    (0..f.node_count())
-        .map(|i| {
-            let mut u = V3::from(f.positions[i]);
-            for (j, qj) in qf.iter().enumerate() {
-                let d = f.displacement(i, j);
-                u += scale * qj * V3::new(d[0], d[1], d[2]);
-            }
-            r + a * u
-        })
-        .collect()
-}
 
 /// An animation being written, in either format.
 pub enum Animation {

@@ -9,7 +9,7 @@
 use super::super::bodies::SimBody;
 use super::super::kinematics::V3;
 use super::super::outfile::StagedStream;
-use super::{nodal_positions, placed};
+use super::nodes::{nodal_positions, placed};
 use crate::io::msh::{self, ElementBlock};
 use std::io;
 use std::path::{Path, PathBuf};

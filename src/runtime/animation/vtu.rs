@@ -13,7 +13,7 @@
 
 use super::super::bodies::SimBody;
 use super::super::kinematics::V3;
-use super::nodal_positions;
+use super::nodes::nodal_positions;
 use crate::io::vtu::{self, CellBlock, Field, Grid};
 use crate::io::write_atomic;
 use std::io;

@@ -16,8 +16,9 @@ use super::joints::{Joint, Marker, MarkerEval};
 use super::kinematics::{rotation, theta_dot_from_omega, Quat, V3};
 use faer::MatMut;
 
+mod energies;
 mod measures;
-pub use measures::Energies;
+pub use energies::Energies;
 
 /// A system of bodies, joints and forces.
 #[derive(Clone, Debug)]
