@@ -116,3 +116,13 @@ pub struct ReducedBasis {
     /// Interfaces in configuration order.
     pub interfaces: Vec<Interface>,
 }
+
+/// A basis in retained coordinates, before expansion, with its reduced
+/// matrices `K_ff = Φ_zᵀ K_z Φ_z`, `M_ff = Φ_zᵀ M_z Φ_z` (each method forms
+/// them in the way that avoids cancellation, see `craig_bampton`).
+pub(crate) struct Basis {
+    pub vectors: Mat<f64>,
+    pub info: Vec<ModeInfo>,
+    pub stiffness: Mat<f64>,
+    pub mass: Mat<f64>,
+}

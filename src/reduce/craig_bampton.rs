@@ -38,12 +38,14 @@
 //! * **clamped**: the clamped interface's master DOFs are not coordinates
 //!   at all, so they are in neither set.
 
+use super::basis::{Basis, ModeInfo, ModeKind};
 use super::dense::{mul, rigid_complement, ritz, triple};
+use super::error::ReduceError;
 use super::modal::lowest_hz;
 use super::model::{ConstrainedModel, DofKind};
+use super::report::{ReduceProgress, ReductionReport};
 use super::sparse::{project, submatrix, symmetrize};
 use super::spec::{Method, ReductionConfig, Reference};
-use super::{Basis, ModeInfo, ModeKind, ReduceError, ReduceProgress, ReductionReport};
 use crate::eigen::{self, eigenvalue_of_hz, frequency_hz, EigenOptions};
 use crate::mesh::Mesh;
 use faer::sparse::linalg::matmul::sparse_dense_matmul;

@@ -1,8 +1,8 @@
 //! Small dense problems: the reduced (Rayleigh–Ritz) eigenproblem and the
 //! projection onto the M-orthogonal complement of the rigid-body modes.
 
+use super::error::ReduceError;
 use super::sparse::{gram, spmm, symmetrize};
-use super::ReduceError;
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_upper_triangular_in_place,
 };

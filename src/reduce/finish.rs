@@ -15,10 +15,10 @@
 //!   For RBE2 they are the group's rigid motion, for RBE3 its weighted
 //!   least-squares rigid fit, for every kind of basis.
 
-use super::basis::{Interface, ModeKind, ReducedBasis};
+use super::basis::{Basis, Interface, ModeKind, ReducedBasis};
 use super::model::ConstrainedModel;
+use super::report::MeanAxisCheck;
 use super::sparse::spmm;
-use super::{Basis, MeanAxisCheck};
 use crate::mesh::Mesh;
 use faer::Mat;
 

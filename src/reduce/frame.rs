@@ -7,7 +7,7 @@
 //!   `z̄ = x̄ × (C − A)/|x̄ × (C − A)|`, `ȳ = z̄ × x̄`.
 
 use super::basis::BodyFrame;
-use super::ReduceError;
+use super::error::ReduceError;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
 /// Relative tolerance below which two principal moments are taken as equal.

@@ -27,9 +27,10 @@
 //! `J = Σ w_i (|r_i|² I − r_i r_iᵀ)`: its smallest eigenvalue must exceed
 //! `1e-9` times its largest.
 
+use super::basis::Coupling;
+use super::error::ReduceError;
 use super::facets::{tributary, WeightKind};
 use super::spec::InterfaceSpec;
-use super::{Coupling, ReduceError};
 use crate::mesh::Mesh;
 use nalgebra::{Matrix3, Matrix6, SymmetricEigen, Vector3};
 use std::collections::BTreeMap;

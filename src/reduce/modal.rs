@@ -10,11 +10,13 @@
 //! conditions `∫ρ u_f dV = 0`, `∫ρ x̄ × u_f dV = 0` hold to rounding
 //! (TR05 §3.3; `Rᵀ M φ` is exactly these six integrals).
 
+use super::basis::{Basis, ModeInfo, ModeKind};
 use super::dense::{mul, remove_rigid, ritz};
+use super::error::ReduceError;
 use super::model::ConstrainedModel;
+use super::report::{ReduceProgress, ReductionReport};
 use super::sparse::project;
 use super::spec::{ReductionConfig, Reference};
-use super::{Basis, ModeInfo, ModeKind, ReduceError, ReduceProgress, ReductionReport};
 use crate::eigen::{self, eigenvalue_of_hz, frequency_hz, EigenOptions};
 use crate::mesh::Mesh;
 use faer::Mat;

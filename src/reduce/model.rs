@@ -25,11 +25,12 @@
 //! `K` act on the nodal rows of `T` only.
 
 use super::basis::BodyFrame;
+use super::basis::Coupling;
+use super::error::ReduceError;
 use super::frame;
 use super::interface::{self, InterfaceGeometry};
 use super::sparse::{congruence, RowMap};
 use super::spec::{ReductionConfig, Reference};
-use super::{Coupling, ReduceError};
 use crate::fem::{Assembly, MassProperties};
 use crate::mesh::Mesh;
 use faer::sparse::SparseColMat;

@@ -4,7 +4,7 @@
 //! library users may build one directly. Lengths are in metres, in the mesh
 //! frame (the mesh has already been scaled to SI when it was read).
 
-use super::Coupling;
+use super::basis::Coupling;
 
 /// The reduction method (TR05 §3.5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
