@@ -30,19 +30,25 @@ mod report;
 mod sparse;
 mod spec;
 
-pub(crate) use basis::Basis;
-pub use basis::{BodyFrame, Coupling, InterfaceShapes, ModeInfo, ModeKind, ReducedBasis};
+pub use basis::{BodyFrame, Coupling, Interface, ModeInfo, ModeKind, ReducedBasis};
 pub use error::ReduceError;
 pub use finish::mean_axis_check;
 pub use model::{ConstrainedModel, DofKind};
-pub use report::{
-    EigenSummary, InterfaceReport, MeanAxisCheck, ReduceProgress, Reduction, ReductionReport,
-};
+pub use report::{EigenSummary, InterfaceReport, MeanAxisCheck, ReduceProgress, ReductionReport};
 pub use spec::{InterfaceSpec, Method, ReductionConfig, Reference, DEFAULT_MODES};
 
 use crate::fem::Assembly;
 use crate::mesh::Mesh;
 use std::time::Instant;
+
+/// A basis with its report.
+#[derive(Clone, Debug)]
+pub struct Reduction {
+    /// The reduced basis.
+    pub basis: ReducedBasis,
+    /// Diagnostics.
+    pub report: ReductionReport,
+}
 
 /// Reduces the assembled part: the basis only (see [`run`]).
 pub fn reduce(
@@ -140,50 +146,4 @@ pub fn run(
     report.mean_axis = check;
     report.timing("output", t.elapsed().as_secs_f64());
     Ok(Reduction { basis, report })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::eigen::{EigenSolution, EigenStats, SturmCheck};
-    use faer::Mat;
-
-    #[test]
-    fn eigen_warnings_reach_the_report() {
-        let solution = |passed: bool, warnings: Vec<String>| EigenSolution {
-            eigenvalues: vec![4.0],
-            modes: Mat::zeros(3, 1),
-            residuals: vec![2e-8],
-            residual_floors: vec![3e-8],
-            rigid: vec![false],
-            sturm: Some(SturmCheck {
-                shift: 4.1,
-                negatives: usize::from(passed),
-                expected: 1,
-                passed,
-                lower: None,
-            }),
-            stats: EigenStats {
-                warnings,
-                ..Default::default()
-            },
-        };
-        let mut report = ReductionReport::default();
-        report.record_eigen("modal", &solution(true, vec![]));
-        assert!(report.warnings.is_empty());
-        report.record_eigen(
-            "modal",
-            &solution(true, vec!["residual at rounding level".into()]),
-        );
-        report.record_eigen("fixed-interface modes", &solution(false, vec![]));
-        assert_eq!(
-            report.warnings,
-            [
-                "modal: residual at rounding level",
-                "fixed-interface modes: the Sturm check failed; a mode may have been skipped"
-            ]
-        );
-        assert_eq!(report.eigen.len(), 3);
-        assert_eq!(report.eigen[2].sturm_passed, Some(false));
-    }
 }

@@ -1,7 +1,7 @@
 //! What a reduction reports besides its basis: progress, the eigen solves,
-//! the interfaces, the mean-axis check and the time of each stage.
+//! the interfaces, mean-axis residuals, timings and warnings.
 
-use super::basis::{Coupling, ReducedBasis};
+use super::basis::Coupling;
 use crate::eigen::{EigenSolution, EigenStats};
 
 /// Progress reports (the library prints nothing).
@@ -33,7 +33,7 @@ pub struct EigenSummary {
 }
 
 /// Largest linearised mean-axis residuals of the nodal shapes (see
-/// [`mean_axis_check`]); meaningful for the free reference condition.
+/// [`mean_axis_check`](super::mean_axis_check)); meaningful for the free reference condition.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct MeanAxisCheck {
     /// `max |∫ρ u dV| / √(m ∫ρ|u|² dV)`.
@@ -117,11 +117,48 @@ impl ReductionReport {
     }
 }
 
-/// A basis with its report.
-#[derive(Clone, Debug)]
-pub struct Reduction {
-    /// The reduced basis.
-    pub basis: ReducedBasis,
-    /// Diagnostics.
-    pub report: ReductionReport,
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eigen::SturmCheck;
+    use faer::Mat;
+
+    #[test]
+    fn eigen_warnings_reach_the_report() {
+        let solution = |passed: bool, warnings: Vec<String>| EigenSolution {
+            eigenvalues: vec![4.0],
+            modes: Mat::zeros(3, 1),
+            residuals: vec![2e-8],
+            residual_floors: vec![3e-8],
+            rigid: vec![false],
+            sturm: Some(SturmCheck {
+                shift: 4.1,
+                negatives: usize::from(passed),
+                expected: 1,
+                passed,
+                lower: None,
+            }),
+            stats: EigenStats {
+                warnings,
+                ..Default::default()
+            },
+        };
+        let mut report = ReductionReport::default();
+        report.record_eigen("modal", &solution(true, vec![]));
+        assert!(report.warnings.is_empty());
+        report.record_eigen(
+            "modal",
+            &solution(true, vec!["residual at rounding level".into()]),
+        );
+        report.record_eigen("fixed-interface modes", &solution(false, vec![]));
+        assert_eq!(
+            report.warnings,
+            [
+                "modal: residual at rounding level",
+                "fixed-interface modes: the Sturm check failed; a mode may have been skipped"
+            ]
+        );
+        assert_eq!(report.eigen.len(), 3);
+        assert_eq!(report.eigen[2].sturm_passed, Some(false));
+    }
 }

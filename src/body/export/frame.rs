@@ -1,5 +1,4 @@
-//! Shared pieces of the mesh views (`msh`, `vtu`): the map from the body
-//! frame to the chosen output frame, and the name of a mode.
+//! Coordinates and titles shared by the mesh exports (`msh`, `vtu`).
 
 use super::super::types::Body;
 use super::options::OutputFrame;

@@ -10,6 +10,9 @@
 //!
 //! Every export is written atomically (temporary file, then rename).
 
+// Each file uses only those below it: the writers (`sid`, `mbdyn`, `msh`,
+// `vtu`, `json`) use the options of `options` and the coordinate maps of
+// `frame`, and this file dispatches to them.
 mod frame;
 pub mod json;
 pub mod mbdyn;
@@ -18,12 +21,12 @@ mod options;
 pub mod sid;
 pub mod vtu;
 
+pub use options::{ExportFormat, ExportOptions, OutputFrame};
+
+use super::error::BodyError;
 use super::types::Body;
-use super::BodyError;
 use std::io::{self, Write};
 use std::path::Path;
-
-pub use options::{ExportFormat, ExportOptions, OutputFrame};
 
 /// Writes `body` as `format` to `path` (atomically).
 pub fn export(

@@ -1,5 +1,4 @@
-//! What to export and how: the format, the frame of mesh coordinates and
-//! the options of [`super::export`].
+//! The export formats and options.
 
 /// Export formats.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -71,12 +70,12 @@ pub enum OutputFrame {
     Body,
 }
 
-/// Options of [`super::export`].
+/// Options of [`export`](super::export).
 #[derive(Clone, Debug, Default)]
 pub struct ExportOptions {
     /// Frame of `msh` / `vtu` coordinates.
     pub frame: OutputFrame,
     /// `mbdyn`: export only the interface master nodes even when full modes
-    /// are stored (by default all FE nodes are added, see [`super::mbdyn`]).
+    /// are stored (by default all FE nodes are added, see [`mbdyn`](super::mbdyn)).
     pub interface_nodes_only: bool,
 }
