@@ -44,11 +44,14 @@
 use super::kind::{FactorFailure, FactorKind};
 use rayon::prelude::*;
 
+mod build;
 mod inertia;
 mod numeric;
 mod solve;
 mod structure;
 
+pub(crate) use build::Entries;
+use build::{Children, Postorder, Shape, Work};
 #[cfg(test)]
 pub(crate) use structure::analyse;
 pub(crate) use structure::{Structure, RELAX};
@@ -64,64 +67,6 @@ const PAR_FLOPS: f64 = 2e8;
 /// Updates into a supernode above [`PAR_FLOPS`] with more flops than this
 /// use the thread pool.
 const PAR_UPDATE_FLOPS: f64 = 4e6;
-
-/// The entries of the lower pattern of `A` (original order, `row ≥ col`) in
-/// *tree order*: bucketed by their column in the permuted lower triangle.
-pub(crate) struct Entries {
-    /// Entries of permuted column `c`: `bucket[c]..bucket[c + 1]`.
-    bucket: Vec<usize>,
-    /// Index of each entry in the original pattern, and its permuted row.
-    a_src: Vec<usize>,
-    a_row: Vec<usize>,
-    /// `perm[new] = old`.
-    perm: Vec<usize>,
-}
-
-impl Entries {
-    /// The entries of the lower pattern `(col_ptr, row_idx)` of `A`, permuted
-    /// by `perm_inv` (`perm_inv[old] = new`).
-    pub(crate) fn new(perm_inv: &[usize], col_ptr: &[usize], row_idx: &[usize]) -> Self {
-        let n = perm_inv.len();
-        let nnz = row_idx.len();
-        let mut bucket = vec![0usize; n + 1];
-        for j in 0..col_ptr.len() - 1 {
-            for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
-                bucket[perm_inv[i].min(perm_inv[j]) + 1] += 1;
-            }
-        }
-        for c in 0..n {
-            bucket[c + 1] += bucket[c];
-        }
-        let mut next = bucket.clone();
-        let mut a_src = vec![0usize; nnz];
-        let mut a_row = vec![0usize; nnz];
-        for j in 0..col_ptr.len() - 1 {
-            for p in col_ptr[j]..col_ptr[j + 1] {
-                let (pi, pj) = (perm_inv[row_idx[p]], perm_inv[j]);
-                let c = pi.min(pj);
-                a_src[next[c]] = p;
-                a_row[next[c]] = pi.max(pj);
-                next[c] += 1;
-            }
-        }
-        let mut perm = vec![0usize; n];
-        for (old, &new) in perm_inv.iter().enumerate() {
-            perm[new] = old;
-        }
-        Self {
-            bucket,
-            a_src,
-            a_row,
-            perm,
-        }
-    }
-
-    /// `values` (indexed like the original pattern) in tree order, the order
-    /// [`Tree::factor`] reads.
-    pub(crate) fn gather(&self, values: &[f64]) -> Vec<f64> {
-        self.a_src.iter().map(|&p| values[p]).collect()
-    }
-}
 
 /// The supernodal elimination tree, the update lists and the scatter map of
 /// `A` into the factor's storage.
@@ -182,187 +127,33 @@ impl Tree {
             rows,
             val_ptr,
         } = structure;
-        let ns = begin.len() - 1;
-        let n = begin[ns];
-        let mut owner = vec![0usize; n];
-        for s in 0..ns {
-            owner[begin[s]..begin[s + 1]].fill(s);
-        }
-        let pattern = |s: usize| &rows[row_ptr[s]..row_ptr[s + 1]];
-        // Update lists (d ascending for each s) and the tree.
-        let mut count = vec![0usize; ns + 1];
-        let mut parent = vec![usize::MAX; ns];
-        for (d, up) in parent.iter_mut().enumerate() {
-            let mut last = usize::MAX;
-            for &r in pattern(d) {
-                let s = owner[r];
-                if s != last {
-                    count[s] += 1;
-                    last = s;
-                }
-            }
-            if let Some(&r) = pattern(d).first() {
-                *up = owner[r];
-            }
-        }
-        let mut upd_ptr = vec![0usize; ns + 1];
-        for s in 0..ns {
-            upd_ptr[s + 1] = upd_ptr[s] + count[s];
-        }
-        let mut fill = upd_ptr.clone();
-        let mut updates = vec![0usize; upd_ptr[ns]];
-        for d in 0..ns {
-            let mut last = usize::MAX;
-            for &r in pattern(d) {
-                let s = owner[r];
-                if s != last {
-                    updates[fill[s]] = d;
-                    fill[s] += 1;
-                    last = s;
-                }
-            }
-        }
-        // P_c ⊆ J_s ∪ P_s for the parent s (elimination-tree property,
-        // kept by the amalgamation of supernodes): the positions by merging
-        // the two sorted patterns.
-        let mut rel = vec![0u32; rows.len()];
-        for c in 0..ns {
-            let s = parent[c];
-            if s == usize::MAX {
-                continue;
-            }
-            let (b, e) = (begin[s], begin[s + 1]);
-            let ps = pattern(s);
-            let mut at = 0usize;
-            for (q, &r) in pattern(c).iter().enumerate() {
-                let pos = if (b..e).contains(&r) {
-                    r - b
-                } else {
-                    while at < ps.len() && ps[at] < r {
-                        at += 1;
-                    }
-                    if at == ps.len() || ps[at] != r {
-                        return Err(format!(
-                            "row {r} of supernode {c} is not in its parent {s}: the \
-                             symbolic structure is not an elimination tree"
-                        ));
-                    }
-                    (e - b) + at
-                };
-                rel[row_ptr[c] + q] =
-                    u32::try_from(pos).map_err(|_| "a supernode is too large".to_string())?;
-            }
-        }
-        let mut kid_ptr = vec![0usize; ns + 1];
-        for &p in &parent {
-            if p != usize::MAX {
-                kid_ptr[p + 1] += 1;
-            }
-        }
-        for s in 0..ns {
-            kid_ptr[s + 1] += kid_ptr[s];
-        }
-        let mut at = kid_ptr.clone();
-        let mut kids = vec![0usize; kid_ptr[ns]];
-        let mut roots = Vec::new();
-        for (d, &p) in parent.iter().enumerate() {
-            if p == usize::MAX {
-                roots.push(d);
-            } else {
-                kids[at[p]] = d;
-                at[p] += 1;
-            }
-        }
-        // Work estimates (children have smaller indices than parents).
-        let mut own_flops = vec![0.0; ns];
-        let mut subtree_flops = vec![0.0; ns];
-        let mut subtree_nnz = vec![0.0; ns];
-        for s in 0..ns {
-            let c = (begin[s + 1] - begin[s]) as f64;
-            let r = c + pattern(s).len() as f64;
-            own_flops[s] = c * r * r;
-            subtree_flops[s] += own_flops[s];
-            subtree_nnz[s] += c * r;
-            if parent[s] != usize::MAX {
-                subtree_flops[parent[s]] += subtree_flops[s];
-                subtree_nnz[parent[s]] += subtree_nnz[s];
-            }
-        }
-        // Postorder: the subtree of s is post[first[s]..=at[s]].
-        let mut post = Vec::with_capacity(ns);
-        let mut first = vec![0usize; ns];
-        let mut at_post = vec![0usize; ns];
-        let mut stack: Vec<(usize, usize)> = Vec::new();
-        for &r in &roots {
-            stack.push((r, 0));
-            first[r] = post.len();
-            while let Some(&mut (s, ref mut next)) = stack.last_mut() {
-                let ks = &kids[kid_ptr[s]..kid_ptr[s + 1]];
-                if *next < ks.len() {
-                    let c = ks[*next];
-                    *next += 1;
-                    first[c] = post.len();
-                    stack.push((c, 0));
-                } else {
-                    at_post[s] = post.len();
-                    post.push(s);
-                    stack.pop();
-                }
-            }
-        }
-        // Offsets of the entries of A in the factor, one supernode per task
-        // (a supernode's columns are consecutive, so its entries are too).
-        let len_val = val_ptr[ns];
-        let Entries {
-            bucket,
-            a_src,
-            a_row,
-            perm,
-        } = entries;
-        let nnz = a_src.len();
-        let a_ptr: Vec<usize> = begin.iter().map(|&c| bucket[c]).collect();
-        let mut a_dst = vec![0u32; nnz];
-        let mut parts: Vec<(usize, &mut [u32])> = Vec::with_capacity(ns);
-        let mut rest = a_dst.as_mut_slice();
-        for s in 0..ns {
-            let (head, tail) = rest.split_at_mut(a_ptr[s + 1] - a_ptr[s]);
-            parts.push((s, head));
-            rest = tail;
-        }
-        parts.into_par_iter().try_for_each_init(
-            || vec![u32::MAX; n],
-            |local, (s, dst)| -> Result<(), String> {
-                let (b, e) = (begin[s], begin[s + 1]);
-                let ncols = e - b;
-                let nrows = ncols + pattern(s).len();
-                for (k, &r) in pattern(s).iter().enumerate() {
-                    local[r] = (ncols + k) as u32;
-                }
-                for c in b..e {
-                    for q in bucket[c]..bucket[c + 1] {
-                        let r = a_row[q];
-                        let row = if r < e {
-                            r - b
-                        } else if local[r] != u32::MAX {
-                            local[r] as usize
-                        } else {
-                            return Err(format!(
-                                "entry {} of the matrix (permuted column {c}) has no place \
-                                     in the symbolic factor",
-                                a_src[q]
-                            ));
-                        };
-                        dst[q - a_ptr[s]] = u32::try_from((c - b) * nrows + row)
-                            .map_err(|_| "a supernode is too large".to_string())?;
-                    }
-                }
-                for &r in pattern(s) {
-                    local[r] = u32::MAX;
-                }
-                Ok(())
-            },
-        )?;
+        let shape = Shape {
+            begin: &begin,
+            row_ptr: &row_ptr,
+            rows: &rows,
+        };
+        let owner = shape.owners();
+        let parent = shape.parents(&owner);
+        let (upd_ptr, updates) = shape.update_lists(&owner);
+        let rel = shape.extend_add_positions(&parent)?;
+        let Children {
+            kid_ptr,
+            kids,
+            roots,
+        } = Children::of(&parent);
+        let Work {
+            own_flops,
+            subtree_flops,
+            subtree_nnz,
+        } = shape.work(&parent);
+        let Postorder {
+            post,
+            first,
+            at_post,
+        } = Postorder::of(&kid_ptr, &kids, &roots);
+        let (a_ptr, a_dst) = shape.scatter_map(&entries)?;
         Ok(Self {
+            len_val: val_ptr[begin.len() - 1],
             begin,
             row_ptr,
             rows,
@@ -380,10 +171,9 @@ impl Tree {
             subtree_flops,
             own_flops,
             subtree_nnz,
-            perm,
+            perm: entries.perm,
             a_ptr,
             a_dst,
-            len_val,
         })
     }
 
