@@ -9,22 +9,23 @@
 //!                                 └─sparse──┘  (ordering, LLᵀ/LDLᵀ, solves, inertia)
 //! ```
 //!
-//! - [`mesh`] reads gmsh MSH 2.2 / 4.1 files (ASCII and binary, physical groups);
-//! - [`fem`] assembles the linear elastic stiffness `K`, the consistent mass
-//!   `M = M_s ⊗ I3` and the scalar mass `M_s`;
-//! - [`sparse`] is the direct solver of `K − σM`: nested dissection / AMD
-//!   ordering, one symbolic analysis, tree-parallel supernodal `LLᵀ` / `LDLᵀ`
-//!   at any shift (faer's symbolic analysis and dense kernels), solves with
-//!   many right-hand sides, and the inertia count;
-//! - [`eigen`] computes the lowest modes by shift-invert block Lanczos on
-//!   [`sparse`]'s factorisations, with a Sturm-sequence check;
-//! - [`reduce`] applies the reference condition (TR05 eq. 27's `B_r`) and the
-//!   RBE2 / RBE3 interfaces and builds a modal, Craig–Bampton or Guyan basis,
-//!   configured by [`config`];
-//! - [`body`] computes the inertia invariants and reads / writes the `.ffrb`
-//!   body file ([`body::Body::load`], [`body::Body::save`]) and its exports;
-//! - [`runtime`] simulates systems of such bodies (it reads body files only,
-//!   never meshes); [`io`] holds the atomic file writing shared by all.
+//! | module | stage | owns | uses |
+//! |---|---|---|---|
+//! | [`mesh`] | read | gmsh MSH 2.2 / 4.1 (ASCII, binary), element blocks, physical groups | — |
+//! | [`fem`] | assemble | shape functions, quadrature, materials; `K`, `M = M_s ⊗ I3`, `M_s`, mass properties | `mesh` |
+//! | [`sparse`] | solve | the direct solver of `K − σM`: nested dissection / AMD, one symbolic analysis, tree-parallel supernodal `LLᵀ` / `LDLᵀ` at any shift, solves of many right-hand sides, inertia (analyse → factor → solve / count) | — |
+//! | [`eigen`] | modes | shift-invert block Lanczos on [`sparse`]'s factors, residuals, Sturm check | `sparse` |
+//! | [`reduce`] | reduce | reference conditions (TR05 eq. 27's `B_r`), RBE2 / RBE3 interfaces, modal, Craig–Bampton and Guyan bases | `mesh`, `fem`, `sparse`, `eigen` |
+//! | [`config`] | configure | the TOML schema of the stages, the command-line overrides | `mesh`, `fem`, `reduce` |
+//! | [`body`] | body | inertia invariants, the [`body::Body`] type, the `.ffrb` file (written with a BLAKE3 digest of every tensor, verified on load: [`body::Body::load`], [`body::Body::save`]), exports | `mesh`, `fem`, `reduce`, `io` |
+//! | [`runtime`] | simulate | FFR equations of motion, joints, forces, generalised-α, scenarios, sensors | `body`, `io` |
+//! | [`io`] | — | atomic writes, Matrix Market, VTU and gmsh view writers | — |
+//!
+//! Inside a module each file uses only files below it: shared types sit in
+//! leaf files (`types.rs`, `error.rs`, `options.rs`, …) that `mod.rs`
+//! re-exports, so no file imports one that imports it back. The test suite
+//! checks this, the module dependencies of the table and the length of every
+//! function (`tools/structure.py`).
 
 // `!(x > 0.0)` is how input checks here reject NaN together with the
 // out-of-range values; it is deliberate, not a readability slip.

@@ -49,7 +49,7 @@ pub enum BodyError {
     },
     /// Data that does not match its content digest in the header: the file
     /// was changed after it was written. `name` is the tensor, or
-    /// [`HEADER_DOCUMENT`] for the
+    /// `"__metadata__.ffrb"` for the
     /// header document; the digests are lowercase hex.
     #[error(
         "{} is a corrupt body file: the bytes of {} do not match its {algorithm} digest \
