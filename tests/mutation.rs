@@ -1,0 +1,190 @@
+//! Deterministic mutation tests of the mesh, configuration and scenario
+//! parsers: [`CASES`] mutated valid inputs per parser from the fixed seed [`SEED`] (see `mutation/mutate.rs`),
+//! each through the same entry as its fuzz target (`tests/fuzz_support`).
+//!
+//! Asserted for every case: no panic, a result within [`BOUND`], and a
+//! rejection by the parser that names the file. Per parser: some cases are
+//! accepted and some rejected (the mutations are neither all harmless nor all
+//! fatal).
+//!
+//! A failing case is reported as `<parser> case <n> [<mutations>]: <message>`
+//! and its input is written to `$CARGO_TARGET_TMPDIR/mutation/<parser>-<n>`:
+//! replay it with the fuzz target (`cargo fuzz run <target> FILE`) and, once
+//! fixed, keep it under `tests/data/fuzz/<target>/`.
+
+mod fuzz_support;
+#[path = "mutation/mutate.rs"]
+mod mutate;
+
+use fuzz_support::Rejected;
+use mutate::{mutate, Rng};
+use std::cell::{Cell, RefCell};
+use std::collections::BTreeMap;
+use std::panic::{self, AssertUnwindSafe};
+use std::path::Path;
+use std::sync::Once;
+use std::time::{Duration, Instant};
+
+/// Seed of every case.
+const SEED: u64 = 0x2300_f022_ffb0_0001;
+/// Cases per parser.
+const CASES: usize = 2000;
+/// Time a case may take (a valid input takes milliseconds).
+const BOUND: Duration = Duration::from_secs(10);
+
+thread_local! {
+    /// Inside a case: panics are recorded, not printed.
+    static QUIET: Cell<bool> = const { Cell::new(false) };
+    static WHERE: RefCell<String> = const { RefCell::new(String::new()) };
+}
+
+/// A panic hook that keeps the location of a case's panic for the report
+/// and leaves the other panics (the tests' own assertions) to the default.
+fn quiet_panics() {
+    static HOOK: Once = Once::new();
+    HOOK.call_once(|| {
+        let default = panic::take_hook();
+        panic::set_hook(Box::new(move |info| {
+            if QUIET.get() {
+                let at = info.location().map(|l| l.to_string()).unwrap_or_default();
+                WHERE.with_borrow_mut(|w| *w = at);
+            } else {
+                default(info);
+            }
+        }));
+    });
+}
+
+fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
+    let msg = p
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "(no message)".into());
+    format!("panic at {}: {msg}", WHERE.with_borrow(|w| w.clone()))
+}
+
+/// An entry called with the index of the input a case mutates.
+type Entry = dyn Fn(usize, &[u8]) -> Result<(), Rejected>;
+
+/// Runs [`CASES`] mutations of `inputs` through `entry` (called with the
+/// index of the input the case mutates) and checks the assertions of the
+/// module documentation; `file` is the name parse errors must give.
+fn run_cases(parser: &str, file: &str, inputs: &[Vec<u8>], entry: &Entry) {
+    quiet_panics();
+    let start = Instant::now();
+    let mut failures = Vec::new();
+    let (mut accepted, mut slowest) = (0, Duration::ZERO);
+    let mut rejected: BTreeMap<&str, usize> = BTreeMap::new();
+    for case in 0..CASES {
+        let mut rng = Rng::for_case(SEED, parser, case);
+        let k = case % inputs.len();
+        let (bytes, ops) = mutate(&mut rng, &inputs[k]);
+        let t = Instant::now();
+        QUIET.set(true);
+        let r = panic::catch_unwind(AssertUnwindSafe(|| entry(k, &bytes)));
+        QUIET.set(false);
+        let dt = t.elapsed();
+        slowest = slowest.max(dt);
+        let fail = match r {
+            Ok(Ok(())) => {
+                accepted += 1;
+                None
+            }
+            Ok(Err(e)) => {
+                *rejected.entry(e.stage).or_default() += 1;
+                (e.stage == "parse" && !e.message.contains(file))
+                    .then(|| format!("the error does not name {file}: {}", e.message))
+            }
+            Err(p) => Some(panic_text(&*p)),
+        };
+        let fail = fail.or_else(|| (dt > BOUND).then(|| format!("took {dt:?}")));
+        if let Some(f) = fail {
+            let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("mutation");
+            let _ = std::fs::create_dir_all(&dir);
+            let _ = std::fs::write(dir.join(format!("{parser}-{case}")), &bytes);
+            failures.push(format!("{parser} case {case} (input {k}) [{ops}]: {f}"));
+        }
+    }
+    eprintln!(
+        "{parser}: {CASES} cases (seed {SEED:#x}) in {:.2} s, slowest {:.1} ms: {accepted} accepted, rejected {rejected:?}",
+        start.elapsed().as_secs_f64(),
+        slowest.as_secs_f64() * 1e3
+    );
+    assert!(
+        failures.is_empty(),
+        "{} of {CASES} cases failed (inputs in {}/mutation), the first:\n{}",
+        failures.len(),
+        env!("CARGO_TARGET_TMPDIR"),
+        failures[..failures.len().min(20)].join("\n")
+    );
+    assert!(accepted > 0, "{parser}: every mutation was rejected");
+    assert!(
+        !rejected.is_empty(),
+        "{parser}: every mutation was accepted"
+    );
+}
+
+fn read(path: &str) -> Vec<u8> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
+    std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn mutated_meshes_never_panic() {
+    let mut inputs = Vec::new();
+    for m in [
+        "tet4",
+        "hex8",
+        "wedge6",
+        "mixed",
+        "multigroup",
+        "sparse",
+        "unused",
+    ] {
+        for enc in ["22a", "22b", "41a", "41b"] {
+            inputs.push(read(&format!("tests/data/{m}_{enc}.msh")));
+        }
+    }
+    for m in [
+        "tet4_22b_be",
+        "tet4_41b_be",
+        "tet4_22a_param",
+        "tet4_41b_param",
+    ] {
+        inputs.push(read(&format!("tests/data/{m}.msh")));
+    }
+    run_cases("mesh", fuzz_support::MESH_FILE, &inputs, &|_, b| {
+        fuzz_support::mesh(b).map(|_| ())
+    });
+}
+
+#[test]
+fn mutated_configs_never_panic() {
+    let inputs = [
+        "meshes/beam_tet10.toml",
+        "meshes/bracket_tet10.toml",
+        "src/config/example.toml",
+        "examples/pendulum/beam.toml",
+        "tests/data/config/three_point.toml",
+        "tests/data/config/free.toml",
+        "tests/data/config/body.toml",
+    ]
+    .map(read);
+    run_cases("config", fuzz_support::CONFIG_FILE, &inputs, &|_, b| {
+        fuzz_support::config(b).map(|_| ())
+    });
+}
+
+#[test]
+fn mutated_scenarios_never_panic() {
+    let inputs = [
+        "examples/pendulum/pendulum.toml",
+        "tests/data/scenario/rigid.toml",
+        "tests/data/scenario/flexible.toml",
+    ]
+    .map(read);
+    run_cases("scenario", fuzz_support::SCENARIO_FILE, &inputs, &|_, b| {
+        fuzz_support::scenario(b)
+    });
+}
