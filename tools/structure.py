@@ -13,8 +13,12 @@ there is a cycle between files or modules.
 Rules of the resolution:
 
 * a path resolves to the longest prefix that names a module file
-  (``a/b.rs`` or ``a/b/mod.rs``); an item of a ``mod.rs`` (a type it defines
-  or re-exports) is an edge to that ``mod.rs``;
+  (``a/b.rs`` or ``a/b/mod.rs``); an item of a ``mod.rs`` is an edge to that
+  ``mod.rs``, or, when the ``mod.rs`` re-exports it from a file of the same
+  top-level module, to that file (a re-export of another stage's item is the
+  re-exporting module's own API: ``runtime`` naming ``body::Interface`` uses
+  ``body``);
+* ``pub use`` re-exports are not uses of the file that holds them;
 * ``#[cfg(test)] mod tests { … }`` blocks inside a file are skipped: they are
   part of the file that holds them and use it from below;
 * a separate test file (``mod tests;`` under ``#[cfg(test)]``) is a leaf that
@@ -163,6 +167,11 @@ class Crate:
             parts = parts[:-1]
         return tuple(parts)
 
+    def top(self, path: Path) -> str:
+        """The top-level module of a file (``lib`` for the crate root)."""
+        m = self.module_of(path)
+        return m[0] if m else "lib"
+
     def file_of(self, module: tuple[str, ...]) -> Path | None:
         if not module:
             return self.root / "lib.rs"
@@ -205,7 +214,11 @@ class Crate:
                 # An item of `best`: where it is defined when `best` re-exports it.
                 target = self.reexports(best).get(s) if best is not None else None
                 if target is not None and depth < 8:
-                    return self.resolve(best, target, depth + 1) or best
+                    found = self.resolve(best, target, depth + 1)
+                    # A re-export of another module's item is the re-exporting
+                    # module's own API: its users depend on it, not beyond.
+                    if found is not None and self.top(found) == self.top(best):
+                        return found
                 break
             mod.append(s)
             best = f
@@ -275,9 +288,7 @@ def cycles(graph: dict) -> list[list]:
 
 
 def module_graph(crate: Crate, graph: dict[Path, set[Path]]) -> dict[str, set[str]]:
-    def top(p: Path) -> str:
-        m = crate.module_of(p)
-        return m[0] if m else "lib"
+    top = crate.top
 
     out: dict[str, set[str]] = {}
     for f, ts in graph.items():

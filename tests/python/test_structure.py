@@ -18,11 +18,12 @@ MAX_FUNCTION_LINES = 150
 
 #: What each top-level module may use (DESIGN.md: data flows one way).
 ALLOWED = {
+    "rng": set(),
     "mesh": set(),
     "io": set(),
     "fem": {"mesh"},
-    "sparse": set(),
-    "eigen": {"sparse"},
+    "sparse": {"rng"},
+    "eigen": {"sparse", "rng"},
     "reduce": {"mesh", "fem", "sparse", "eigen", "io"},
     "body": {"mesh", "fem", "reduce", "io"},
     "config": {"mesh", "fem", "reduce", "io"},
@@ -108,3 +109,20 @@ def test_no_function_longer_than_two_screens(crate):
         if n > MAX_FUNCTION_LINES
     ]
     assert not long, "functions to split into named steps:\n" + "\n".join(long)
+
+
+def test_a_reexport_of_another_stage_is_the_reexporting_modules_api(tmp_path):
+    write(
+        tmp_path,
+        {
+            "lib.rs": "mod x;\nmod y;\nmod z;\n",
+            "x/mod.rs": "mod types;\npub use crate::y::T;\npub use types::U;\n",
+            "x/types.rs": "pub struct U;\n",
+            "y.rs": "pub struct T;\n",
+            "z.rs": "use crate::x::{T, U};\n",
+        },
+    )
+    c = structure.Crate(tmp_path)
+    graph = c.edges()
+    assert graph[tmp_path / "z.rs"] == {tmp_path / "x/mod.rs", tmp_path / "x/types.rs"}
+    assert structure.module_graph(c, graph)["z"] == {"x"}
