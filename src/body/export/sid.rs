@@ -110,6 +110,17 @@ impl Taylor {
     }
 
     fn write(&self, w: &mut dyn Write) -> io::Result<()> {
+        // Sums of finite invariants near the f64 range overflow; SID_FEM has
+        // no notation for them.
+        if let Some(v) = self.m0.iter().chain(&self.m1).find(|v| !v.is_finite()) {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!(
+                    "SID_FEM block {}: an entry overflows to {v} (the body's invariants are out of range)",
+                    self.name
+                ),
+            ));
+        }
         let zero = self.m0.iter().chain(&self.m1).all(|&v| v == 0.0);
         let structure = if zero { 0 } else { self.structure };
         writeln!(w, "{}{}", self.indent, self.name)?;
@@ -157,8 +168,8 @@ impl Taylor {
     }
 }
 
-/// `v` in Fortran D notation with 17 significant digits (exact round trip),
-/// a space in place of the plus sign: ` 1.2345678901234567D-03`.
+/// `v` (finite) in Fortran D notation with 17 significant digits (exact
+/// round trip), a space in place of the plus sign: ` 1.2345678901234567D-03`.
 pub fn fortran(v: f64) -> String {
     let s = format!("{:.16e}", v.abs());
     let (mant, exp) = s.split_once('e').expect("exponent");
