@@ -1,11 +1,15 @@
-//! Deterministic mutation tests of the mesh, configuration and scenario
-//! parsers: [`CASES`] mutated valid inputs per parser from the fixed seed [`SEED`] (see `mutation/mutate.rs`),
+//! Deterministic mutation tests of the four parsers: [`CASES`] mutated valid
+//! inputs per parser from the fixed seed [`SEED`] (see `mutation/mutate.rs`),
 //! each through the same entry as its fuzz target (`tests/fuzz_support`).
 //!
 //! Asserted for every case: no panic, a result within [`BOUND`], and a
-//! rejection by the parser that names the file. Per parser: some cases are
-//! accepted and some rejected (the mutations are neither all harmless nor all
-//! fatal).
+//! rejection by the parser that names the file. Meshes, configurations and
+//! scenarios: some cases are accepted and some rejected (the mutations are
+//! neither all harmless nor all fatal). Body files: a mutated file that still
+//! loads yields every tensor bit for bit as the original did — a corrupted
+//! body file is never accepted with altered data — while some of the mutated
+//! files do load with altered data when the content digests are not verified
+//! (the mutations reach the data, and the digests are what refuse them).
 //!
 //! A failing case is reported as `<parser> case <n> [<mutations>]: <message>`
 //! and its input is written to `$CARGO_TARGET_TMPDIR/mutation/<parser>-<n>`:
@@ -16,6 +20,7 @@ mod fuzz_support;
 #[path = "mutation/mutate.rs"]
 mod mutate;
 
+use ffr_reduce::body::{Body, LoadOptions};
 use fuzz_support::Rejected;
 use mutate::{mutate, Rng};
 use std::cell::{Cell, RefCell};
@@ -65,17 +70,36 @@ fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
 }
 
 /// An entry called with the index of the input a case mutates.
-type Entry = dyn Fn(usize, &[u8]) -> Result<(), Rejected>;
+type Entry<'a> = dyn Fn(usize, &[u8]) -> Result<(), Rejected> + 'a;
+
+/// How many cases an entry accepted, and rejected per stage.
+struct Outcomes {
+    accepted: usize,
+    rejected: BTreeMap<&'static str, usize>,
+}
+
+impl Outcomes {
+    /// Some cases were accepted and some rejected: the mutations are neither
+    /// all harmless nor all fatal.
+    fn assert_mixed(&self, parser: &str) {
+        assert!(self.accepted > 0, "{parser}: every mutation was rejected");
+        assert!(
+            !self.rejected.is_empty(),
+            "{parser}: every mutation was accepted"
+        );
+    }
+}
 
 /// Runs [`CASES`] mutations of `inputs` through `entry` (called with the
-/// index of the input the case mutates) and checks the assertions of the
-/// module documentation; `file` is the name parse errors must give.
-fn run_cases(parser: &str, file: &str, inputs: &[Vec<u8>], entry: &Entry) {
+/// index of the input the case mutates) and checks that no case panics,
+/// takes longer than [`BOUND`] or gets a parse error that does not name
+/// `file`.
+fn run_cases(parser: &str, file: &str, inputs: &[Vec<u8>], entry: &Entry<'_>) -> Outcomes {
     quiet_panics();
     let start = Instant::now();
     let mut failures = Vec::new();
     let (mut accepted, mut slowest) = (0, Duration::ZERO);
-    let mut rejected: BTreeMap<&str, usize> = BTreeMap::new();
+    let mut rejected: BTreeMap<&'static str, usize> = BTreeMap::new();
     for case in 0..CASES {
         let mut rng = Rng::for_case(SEED, parser, case);
         let k = case % inputs.len();
@@ -118,11 +142,7 @@ fn run_cases(parser: &str, file: &str, inputs: &[Vec<u8>], entry: &Entry) {
         env!("CARGO_TARGET_TMPDIR"),
         failures[..failures.len().min(20)].join("\n")
     );
-    assert!(accepted > 0, "{parser}: every mutation was rejected");
-    assert!(
-        !rejected.is_empty(),
-        "{parser}: every mutation was accepted"
-    );
+    Outcomes { accepted, rejected }
 }
 
 fn read(path: &str) -> Vec<u8> {
@@ -156,7 +176,8 @@ fn mutated_meshes_never_panic() {
     }
     run_cases("mesh", fuzz_support::MESH_FILE, &inputs, &|_, b| {
         fuzz_support::mesh(b).map(|_| ())
-    });
+    })
+    .assert_mixed("mesh");
 }
 
 #[test]
@@ -173,7 +194,8 @@ fn mutated_configs_never_panic() {
     .map(read);
     run_cases("config", fuzz_support::CONFIG_FILE, &inputs, &|_, b| {
         fuzz_support::config(b).map(|_| ())
-    });
+    })
+    .assert_mixed("config");
 }
 
 #[test]
@@ -186,5 +208,84 @@ fn mutated_scenarios_never_panic() {
     .map(read);
     run_cases("scenario", fuzz_support::SCENARIO_FILE, &inputs, &|_, b| {
         fuzz_support::scenario(b)
+    })
+    .assert_mixed("scenario");
+}
+
+/// Name → (dtype, shape, bytes) of every tensor of `body`'s file.
+fn tensors(body: &Body) -> BTreeMap<String, (String, Vec<usize>, Vec<u8>)> {
+    let bytes = body.to_bytes().expect("bytes");
+    let st = safetensors::SafeTensors::deserialize(&bytes).expect("container");
+    st.tensors()
+        .into_iter()
+        .map(|(n, v)| {
+            (
+                n,
+                (
+                    format!("{:?}", v.dtype()),
+                    v.shape().to_vec(),
+                    v.data().to_vec(),
+                ),
+            )
+        })
+        .collect()
+}
+
+/// The first difference of `got` from `want`, if any.
+fn altered(
+    got: &BTreeMap<String, (String, Vec<usize>, Vec<u8>)>,
+    want: &BTreeMap<String, (String, Vec<usize>, Vec<u8>)>,
+) -> Option<String> {
+    if !got.keys().eq(want.keys()) {
+        let names = |t: &BTreeMap<String, _>| t.keys().cloned().collect::<Vec<_>>().join(", ");
+        return Some(format!(
+            "other tensors: {} instead of {}",
+            names(got),
+            names(want)
+        ));
+    }
+    got.iter()
+        .find(|(name, t)| *t != &want[*name])
+        .map(|(name, _)| format!("altered data in tensor '{name}'"))
+}
+
+#[test]
+fn mutated_body_files_never_panic_and_never_load_altered_data() {
+    let full = fuzz_support::small_body().clone();
+    let mut reduced = full.clone();
+    reduced.full_modes = None;
+    let bodies = [full, reduced];
+    let inputs: Vec<Vec<u8>> = bodies.iter().map(|b| b.to_bytes().unwrap()).collect();
+    let originals: Vec<_> = bodies.iter().map(tensors).collect();
+    // Cases that load with altered data when the digests are not verified:
+    // the mutations reach the data, and the digests are what refuse them.
+    let unverified = Cell::new(0);
+    let outcomes = run_cases("body", fuzz_support::BODY_INPUT, &inputs, &|k, b| {
+        let trusting = LoadOptions {
+            verify_digests: false,
+        };
+        if let Ok((body, _)) = Body::from_bytes_with(b, Path::new("b.ffrb"), trusting) {
+            if altered(&tensors(&body), &originals[k]).is_some() {
+                unverified.set(unverified.get() + 1);
+            }
+        }
+        let body = fuzz_support::body(b)?;
+        if let Some(what) = altered(&tensors(&body), &originals[k]) {
+            panic!("a corrupted body file was accepted: {what}");
+        }
+        Ok(())
     });
+    eprintln!(
+        "body: {} mutated files load with altered data when the digests are not verified",
+        unverified.get()
+    );
+    assert!(
+        unverified.get() > CASES / 50,
+        "only {} mutations reach the data",
+        unverified.get()
+    );
+    assert!(
+        outcomes.rejected.contains_key("parse"),
+        "no corrupted body file was refused"
+    );
 }

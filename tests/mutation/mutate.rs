@@ -104,12 +104,16 @@ const TOKENS: [&str; 12] = [
     "\u{feff}",
 ];
 
-/// Applies 1 to 3 random mutations to `input`; returns the result and a
-/// compact description (`op@offset…` per mutation).
+/// Applies 1 to 3 random mutations to `input`, and more while the result is
+/// still `input` (a swap of a piece with itself, a byte set to its value);
+/// returns the result and a compact description (`op@offset…` per mutation).
 pub fn mutate(rng: &mut Rng, input: &[u8]) -> (Vec<u8>, String) {
     let mut b = input.to_vec();
     let n = 1 + rng.below(3);
-    let ops: Vec<String> = (0..n).map(|_| mutate_once(rng, &mut b)).collect();
+    let mut ops: Vec<String> = (0..n).map(|_| mutate_once(rng, &mut b)).collect();
+    while b == input && ops.len() < 16 {
+        ops.push(mutate_once(rng, &mut b));
+    }
     (b, ops.join(" "))
 }
 
