@@ -5,7 +5,9 @@
 #   mesh      tests/data/*.msh (every element kind and encoding), the malformed
 #             meshes of tests/data/bad/; with --large also meshes/*.msh
 #   body      the hex8 block tests/data/hex8_41a.msh reduced with each
-#             configuration of tests/data/config/, a tet4 block with defaults
+#             configuration of tests/data/config/, a tet4 block with defaults,
+#             and tests/data/*.ffrb (format 1: no digests, so the fuzzer
+#             reaches the checks and the uses of the data)
 #   config    meshes/*.toml, src/config/example.toml, examples/pendulum/beam.toml,
 #             tests/data/config/*.toml
 #   scenario  examples/pendulum/pendulum.toml, tests/data/scenario/*.toml
@@ -45,6 +47,8 @@ copy "$corpus/config" meshes "$root"/meshes/*.toml
 copy "$corpus/config" src "$root"/src/config/example.toml
 copy "$corpus/config" pendulum "$root"/examples/pendulum/beam.toml
 copy "$corpus/config" data "$root"/tests/data/config/*.toml
+
+copy "$corpus/body" data "$root"/tests/data/*.ffrb
 
 copy "$corpus/scenario" pendulum "$root"/examples/pendulum/pendulum.toml
 copy "$corpus/scenario" data "$root"/tests/data/scenario/*.toml
