@@ -114,6 +114,7 @@ fn synthetic_body(side: usize, m: usize) -> Body {
             elements: vec![],
             lumped_mass: vec![w; n],
         }),
+        stiffening: None,
     }
 }
 

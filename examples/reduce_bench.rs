@@ -111,6 +111,7 @@ fn main() {
         fmax: None,
         orthonormalize: true,
         sturm_check,
+        ..Default::default()
     };
     let (mut best_eigen, mut best_cb) = (f64::INFINITY, f64::INFINITY);
     for round in 0..repeat {

@@ -146,6 +146,7 @@ impl Body {
             invariants,
             interfaces,
             full_modes,
+            stiffening: basis.stiffening.clone(),
         })
     }
 }

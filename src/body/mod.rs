@@ -32,4 +32,7 @@ pub use damping::Damping;
 pub use error::BodyError;
 pub use header::{FORMAT, FORMAT_VERSION};
 pub use integrity::{FileInfo, HashAlgorithm, Integrity, LoadOptions};
-pub use types::{Body, BodyMetadata, ElementSet, FullModes, Interface, Invariants};
+pub use types::{
+    Body, BodyMetadata, ElementSet, FullModes, Interface, Invariants, LoadCase, Stiffening,
+    StiffeningCase,
+};

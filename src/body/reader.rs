@@ -326,6 +326,7 @@ impl<'a> Reader<'a> {
             invariants,
             interfaces,
             full_modes,
+            stiffening: None,
         })
     }
 

@@ -111,6 +111,10 @@ impl Invariants {
 /// reduction makes, so that a body keeps its basis's interfaces as they are.
 pub use crate::reduce::Interface;
 
+/// Unit load cases and their projected geometric stiffness, as the
+/// reduction makes them.
+pub use crate::reduce::{LoadCase, Stiffening, StiffeningCase};
+
 /// The volume elements of one kind, for drawing full mode shapes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ElementSet {
@@ -221,6 +225,8 @@ pub struct Body {
     pub interfaces: Vec<Interface>,
     /// Full mode shapes, if stored.
     pub full_modes: Option<FullModes>,
+    /// Geometric stiffness of the unit load cases (format ≥ 3), if stored.
+    pub stiffening: Option<Stiffening>,
 }
 
 impl Body {

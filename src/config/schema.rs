@@ -61,6 +61,8 @@ pub struct Config {
     pub orthonormalize: bool,
     /// Sturm check of the eigen solve (`None`: modal on, Craig–Bampton off).
     pub sturm_check: Option<bool>,
+    /// Geometric stiffening of the unit load cases (`[stiffening] enabled`).
+    pub stiffening: bool,
     /// Damping.
     pub damping: Damping,
     /// Output.
@@ -82,6 +84,7 @@ impl Default for Config {
             fmax: None,
             orthonormalize: true,
             sturm_check: None,
+            stiffening: true,
             damping: Damping::None,
             output: Output::default(),
         }
@@ -132,6 +135,7 @@ impl Config {
             fmax: self.fmax,
             orthonormalize: self.orthonormalize,
             sturm_check: self.sturm_check,
+            stiffening: self.stiffening,
         }
     }
 }

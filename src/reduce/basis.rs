@@ -115,6 +115,9 @@ pub struct ReducedBasis {
     pub mode_info: Vec<ModeInfo>,
     /// Interfaces in configuration order.
     pub interfaces: Vec<Interface>,
+    /// Projected geometric stiffness of the unit load cases, when computed
+    /// (`ReductionConfig::stiffening`).
+    pub stiffening: Option<super::load_case::Stiffening>,
 }
 
 /// A basis in retained coordinates, before expansion, with its reduced

@@ -101,6 +101,7 @@ pub(crate) fn finish(
         mass,
         mode_info: info,
         interfaces,
+        stiffening: None,
     };
     (basis, check)
 }

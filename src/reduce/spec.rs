@@ -103,6 +103,9 @@ pub struct ReductionConfig {
     /// Rayleigh–Ritz basis (a skipped mode costs accuracy, never validity:
     /// the reduced frequencies stay upper bounds), see [`Self::sturm_check`].
     pub sturm_check: Option<bool>,
+    /// Compute the geometric stiffness of the unit load cases
+    /// ([`super::LoadCase`]); `[stiffening] enabled`, default `true`.
+    pub stiffening: bool,
 }
 
 impl Default for ReductionConfig {
@@ -116,6 +119,7 @@ impl Default for ReductionConfig {
             fmax: None,
             orthonormalize: true,
             sturm_check: None,
+            stiffening: true,
         }
     }
 }

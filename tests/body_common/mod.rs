@@ -129,6 +129,7 @@ pub fn free_basis(
         mass,
         mode_info,
         interfaces,
+        stiffening: None,
     };
     (asm, basis)
 }
@@ -277,6 +278,7 @@ pub fn synthetic_basis(
             })
             .collect(),
         interfaces: vec![],
+        stiffening: None,
     };
     (asm, basis)
 }

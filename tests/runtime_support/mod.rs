@@ -349,6 +349,7 @@ pub fn synthetic_body(
         invariants: inv,
         interfaces,
         full_modes,
+        stiffening: None,
     }
 }
 
