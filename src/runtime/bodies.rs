@@ -3,7 +3,12 @@
 
 use super::inertia::{rigid_invariants, BodyInertia};
 use super::kinematics::{from_axis_angle, Quat, V3};
-use crate::body::{Body, FullModes, Interface, Invariants};
+use super::stiffening::BodyStiffening;
+use crate::body::{Body, FullModes, Interface, Invariants, Stiffening};
+
+/// Why a flexible body without stiffening has none.
+pub const NO_TENSORS: &str =
+    "the body file has no stiffening tensors (format 2, or reduced without stiffening)";
 
 /// One body of a [`super::System`].
 #[derive(Clone, Debug)]
@@ -26,6 +31,11 @@ pub struct SimBody {
     pub length: f64,
     /// Displacement per unit modal coordinate, `√(m_ff,ii / m)` \[m\].
     pub mode_scale: Vec<f64>,
+    /// Geometric stiffening of the unit load cases, if the body has it and
+    /// it is on ([`super::stiffening`]).
+    pub stiffening: Option<BodyStiffening>,
+    /// Stiffening was turned off (`stiffening = false`) although present.
+    pub stiffening_disabled: bool,
 }
 
 fn cols(m: &faer::Mat<f64>) -> Vec<f64> {
@@ -77,6 +87,8 @@ impl SimBody {
             offset: 0,
             length,
             mode_scale,
+            stiffening: None,
+            stiffening_disabled: false,
         })
     }
 
@@ -84,7 +96,35 @@ impl SimBody {
     pub fn flexible(name: &str, body: &Body) -> Result<Self, String> {
         let mut b = Self::from_invariants(name, &body.invariants, body.interfaces.clone())?;
         b.full_modes = body.full_modes.clone();
+        if let Some(st) = body.stiffening.as_ref().filter(|s| !s.is_empty()) {
+            b.set_stiffening(st)?;
+        }
         Ok(b)
+    }
+
+    /// Attaches the geometric stiffening `st` (load cases resolved against
+    /// the body's interfaces; `K̄_G^j` must be m × m).
+    pub fn set_stiffening(&mut self, st: &Stiffening) -> Result<(), String> {
+        self.stiffening = Some(BodyStiffening::resolve(st, &self.interfaces, self.nm())?);
+        self.stiffening_disabled = false;
+        Ok(())
+    }
+
+    /// Turns the geometric stiffening off (if the body has it).
+    pub fn disable_stiffening(&mut self) {
+        if self.stiffening.take().is_some() {
+            self.stiffening_disabled = true;
+        }
+    }
+
+    /// One line on the body's stiffening, e.g. `stiffened, 24 load cases`.
+    pub fn stiffening_summary(&self) -> String {
+        match &self.stiffening {
+            Some(s) => format!("stiffened, {} load cases", s.len()),
+            None if self.nm() == 0 => "rigid".into(),
+            None if self.stiffening_disabled => "not stiffened: stiffening = false".into(),
+            None => format!("not stiffened: {NO_TENSORS}"),
+        }
     }
 
     /// A rigid body: mass \[kg\], centre of mass and inertia tensor about the

@@ -46,6 +46,10 @@ pub struct Marker {
     pub axes: M3,
     /// Human-readable description for messages, e.g. `beam.tip`.
     pub label: String,
+    /// Index of the body's interface whose master node this is (`None`
+    /// for the ground and for body points). Loads at an interface marker
+    /// enter its body's geometric stiffening ([`super::stiffening`]).
+    pub interface: Option<usize>,
 }
 
 impl Marker {
@@ -58,6 +62,7 @@ impl Marker {
             rotation: Vec::new(),
             axes,
             label: "ground".into(),
+            interface: None,
         }
     }
 
@@ -70,6 +75,7 @@ impl Marker {
             rotation: Vec::new(),
             axes,
             label: format!("{}.pt_{}_{}_{}", b.name, point.x, point.y, point.z),
+            interface: None,
         }
     }
 
@@ -89,6 +95,7 @@ impl Marker {
             rotation: rows(&i.rotation),
             axes,
             label: format!("{}.{}", b.name, i.name),
+            interface: Some(iface),
         }
     }
 }
@@ -99,6 +106,8 @@ impl Marker {
 pub struct MarkerEval {
     /// Position p.
     pub p: V3,
+    /// Position in the body frame, `ū = ū₀ + Φ_t q_f` (body markers).
+    pub local: V3,
     /// Frame axes (columns) in global coordinates.
     pub axes: M3,
     /// ∂p/∂q, one column per body coordinate.
@@ -119,6 +128,7 @@ impl MarkerEval {
     pub fn update(&mut self, m: &Marker, body: Option<&SimBody>, q: &[f64], v: &[f64]) {
         let Some(b) = body else {
             self.p = m.point;
+            self.local = m.point;
             self.axes = m.axes;
             self.vel = V3::zeros();
             self.omega = V3::zeros();
@@ -148,6 +158,7 @@ impl MarkerEval {
         }
         let axes_b = m.axes + skew(&psi) * m.axes;
         self.p = V3::new(q[0], q[1], q[2]) + a * ub;
+        self.local = ub;
         self.axes = a * axes_b;
         self.dp.resize(nq, V3::zeros());
         self.drot.resize(nq, V3::zeros());

@@ -7,7 +7,9 @@
 //! mass matrix (eq. 12) and quadratic velocity vector (eqs. 14–16) come from
 //! the invariants at the current `q_f` ([`inertia`]); applied forces by
 //! eq. (20) ([`forces`]); joints by Lagrange multipliers (eq. 9,
-//! [`joints`]); generalised-α on the index-3 system ([`integrator`]).
+//! [`joints`]); geometric stiffening `Σ_j p_j K̄_G^j q_f` of the current
+//! loads ([`stiffening`]); generalised-α on the index-3 system
+//! ([`integrator`]).
 //! Scenario files ([`scenario`]) drive the `ffr-sim` binary.
 
 // `!(x > 0.0)` is deliberate throughout: it also rejects NaN. Index loops
@@ -25,6 +27,7 @@ pub mod linalg;
 pub mod outfile;
 pub mod output;
 pub mod scenario;
+pub mod stiffening;
 pub mod system;
 pub mod timefn;
 
@@ -34,5 +37,6 @@ pub use inertia::{rigid_invariants, BodyInertia};
 pub use integrator::{GenAlpha, Integrator, Options, SimError, State, Stats};
 pub use joints::{Joint, JointKind, Marker, MarkerEval};
 pub use scenario::{Scenario, ScenarioError, Sensor};
+pub use stiffening::{BodyStiffening, LoadKind};
 pub use system::{Energies, System};
 pub use timefn::{TimeFn, VecFn};

@@ -34,6 +34,18 @@ pub enum TimeFn {
         /// Value after t1.
         v1: f64,
     },
+    /// The angle of a spin-up to the rate `omega` over `duration` T (Kane,
+    /// Ryan & Banerjee 1987): the rate `Ω(t) = (Ω_s/T)(t − (T/2π)
+    /// sin(2πt/T))` for `0 ≤ t < T`, then `Ω_s`; the angle
+    /// `φ(t) = ∫₀ᵗ Ω = (Ω_s/T)(t²/2 + (T/2π)² (cos(2πt/T) − 1))` for
+    /// `0 ≤ t < T`, `Ω_s (t − T/2)` after, 0 before. Ω and Ω̇ are
+    /// continuous (Ω̇ = (Ω_s/T)(1 − cos 2πt/T)).
+    SpinUp {
+        /// Final rate Ω_s \[rad/s\].
+        omega: f64,
+        /// Spin-up time T \[s\].
+        duration: f64,
+    },
 }
 
 impl TimeFn {
@@ -66,6 +78,17 @@ impl TimeFn {
                     v0 + (v1 - v0) * s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
                 }
             }
+            TimeFn::SpinUp { omega, duration } => {
+                let (w, tt) = (*omega, *duration);
+                if t <= 0.0 {
+                    0.0
+                } else if t < tt {
+                    let c = tt / (2.0 * std::f64::consts::PI);
+                    w / tt * (0.5 * t * t + c * c * ((t / c).cos() - 1.0))
+                } else {
+                    w * (t - 0.5 * tt)
+                }
+            }
         }
     }
 
@@ -78,6 +101,9 @@ impl TimeFn {
             }
             TimeFn::Polynomial(c) if c.is_empty() => {
                 Err("polynomial needs at least one coefficient".into())
+            }
+            TimeFn::SpinUp { omega, duration } if !(*duration > 0.0 && duration.is_finite()) || !omega.is_finite() => {
+                Err(format!("spin_up needs a finite omega and a positive duration, got omega = {omega}, duration = {duration}"))
             }
             _ => Ok(()),
         }
@@ -183,5 +209,44 @@ mod tests {
             (2.0, V3::new(2.0, 4.0, 0.0)),
         ]);
         assert_eq!(v.value(1.0), V3::new(1.0, 2.0, 0.0));
+    }
+
+    /// The spin-up angle's derivatives (central differences) are the rate
+    /// Ω(t) of Kane, Ryan & Banerjee and its derivative, continuous at T.
+    #[test]
+    fn spin_up_rate() {
+        let (w, tt) = (6.0, 15.0);
+        let f = TimeFn::SpinUp {
+            omega: w,
+            duration: tt,
+        };
+        let pi2 = 2.0 * std::f64::consts::PI;
+        let rate = |t: f64| {
+            if t < tt {
+                w / tt * (t - tt / pi2 * (pi2 * t / tt).sin())
+            } else {
+                w
+            }
+        };
+        let h = 1e-4;
+        for t in [0.5, 3.0, 7.5, 14.9, 15.0, 15.1, 30.0] {
+            let d = (f.value(t + h) - f.value(t - h)) / (2.0 * h);
+            assert!((d - rate(t)).abs() < 1e-7, "t = {t}: {d} vs {}", rate(t));
+            let dd = (f.value(t + h) - 2.0 * f.value(t) + f.value(t - h)) / (h * h);
+            let acc = if t < tt {
+                w / tt * (1.0 - (pi2 * t / tt).cos())
+            } else {
+                0.0
+            };
+            assert!((dd - acc).abs() < 1e-4, "t = {t}: {dd} vs {acc}");
+        }
+        assert_eq!(f.value(-1.0), 0.0);
+        assert!((f.value(tt) - 0.5 * w * tt).abs() < 1e-12);
+        assert!(TimeFn::SpinUp {
+            omega: 1.0,
+            duration: 0.0
+        }
+        .validate()
+        .is_err());
     }
 }

@@ -78,6 +78,9 @@ fn run(cli: &Cli) -> Result<()> {
             "{}: {nb} {bodies}, {nq} coordinates, {nc} constraint equations",
             cli.scenario.display()
         );
+        for b in it.sys.bodies.iter().filter(|b| b.nm() > 0) {
+            eprintln!("body '{}': {}", b.name, b.stiffening_summary());
+        }
         if dq > 1e-9 || dv > 1e-9 {
             eprintln!("note: initial positions / velocities were moved onto the joints (largest correction {dq:.2e} / {dv:.2e}, relative to the body size)");
         }

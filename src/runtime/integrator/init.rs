@@ -165,8 +165,55 @@ impl Integrator {
         self.lu.solve_in_place(&mut self.rhs);
         self.state.qdd.copy_from_slice(&self.rhs[..nq]);
         self.state.lambda.copy_from_slice(&self.rhs[nq..]);
+        self.stiffened_accelerations(t);
         self.acc.copy_from_slice(&self.state.qdd);
         self.have_matrix = false;
         Ok(())
+    }
+
+    /// With stiffened bodies, the stiffening forces depend on `q̈` and `λ`
+    /// (frame accelerations, joint reactions): a few fixed-point passes of
+    /// `[M C_qᵀ; C_q 0] [Δq̈; Δλ] = [−r(q̈, λ); 0]` on the factored saddle
+    /// matrix make them consistent (each pass contracts by the ratio of the
+    /// stiffening to the inertia, a strain-sized number).
+    fn stiffened_accelerations(&mut self, t: f64) {
+        if self.sys.bodies.iter().all(|b| b.stiffening.is_none()) {
+            return;
+        }
+        let nq = self.sys.nq();
+        let (q, v) = (self.state.q.clone(), self.state.v.clone());
+        let mut reference = 0.0f64;
+        for _ in 0..20 {
+            let (a, lam) = (self.state.qdd.clone(), self.state.lambda.clone());
+            self.sys
+                .residual(t, &q, &v, &a, &lam, true, &mut self.r, None, None);
+            for j in 0..nq {
+                self.rhs[j] = -self.r[j];
+            }
+            self.rhs[nq..].fill(0.0);
+            self.lu.solve_in_place(&mut self.rhs);
+            let mut change = 0.0f64;
+            for j in 0..nq {
+                self.state.qdd[j] += self.rhs[j];
+                change = change.max((self.rhs[j] / self.scales[j]).abs());
+            }
+            for (l, d) in self.state.lambda.iter_mut().zip(&self.rhs[nq..]) {
+                *l += d;
+            }
+            // Relative to the accelerations, or (at rest) to the first
+            // correction, the size of the stiffening's effect.
+            reference = reference.max(self.weighted_acc()).max(change);
+            if !(change > 1e-12 * reference) {
+                break;
+            }
+        }
+    }
+
+    fn weighted_acc(&self) -> f64 {
+        self.state
+            .qdd
+            .iter()
+            .zip(&self.scales)
+            .fold(0.0f64, |m, (a, s)| m.max((a / s).abs()))
     }
 }

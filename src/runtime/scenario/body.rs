@@ -62,6 +62,23 @@ pub(super) fn add_body(
         }
         body.set_modal_damping(z);
     }
+    match b.stiffening {
+        Some(false) => body.disable_stiffening(),
+        Some(true) if body.stiffening.is_none() => {
+            return Err(ctx.err(
+                format!("{key}.stiffening"),
+                if body.nm() == 0 {
+                    "a rigid body has no stiffening".to_string()
+                } else {
+                    format!(
+                        "stiffening = true, but {}",
+                        crate::runtime::bodies::NO_TENSORS
+                    )
+                },
+            ))
+        }
+        _ => {}
+    }
     let init = initial_conditions(ctx, &key, b, body.nm())?;
     sys.add_body(body);
     Ok(init)

@@ -15,6 +15,7 @@
 //! orientation = { axis = [0, 1, 0], angle = 0.0 }   # or { euler_parameters = [...] } / { matrix = [[...]] }
 //! angular_velocity = [0, 0, 0]               # global axes [rad/s]
 //! modal_coordinates = [0.0, 0.0]             # one per mode (default 0)
+//! stiffening = false        # geometric stiffening off (default: on if the body file has it)
 //!
 //! [[body]]                  # rigid: mass, centre of mass and inertia about it (body axes)
 //! name = "weight"
@@ -29,6 +30,7 @@
 //! b = { body = "ground" }    # default; a ground point defaults to a's position at t = 0
 //! axis = [0, 1, 0]           # revolute / prismatic axis, global, at t = 0
 //! angle = { type = "sine", amplitude = 0.5, frequency = 1.0 }   # revolute only: rotation driver
+//! # angle = { type = "spin_up", omega = 6.0, duration = 15.0 }  # spin-up to 6 rad/s in 15 s
 //!
 //! [[force]]
 //! type = "point"             # point | spring_damper
@@ -47,7 +49,9 @@
 //! ```
 //!
 //! Time functions (`angle`, `scale`) are a number or a table
-//! `{ type = "constant" | "table" | "sine" | "polynomial" | "smooth_step", ... }`.
+//! `{ type = "constant" | "table" | "sine" | "polynomial" | "smooth_step" | "spin_up", ... }`
+//! ([`crate::runtime::TimeFn`]; `spin_up` takes `omega` [rad/s] and
+//! `duration` [s]: the angle of the Kane–Ryan–Banerjee spin-up).
 //! Unknown keys are errors; every error names the key path (e.g.
 //! `joint[0].a.interface`) and what was expected.
 

@@ -54,6 +54,7 @@ pub(crate) struct RawBody {
     pub(crate) modal_velocities: Vec<f64>,
     pub(crate) stiffness_scale: Option<f64>,
     pub(crate) damping_ratio: Option<f64>,
+    pub(crate) stiffening: Option<bool>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -187,6 +188,7 @@ pub(crate) enum RawTimeFnType {
     Sine,
     Polynomial,
     SmoothStep,
+    SpinUp,
 }
 
 #[derive(Deserialize, Debug, Clone)]
@@ -205,6 +207,8 @@ pub(crate) struct RawTimeFnTable {
     pub(crate) t1: Option<f64>,
     pub(crate) v0: Option<f64>,
     pub(crate) v1: Option<f64>,
+    pub(crate) omega: Option<f64>,
+    pub(crate) duration: Option<f64>,
 }
 
 /// A number or a table: custom so that errors inside the table keep serde's
@@ -221,7 +225,7 @@ impl<'de> Deserialize<'de> for RawTimeFn {
         impl<'de> serde::de::Visitor<'de> for V {
             type Value = RawTimeFn;
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a number or a table { type = \"constant\" | \"table\" | \"sine\" | \"polynomial\" | \"smooth_step\", ... }")
+                f.write_str("a number or a table { type = \"constant\" | \"table\" | \"sine\" | \"polynomial\" | \"smooth_step\" | \"spin_up\", ... }")
             }
             fn visit_f64<E>(self, v: f64) -> Result<RawTimeFn, E> {
                 Ok(RawTimeFn::Number(v))

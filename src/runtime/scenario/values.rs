@@ -64,6 +64,10 @@ pub(super) fn time_fn(ctx: &Ctx, key: &str, raw: &RawTimeFn) -> Result<TimeFn, S
                     v0: t.v0.unwrap_or(0.0),
                     v1: t.v1.unwrap_or(1.0),
                 },
+                RawTimeFnType::SpinUp => TimeFn::SpinUp {
+                    omega: need(t.omega, "omega")?,
+                    duration: need(t.duration, "duration")?,
+                },
             }
         }
     };

@@ -18,7 +18,9 @@ use faer::MatMut;
 
 mod energies;
 mod measures;
+mod stiffen;
 pub use energies::Energies;
+use stiffen::{add_applied_load, add_reaction_load, stiffened_interface, LoadBuffers};
 
 /// A system of bodies, joints and forces.
 #[derive(Clone, Debug)]
@@ -40,6 +42,7 @@ pub struct System {
     jb: Vec<f64>,
     tmp: Vec<f64>,
     tmp2: Vec<f64>,
+    loads: Vec<LoadBuffers>,
     /// Per coordinate, the sum of the magnitudes of the terms of the last
     /// residual (a scale for convergence tests).
     pub(crate) absr: Vec<f64>,
@@ -62,6 +65,7 @@ impl System {
             jb: Vec::new(),
             tmp: Vec::new(),
             tmp2: Vec::new(),
+            loads: Vec::new(),
             absr: Vec::new(),
         }
     }
@@ -249,7 +253,9 @@ impl System {
     }
 
     /// Residual of the equations of motion into `r` (length nq):
-    /// `M a − Q_v − Q_g − Q_a + C_qᵀ λ`, plus `K q_f + D v_f` if `linear`.
+    /// `M a − Q_v − Q_g − Q_a + C_qᵀ λ + (Σ_j p_j K̄_G^j) q_f`, plus
+    /// `K q_f + D v_f` if `linear`. The stiffening term (stiffened bodies
+    /// only) uses the loads of this `a` and physical `lambda`.
     /// With `c`, the constraint values; with `cq`, the Jacobian `C_q`
     /// (nc × nq, overwritten).
     #[allow(clippy::too_many_arguments)]
@@ -266,11 +272,12 @@ impl System {
         mut cq: Option<MatMut<'_, f64>>,
     ) {
         r[..self.nq].fill(0.0);
-        let absr = &mut self.absr;
-        absr.fill(0.0);
+        self.absr.fill(0.0);
         if let Some(cq) = cq.as_mut() {
             cq.fill(0.0);
         }
+        let stiff = self.start_stiffening();
+        let absr = &mut self.absr;
         let g = self.gravity;
         for (i, b) in self.bodies.iter().enumerate() {
             let o = b.offset;
@@ -353,6 +360,26 @@ impl System {
             if let Some(c) = c.as_deref_mut() {
                 c[row..row + ne].copy_from_slice(&self.vals[..ne]);
             }
+            if stiff {
+                let lam = &lambda[row..row + ne];
+                for (m, e, jac, n) in [
+                    (&j.a, &self.ea, &self.ja, na),
+                    (&j.b, &self.eb, &self.jb, nb),
+                ] {
+                    if let Some(at) = stiffened_interface(&self.bodies, m) {
+                        add_reaction_load(
+                            &self.bodies,
+                            &mut self.loads,
+                            at,
+                            &e.local,
+                            q,
+                            jac,
+                            lam,
+                            n,
+                        );
+                    }
+                }
+            }
             row += ne;
         }
         for f in &self.forces {
@@ -376,6 +403,9 @@ impl System {
                         r[o + k] -= self.tmp[k];
                         absr[o + k] += self.tmp[k].abs();
                     }
+                    if let Some(at) = stiffened_interface(&self.bodies, marker) {
+                        add_applied_load(&self.bodies, &mut self.loads, at, q, &fv, &tv);
+                    }
                 }
                 Force::SpringDamper {
                     a,
@@ -396,9 +426,16 @@ impl System {
                             r[o + k] -= d.dot(&fv);
                             absr[o + k] += d.dot(&fv).abs();
                         }
+                        if let Some(at) = stiffened_interface(&self.bodies, m) {
+                            let z = V3::zeros();
+                            add_applied_load(&self.bodies, &mut self.loads, at, q, &fv, &z);
+                        }
                     }
                 }
             }
+        }
+        if stiff {
+            self.add_stiffening(q, v, a, r);
         }
     }
 
