@@ -3,8 +3,17 @@
 //!
 //! ```sh
 //! cargo run --release --example runtime_bench                 # synthetic 20-mode beam
-//! cargo run --release --example runtime_bench -- BODY.ffrb IFACE [STEPS] [STEP] [RHO]
+//! cargo run --release --example runtime_bench -- BODY.ffrb IFACE [STEPS] [STEP] [RHO] [STIFFENING] [CASE]
 //! ```
+//!
+//! BODY may be `synthetic`. STIFFENING is `off` (default) or `on`: the body
+//! file's geometric stiffening, or, when it has none, synthetic `K̄_G^j`
+//! for every load case of its interfaces (random symmetric, decaying as
+//! `1/(1 + (a − b)²)` away from the diagonal, scaled so that
+//! `p_j K̄_G^j` at typical loads — 10 m/s², 10 rad/s², 10 rad²/s², 100 N,
+//! 50 N m — is 0.1 % of `√(k_a k_b)`; `STIFFENING_SCALE` sets another fraction). CASE is `pendulum` (default) or
+//! `spinup`: the hinge becomes a rotation driver about the global z axis,
+//! spinning the body up to 20 rad/s in 0.5 s (`TimeFn::SpinUp`).
 //!
 //! The synthetic body is a 1 m steel-like beam (10 kg) of lumped nodes with
 //! 20 made-up, M-orthonormal bending/torsion shapes clamped at x = 0 and
@@ -14,10 +23,10 @@
 #![allow(clippy::needless_range_loop)]
 
 use faer::Mat;
-use ffr_reduce::body::Body;
+use ffr_reduce::body::{Body, LoadCase, Stiffening, StiffeningCase};
 use ffr_reduce::runtime::kinematics::{frame_from_axis, V3};
 use ffr_reduce::runtime::{
-    BodyInit, Integrator, Joint, JointKind, Marker, Options, SimBody, State, System,
+    BodyInit, Integrator, Joint, JointKind, Marker, Options, SimBody, State, System, TimeFn,
 };
 use std::time::Instant;
 
@@ -112,6 +121,50 @@ fn synthetic(m: usize) -> SimBody {
     b
 }
 
+/// Size of the synthetic `p_j K̄_G^j` at typical loads relative to
+/// `√(k_a k_b)` (environment `STIFFENING_SCALE` overrides).
+fn scale() -> f64 {
+    std::env::var("STIFFENING_SCALE")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1e-3)
+}
+
+/// Synthetic stiffening for every load case of `b`'s interfaces (module
+/// documentation).
+fn synthetic_stiffening(b: &SimBody) -> Stiffening {
+    let nm = b.nm();
+    let mut seed = 0x9e3779b97f4a7c15u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    };
+    let scale = scale();
+    let names: Vec<&str> = b.interfaces.iter().map(|i| i.name.as_str()).collect();
+    let cases = LoadCase::all(names)
+        .into_iter()
+        .map(|load| {
+            let typical = match &load {
+                LoadCase::Acceleration { .. }
+                | LoadCase::AngularAcceleration { .. }
+                | LoadCase::Centrifugal { .. } => 10.0,
+                LoadCase::Interface { dof, .. } if *dof < 3 => 100.0,
+                LoadCase::Interface { .. } => 50.0,
+            };
+            let r = Mat::from_fn(nm, nm, |_, _| next());
+            let matrix = Mat::from_fn(nm, nm, |i, j| {
+                let k = (b.k_ff[i * nm + i] * b.k_ff[j * nm + j]).sqrt();
+                let decay = 1.0 + (i as f64 - j as f64).powi(2);
+                scale * k * 0.5 * (r[(i, j)] + r[(j, i)]) / (typical * decay)
+            });
+            StiffeningCase { load, matrix }
+        })
+        .collect();
+    Stiffening { cases }
+}
+
 /// User CPU time of this process [s] (Linux `/proc/self/stat`, 10 ms ticks).
 fn cpu_seconds() -> Option<f64> {
     let s = std::fs::read_to_string("/proc/self/stat").ok()?;
@@ -122,7 +175,7 @@ fn cpu_seconds() -> Option<f64> {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let (body, iface) = match args.get(1) {
+    let (mut body, iface) = match args.get(1).filter(|a| *a != "synthetic") {
         Some(path) => {
             let b =
                 Body::load(std::path::Path::new(path)).unwrap_or_else(|e| panic!("{path}: {e}"));
@@ -134,10 +187,18 @@ fn main() {
     let steps: usize = args.get(3).map_or(100_000, |s| s.parse().unwrap());
     let h: f64 = args.get(4).map_or(1e-4, |s| s.parse().unwrap());
     let rho: f64 = args.get(5).map_or(0.8, |s| s.parse().unwrap());
+    let stiff = args.get(6).is_some_and(|s| s == "on");
+    let spinup = args.get(7).is_some_and(|s| s == "spinup");
+    if stiff && body.stiffening.is_none() {
+        body.set_stiffening(&synthetic_stiffening(&body)).unwrap();
+    } else if !stiff {
+        body.disable_stiffening();
+    }
+    let cases = body.stiffening.as_ref().map_or(0, |s| s.len());
     let nm = body.nm();
     let mut sys = System::new([0.0, 0.0, -9.81]);
     let b = sys.add_body(body);
-    let axes = frame_from_axis(&V3::y());
+    let axes = frame_from_axis(&if spinup { V3::z() } else { V3::y() });
     let a = match &iface {
         Some(name) => {
             let i = sys.bodies[b]
@@ -154,7 +215,14 @@ fn main() {
     let p0 = sys.marker(&a, &q, &v).p;
     sys.add_joint(Joint {
         name: "hinge".into(),
-        kind: JointKind::Revolute,
+        kind: if spinup {
+            JointKind::RotationDriver(TimeFn::SpinUp {
+                omega: 20.0,
+                duration: 0.5,
+            })
+        } else {
+            JointKind::Revolute
+        },
         a,
         b: Marker::ground(p0, axes),
     })
@@ -193,7 +261,8 @@ fn main() {
     ));
     let angle = (-a[(2, 0)]).atan2(a[(0, 0)]); // rotation about y
     println!(
-        "{{\"modes\": {nm}, \"steps\": {steps}, \"step\": {h}, \"rho_inf\": {rho}, \"seconds\": {wall:.4}, \"cpu_seconds\": {cpu}, \"us_per_step\": {:.3}, \"newton_iterations\": {}, \"factorisations\": {}, \"final_angle\": {angle:.9}, \"final_q2\": {:.6e}}}",
+        "{{\"modes\": {nm}, \"stiffening_cases\": {cases}, \"case\": \"{}\", \"steps\": {steps}, \"step\": {h}, \"rho_inf\": {rho}, \"seconds\": {wall:.4}, \"cpu_seconds\": {cpu}, \"us_per_step\": {:.3}, \"newton_iterations\": {}, \"factorisations\": {}, \"final_angle\": {angle:.9}, \"final_q2\": {:.6e}}}",
+        if spinup { "spinup" } else { "pendulum" },
         1e6 * wall / steps as f64,
         it.stats.iterations,
         it.stats.jacobians,

@@ -411,8 +411,11 @@ fn spinning_one_mode_body_follows_k_plus_omega_squared_kg() {
 /// "breathing" mode of its cross-sections (`φ = (0, y, z) s(x)`, exactly
 /// symmetric, so that the mode moves neither the centre of mass nor the
 /// frame; axes aligned with the global ones, so that `θᵀθ = 1` holds
-/// exactly): its loads are exactly zero, and with stiffening (every case)
-/// the trajectory is bitwise that without.
+/// exactly): its loads vanish, and with stiffening (every case, large
+/// random `K̄_G`) the trajectory is that without. Not bitwise: the Newton
+/// matrix holds `∂/∂q̈` of the stiffening forces (`K̄_G q_f`, not zero at
+/// zero loads), which changes the round-off of the iterates; the frame
+/// moves by round-off (1e-20 m) and the loads stay round-off (1e-16).
 #[test]
 fn no_loads_no_change() {
     let mut fe = beam_model(5, 1.0, 0.1, 6.0, 1);
@@ -455,27 +458,26 @@ fn no_loads_no_change() {
         let mut qf_min = 0.0f64;
         for _ in 0..400 {
             it.step().unwrap();
-            traj.extend(it.state.q.iter().map(|x| x.to_bits()));
+            traj.extend(it.state.q.iter().copied());
             qf_min = qf_min.min(it.state.q[7]);
         }
         assert!(qf_min < -1.9e-3, "the mode vibrates");
         let moved = (0..7)
             .map(|k| (it.state.q[k] - q0[k]).abs())
             .fold(0.0, f64::max);
-        assert!(moved == 0.0, "the frame stays exactly at rest: {moved:e}");
+        assert!(moved < 1e-18, "the frame stays at rest: {moved:e}");
         if on {
             let s = it.state.clone();
             let p = &it.sys.stiffening_loads(s.t, &s.q, &s.v, &s.qdd, &s.lambda)[0];
-            assert!(p.len() == 24 && p.iter().all(|x| *x == 0.0), "{p:?}");
+            assert!(p.len() == 24 && p.iter().all(|x| x.abs() < 1e-15), "{p:?}");
         }
         runs.push((traj, it.stats));
     }
-    assert!(
-        runs[0] == runs[1],
-        "stats {:?} vs {:?}",
-        runs[0].1,
-        runs[1].1
-    );
+    let d = (runs[0].0.iter().zip(&runs[1].0))
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(d < 1e-16, "the trajectories differ by {d:e}");
+    assert_eq!(runs[0].1, runs[1].1, "same Newton iterations and matrices");
 }
 
 /// Resolution errors name the case: a wrong shape, an unknown interface.
@@ -501,4 +503,108 @@ fn bad_stiffening_is_rejected() {
     };
     let e = b.set_stiffening(&unknown).unwrap_err();
     assert!(e.contains("hub"), "{e}");
+}
+
+/// The derivatives of the stiffening forces with respect to `q̈` and `λ`
+/// that the Newton matrix adds equal central differences of the residual
+/// (minus `M` and `C_qᵀ`), for a beam on a rotation driver and a spherical
+/// joint at its tip, at a random state.
+#[test]
+fn stiffening_tangent_matches_differences() {
+    let (_, mut b) = beam();
+    let nm = b.nm();
+    let mut rng = Rng::new(21);
+    b.set_stiffening(&stiffening(nm, |_| Some(sym(&mut rng, nm, 30.0))))
+        .unwrap();
+    let mut sys = System::new([0.0, 0.0, -9.81]);
+    sys.add_body(b);
+    let theta = from_axis_angle(&V3::new(0.3, 1.0, 0.2), 0.4);
+    let st0 = state_of(
+        &sys,
+        &[BodyInit {
+            orientation: theta,
+            ..Default::default()
+        }],
+    );
+    let a0 = rotation(&theta);
+    let axes = frame_from_axis(&V3::z());
+    sys.add_joint(Joint {
+        name: "drive".into(),
+        kind: JointKind::RotationDriver(TimeFn::Polynomial(vec![0.0, 2.0])),
+        a: Marker::interface(0, &sys.bodies[0], 0, a0.transpose() * axes),
+        b: Marker::ground(V3::zeros(), axes),
+    })
+    .unwrap();
+    let tip = Marker::interface(0, &sys.bodies[0], 1, M3::identity());
+    let p_tip = sys.marker(&tip, &st0.q, &st0.v).p;
+    sys.add_joint(Joint {
+        name: "tip".into(),
+        kind: JointKind::Spherical,
+        a: tip,
+        b: Marker::ground(p_tip, M3::identity()),
+    })
+    .unwrap();
+    let (nq, nc) = (sys.nq(), sys.nc());
+    let mut q = st0.q.clone();
+    for c in 0..nm {
+        q[7 + c] = 0.01 * rng.next();
+    }
+    let v: Vec<f64> = (0..nq).map(|_| rng.next()).collect();
+    let a: Vec<f64> = (0..nq).map(|_| 10.0 * rng.next()).collect();
+    let lam: Vec<f64> = (0..nc).map(|_| 50.0 * rng.next()).collect();
+    let mut tangent = Mat::zeros(nq + nc, nq + nc);
+    sys.add_stiffening_tangent(0.3, &q, &v, 1.0, tangent.as_mut());
+    let mut mass = Mat::zeros(nq, nq);
+    sys.add_mass_matrix(&q, 1.0, mass.as_mut());
+    let mut cq = Mat::zeros(nc, nq);
+    let mut r0 = vec![0.0; nq];
+    let mut c0 = vec![0.0; nc];
+    sys.residual(
+        0.3,
+        &q,
+        &v,
+        &a,
+        &lam,
+        true,
+        &mut r0,
+        Some(&mut c0),
+        Some(cq.as_mut()),
+    );
+    let mut res = |a: &[f64], l: &[f64]| {
+        let mut r = vec![0.0; nq];
+        sys.residual(0.3, &q, &v, a, l, true, &mut r, None, None);
+        r
+    };
+    let mut worst = 0.0f64;
+    let mut largest = 0.0f64;
+    for k in 0..nq + nc {
+        let e = if k < nq { 1e-3 } else { 1e-2 };
+        let (mut ap, mut am, mut lp, mut lm) = (a.clone(), a.clone(), lam.clone(), lam.clone());
+        if k < nq {
+            ap[k] += e;
+            am[k] -= e;
+        } else {
+            lp[k - nq] += e;
+            lm[k - nq] -= e;
+        }
+        let (rp, rm) = (res(&ap, &lp), res(&am, &lm));
+        for i in 0..nq {
+            let known = if k < nq {
+                mass[(i, k)]
+            } else {
+                cq[(k - nq, i)]
+            };
+            let fd = (rp[i] - rm[i]) / (2.0 * e) - known;
+            worst = worst.max((fd - tangent[(i, k)]).abs());
+            largest = largest.max(tangent[(i, k)].abs());
+        }
+    }
+    assert!(
+        largest > 1e-3,
+        "the stiffening derivatives are exercised: {largest:e}"
+    );
+    assert!(
+        worst < 1e-7 * largest.max(1.0),
+        "worst {worst:e} of {largest:e}"
+    );
 }

@@ -36,6 +36,8 @@
 
 use super::kinematics::{g_bar, rotation, Quat, V3};
 use crate::body::{Interface, LoadCase, Stiffening};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
 
 /// A load case resolved for one body: what its coefficient `p_j` is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -61,8 +63,9 @@ pub enum LoadKind {
 pub struct BodyStiffening {
     /// The cases, in the body file's order.
     pub kinds: Vec<LoadKind>,
-    /// Column-major `(n·m) × m` stack of the `K̄_G^j`: column `c` holds
-    /// `K̄_G^1[:, c]`, …, `K̄_G^n[:, c]` (one contiguous slice per column).
+    /// The `K̄_G^j` side by side as a row-major `m × (n·m)` matrix `G`
+    /// (entry `(r, c·n + j)` is `K̄_G^j[r, c]`), so that each row is one
+    /// contiguous dot product with `s_(c·n + j) = q_c p_j`.
     stack: Vec<f64>,
     nm: usize,
 }
@@ -110,7 +113,7 @@ impl BodyStiffening {
                     if !v.is_finite() {
                         return Err(format!("stiffening case {name}: entry ({r}, {c}) is {v}"));
                     }
-                    stack[c * rows + j * nm + r] = v;
+                    stack[r * rows + c * n + j] = v;
                 }
             }
         }
@@ -129,7 +132,8 @@ impl BodyStiffening {
 
     /// Entry `(r, c)` of `K̄_G^j`.
     pub fn entry(&self, j: usize, r: usize, c: usize) -> f64 {
-        self.stack[c * self.kinds.len() * self.nm + j * self.nm + r]
+        let n = self.kinds.len();
+        self.stack[r * n * self.nm + c * n + j]
     }
 
     /// The coefficients `p` (one per case) from the frame acceleration minus
@@ -149,28 +153,29 @@ impl BodyStiffening {
 
     /// `y = (Σ_j p_j K̄_G^j) q_f`; false (and `y` untouched) when every
     /// `p_j` or every `q_f` is zero, so that a body without loads is
-    /// computed exactly as without stiffening.
-    pub fn apply(&self, p: &[f64], qf: &[f64], y: &mut [f64]) -> bool {
+    /// computed exactly as without stiffening. One matrix-vector product
+    /// of the `m × (n·m)` stack with `s_(c·n + j) = q_c p_j` (`work`,
+    /// length n·m).
+    pub fn apply(&self, p: &[f64], qf: &[f64], work: &mut [f64], y: &mut [f64]) -> bool {
         if p.iter().all(|x| *x == 0.0) || qf.iter().all(|x| *x == 0.0) {
             return false;
         }
         let (n, m) = (self.kinds.len(), self.nm);
-        y.fill(0.0);
         for (c, qc) in qf.iter().enumerate() {
-            if *qc == 0.0 {
-                continue;
-            }
-            let col = &self.stack[c * n * m..(c + 1) * n * m];
-            for (j, pj) in p.iter().enumerate() {
-                let s = pj * qc;
-                if s != 0.0 {
-                    for (yi, k) in y.iter_mut().zip(&col[j * m..(j + 1) * m]) {
-                        *yi += s * k;
-                    }
-                }
+            for (s, pj) in work[c * n..(c + 1) * n].iter_mut().zip(p) {
+                *s = qc * pj;
             }
         }
+        let gt = MatRef::from_column_major_slice(&self.stack, n * m, m);
+        let s = MatRef::from_column_major_slice(&work[..n * m], n * m, 1);
+        let out = MatMut::from_column_major_slice_mut(y, m, 1);
+        matmul(out, Accum::Replace, gt.transpose(), s, 1.0, Par::Seq);
         true
+    }
+
+    /// Length of the `work` buffer of [`BodyStiffening::apply`].
+    pub fn work_len(&self) -> usize {
+        self.kinds.len() * self.nm
     }
 
     /// `Σ_j p_j K̄_G^j` (m × m, column-major), e.g. for a linearisation.
@@ -178,10 +183,11 @@ impl BodyStiffening {
         let m = self.nm;
         let mut out = vec![0.0; m * m];
         let mut e = vec![0.0; m];
+        let mut work = vec![0.0; self.work_len()];
         for c in 0..m {
             e.fill(0.0);
             e[c] = 1.0;
-            if !self.apply(p, &e, &mut out[c * m..(c + 1) * m]) {
+            if !self.apply(p, &e, &mut work, &mut out[c * m..(c + 1) * m]) {
                 out[c * m..(c + 1) * m].fill(0.0);
             }
         }
@@ -221,5 +227,18 @@ pub(crate) fn add_global_wrench(q: &[f64], index: usize, f: &V3, tq: &V3, iface:
     for k in 0..3 {
         iface[6 * index + k] += fb[k];
         iface[6 * index + 3 + k] += tb[k];
+    }
+}
+
+impl BodyStiffening {
+    /// `y = K̄_G^j q_f` of case `j` alone.
+    pub fn case_times(&self, j: usize, qf: &[f64], y: &mut [f64]) {
+        for (r, yr) in y.iter_mut().enumerate() {
+            *yr = qf
+                .iter()
+                .enumerate()
+                .map(|(c, qc)| self.entry(j, r, c) * qc)
+                .sum();
+        }
     }
 }

@@ -5,6 +5,14 @@ Exudyn (ObjectFFRFreducedOrder) with the same modes, mass and stiffness
 matrices, step and rho_inf; prints both times and their ratio.
 
     tools/.venv/bin/python tools/bench/runtime.py [--steps 100000] [--step 1e-4] [--rho 0.8] [--no-exudyn]
+    tools/.venv/bin/python tools/bench/runtime.py --stiffening [--pairs 5] [--steps 20000]
+
+With --stiffening: the cost of geometric stiffening per step, the same
+pendulum with and without it (the body file's stiffening tensors, or
+synthetic ones for every load case when the file has none; see
+examples/runtime_bench.rs), in alternating pairs; prints the CPU-time ratio
+of each pair and their median (target <= 1.2), and the Newton iterations per
+step and factorisations of both.
 
 The body: meshes/beam_tet10.msh (steel beam 1 m x 0.1 m x 0.05 m, 3900
 nodes, tet10) clamped at its "fixed" face, 20 elastic modes, no damping
@@ -57,9 +65,30 @@ def build_body():
     return body
 
 
-def ours(body, steps, h, rho):
-    out = run([os.path.join(ROOT, "target", "release", "examples", "runtime_bench"), body, "fixed", str(steps), str(h), str(rho)], capture_output=True, text=True)
+def ours(body, steps, h, rho, stiffening="off", case="pendulum"):
+    out = run([os.path.join(ROOT, "target", "release", "examples", "runtime_bench"), body, "fixed", str(steps), str(h), str(rho), stiffening, case], capture_output=True, text=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def stiffening_ratio(body, pairs, steps, h, rho):
+    """Per-step cost with / without stiffening, alternating pairs."""
+    ratios, runs = [], {"off": [], "on": []}
+    for _ in range(pairs):
+        for mode in ("off", "on"):
+            runs[mode].append(ours(body, steps, h, rho, mode))
+        off, on = runs["off"][-1], runs["on"][-1]
+        # CPU time has 10 ms ticks: use it when long enough, else wall time.
+        key = "cpu_seconds" if off["cpu_seconds"] and off["cpu_seconds"] >= 0.5 else "seconds"
+        ratios.append(on[key] / off[key])
+        print(f"pair {len(ratios)}: off {off[key]:.3f} s, on {on[key]:.3f} s ({key}): ratio {ratios[-1]:.3f}")
+    med = sorted(ratios)[len(ratios) // 2]
+    for mode in ("off", "on"):
+        r = runs[mode][-1]
+        print(f"stiffening {mode}: {r['stiffening_cases']} load cases, {r['newton_iterations'] / steps:.3f} Newton iterations/step, "
+              f"{r['factorisations']} factorisations, {min(x['us_per_step'] for x in runs[mode]):.2f} us/step (best wall)")
+    ok = med <= 1.2
+    print(f"median ratio with / without stiffening: {med:.3f} (target <= 1.2: {'met' if ok else 'NOT met'})")
+    return 0 if ok else 1
 
 
 def load_body_arrays(body):
@@ -153,8 +182,12 @@ def main():
     ap.add_argument("--step", type=float, default=1e-4)
     ap.add_argument("--rho", type=float, default=0.8)
     ap.add_argument("--no-exudyn", action="store_true")
+    ap.add_argument("--stiffening", action="store_true", help="cost of geometric stiffening per step (alternating pairs)")
+    ap.add_argument("--pairs", type=int, default=5)
     a = ap.parse_args()
     body = build_body()
+    if a.stiffening:
+        return stiffening_ratio(body, a.pairs, a.steps, a.step, a.rho)
     r = ours(body, a.steps, a.step, a.rho)
     print(f"ffr-reduce runtime: {r['modes']} modes, {a.steps} steps of {a.step} s, rho_inf {a.rho}: {r['seconds']:.3f} s wall, {r['cpu_seconds']} s CPU "
           f"({r['us_per_step']:.1f} us/step, {r['newton_iterations'] / a.steps:.2f} Newton iterations/step, {r['factorisations']} factorisations); "

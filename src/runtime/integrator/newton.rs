@@ -1,6 +1,7 @@
 //! The Newton matrix of the scaled index-3 system (module docs of
 //! [`super`]): analytic `M`, `K`, `D` and `C_q`, finite differences of the
-//! rest.
+//! rest in `q` and `q̇`, and the analytic derivatives of the stiffening
+//! forces with respect to `q̈` and `λ` (which the differences do not see).
 
 use super::{Integrator, SimError, State};
 use faer::reborrow::ReborrowMut;
@@ -31,6 +32,8 @@ impl Integrator {
                 .add_mass_matrix(&trial.q, bh2 * bp, m.rb_mut().submatrix_mut(0, 0, nq, nq));
             self.sys
                 .add_linear_tangent(bh2, bh2 * gp, m.rb_mut().submatrix_mut(0, 0, nq, nq));
+            self.sys
+                .add_stiffening_tangent(t, &trial.q, &trial.v, bh2 * bp, m.rb_mut());
             for j in 0..nq {
                 let e = 1e-7 * self.scales[j].max(trial.q[j].abs());
                 let (q0, v0) = (trial.q[j], trial.v[j]);
