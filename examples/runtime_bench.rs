@@ -14,6 +14,8 @@
 //! 50 N m — is 0.1 % of `√(k_a k_b)`; `STIFFENING_SCALE` sets another fraction). CASE is `pendulum` (default) or
 //! `spinup`: the hinge becomes a rotation driver about the global z axis,
 //! spinning the body up to 20 rad/s in 0.5 s (`TimeFn::SpinUp`).
+//! `STIFFENING_TANGENT=off` leaves the `q̈` and `λ` derivatives of the
+//! stiffening forces out of the Newton matrix (`Options::stiffening_tangent`).
 //!
 //! The synthetic body is a 1 m steel-like beam (10 kg) of lumped nodes with
 //! 20 made-up, M-orthonormal bending/torsion shapes clamped at x = 0 and
@@ -230,6 +232,7 @@ fn main() {
     let opts = Options {
         step: h,
         rho_inf: rho,
+        stiffening_tangent: std::env::var("STIFFENING_TANGENT").map_or(true, |v| v != "off"),
         ..Default::default()
     };
     let t0 = Instant::now();

@@ -242,6 +242,11 @@ BAD = [
     ("interval = 0.02\nsensors", "interval = 0.0125\nsensors", "output.interval", "multiple of the step"),
     ("modal_coordinates = [1e-4, 0, -2e-5, 0]", "modal_coordinates = [1e-4]", "body[0].modal_coordinates",
      "expected 4 values"),
+    ("damping_ratio = 0.01", 'damping_ratio = 0.01\nstiffening = "yes"', "body[0].stiffening", "expected a boolean"),
+    ("axis = [0, 1, 0]", 'axis = [0, 1, 0]\nangle = { type = "spin_up", omega = 6.0 }', "joint[0].angle.duration",
+     "missing key `duration`"),
+    ("axis = [0, 1, 0]", 'axis = [0, 1, 0]\nangle = { type = "spin_up", omega = 6.0, duration = -1.0 }',
+     "joint[0].angle", "positive duration"),
 ]
 
 
@@ -439,3 +444,28 @@ scale = {{ type = "constant", value = 1.0 }}"""
     assert np.abs(p - p[0]).max() < 1e-12 * np.abs(p).max()
     dh = h - h[0] - np.outer(t, Tq)
     assert np.abs(dh).max() < 1e-6 * np.abs(h).max(), np.abs(dh).max()
+
+
+def test_stiffening_is_reported_per_body(sim_bin, beam_body, tmp_path):
+    """One line per flexible body at start: stiffened with its number of
+    load cases, or why not (no tensors in the body file, or `stiffening =
+    false`); nothing with -q. A spin-up driver checks."""
+    text = PENDULUM.format(body=beam_body, anim="anim.msh", scale=1.0)
+    for extra, expect in [("", None), ("stiffening = false", "not stiffened: ")]:
+        path = tmp_path / "s.toml"
+        path.write_text(text.replace("damping_ratio = 0.01", "damping_ratio = 0.01\n" + extra))
+        proc = sim(sim_bin, path, "--check")
+        assert proc.returncode == 0, proc.stderr
+        lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("body 'beam': ")]
+        assert len(lines) == 1, proc.stderr
+        if expect is None:
+            assert ("stiffened, " in lines[0] and "load cases" in lines[0]) or \
+                "not stiffened: the body file has no stiffening tensors" in lines[0], lines[0]
+        else:
+            assert lines[0].startswith("body 'beam': " + expect), lines[0]
+        quiet = sim(sim_bin, path, "--check", "-q")
+        assert quiet.returncode == 0 and "body 'beam'" not in quiet.stderr, quiet.stderr
+    path = tmp_path / "spin.toml"
+    path.write_text(text.replace("axis = [0, 1, 0]", 'axis = [0, 0, 1]\nangle = { type = "spin_up", omega = 6.0, duration = 0.1 }'))
+    proc = sim(sim_bin, path, "--check")
+    assert proc.returncode == 0, proc.stderr

@@ -26,6 +26,31 @@
 //! kept (modified Newton) until an iteration contracts by less than a factor
 //! 4, then rebuilt at the current iterate. The non-linear part `∂g/∂q`
 //! (inertia, gravity, loads, constraint reactions) is by finite differences.
+//!
+//! Geometric stiffening (`(Σ_j p_j K̄_G^j) q_f`, [`super::stiffening`]) is
+//! part of `g`: the differences in `q` and `q̇` see how the loads `p_j`
+//! depend on the orientation and the angular velocity. Its loads also
+//! depend on `q̈` (frame and angular accelerations) and on `λ` (joint
+//! reactions at interfaces), which the differences do not see; these
+//! derivatives are added analytically (`K̄_G^j q_f` times `A` or `Ḡ`, and
+//! times the reaction wrench of each constraint row;
+//! [`Options::stiffening_tangent`]). Measured with
+//! `examples/runtime_bench.rs` (the 20-mode pendulum body of
+//! `tools/bench/runtime.py`, synthetic `K̄_G` for its 18 load cases whose
+//! `p_j K̄_G^j` at typical loads is a fraction s of `√(k_a k_b)`; 10⁴ steps
+//! of 0.1 ms; Newton iterations per step / factorisations):
+//!
+//! | case | no stiffening | s = 1e-4, with / without the derivatives | s = 1e-3, with / without |
+//! |---|---|---|---|
+//! | pendulum (gravity, hinge reaction) | 2.13 / 400 | 2.17 / 407, 2.52 / 356 | 3.31 / 274, 3.70 / 182 |
+//! | spin-up 0 → 20 rad/s in 0.5 s | 4.81 / 43 | 4.83 / 43, 4.83 / 43 | both stall at t = 0.69 s |
+//!
+//! With the derivatives, stiffening at strain-like levels (s = 1e-4) costs
+//! 2 % more Newton iterations; without them the pendulum needs 18 % more. (An
+//! earlier synthetic set without decay away from the diagonal, s = 1e-3,
+//! failed to converge at t = 4 ms without them.) At s = 1e-3 the extra
+//! iterations come from the modified Newton's kept matrix, whose
+//! `Σ p_j K̄_G^j` ages with the loads.
 
 mod init;
 mod newton;
@@ -85,6 +110,10 @@ pub struct Options {
     /// first, of the previous step) predicts a residual within the
     /// tolerances, saving the final residual evaluation.
     pub estimate_convergence: bool,
+    /// Add the analytic derivatives of the stiffening forces with respect
+    /// to `q̈` and `λ` to the Newton matrix (module documentation); off
+    /// only to measure what they bring.
+    pub stiffening_tangent: bool,
 }
 
 impl Default for Options {
@@ -97,6 +126,7 @@ impl Default for Options {
             max_iterations: 25,
             full_newton: false,
             estimate_convergence: true,
+            stiffening_tangent: true,
         }
     }
 }

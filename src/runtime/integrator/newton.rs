@@ -32,8 +32,10 @@ impl Integrator {
                 .add_mass_matrix(&trial.q, bh2 * bp, m.rb_mut().submatrix_mut(0, 0, nq, nq));
             self.sys
                 .add_linear_tangent(bh2, bh2 * gp, m.rb_mut().submatrix_mut(0, 0, nq, nq));
-            self.sys
-                .add_stiffening_tangent(t, &trial.q, &trial.v, bh2 * bp, m.rb_mut());
+            if self.opts.stiffening_tangent {
+                self.sys
+                    .add_stiffening_tangent(t, &trial.q, &trial.v, bh2 * bp, m.rb_mut());
+            }
             for j in 0..nq {
                 let e = 1e-7 * self.scales[j].max(trial.q[j].abs());
                 let (q0, v0) = (trial.q[j], trial.v[j]);

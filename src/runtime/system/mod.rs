@@ -17,10 +17,11 @@ use super::kinematics::{rotation, theta_dot_from_omega, Quat, V3};
 use faer::MatMut;
 
 mod energies;
+mod loads;
 mod measures;
 mod stiffen;
 pub use energies::Energies;
-use stiffen::{add_applied_load, add_reaction_load, stiffened_interface, LoadBuffers};
+use loads::{add_applied_load, add_reaction_load, stiffened_interface, LoadBuffers};
 
 /// A system of bodies, joints and forces.
 #[derive(Clone, Debug)]
@@ -382,6 +383,17 @@ impl System {
             }
             row += ne;
         }
+        self.add_forces(t, q, v, r);
+        if stiff {
+            self.add_stiffening(q, v, a, r);
+        }
+    }
+
+    /// Adds the applied forces (`−Q_a`) to `r` and their magnitudes to
+    /// `absr`; loads at interface markers of stiffened bodies also into
+    /// those bodies' interface loads.
+    fn add_forces(&mut self, t: f64, q: &[f64], v: &[f64], r: &mut [f64]) {
+        let absr = &mut self.absr;
         for f in &self.forces {
             match f {
                 Force::Point {
@@ -433,9 +445,6 @@ impl System {
                     }
                 }
             }
-        }
-        if stiff {
-            self.add_stiffening(q, v, a, r);
         }
     }
 
