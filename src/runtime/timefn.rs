@@ -102,7 +102,9 @@ impl TimeFn {
             TimeFn::Polynomial(c) if c.is_empty() => {
                 Err("polynomial needs at least one coefficient".into())
             }
-            TimeFn::SpinUp { omega, duration } if !(*duration > 0.0 && duration.is_finite()) || !omega.is_finite() => {
+            TimeFn::SpinUp { omega, duration }
+                if !(*duration > 0.0 && duration.is_finite() && omega.is_finite()) =>
+            {
                 Err(format!("spin_up needs a finite omega and a positive duration, got omega = {omega}, duration = {duration}"))
             }
             _ => Ok(()),

@@ -216,7 +216,7 @@ pub(crate) struct RawTimeFnTable {
 #[derive(Debug, Clone)]
 pub(crate) enum RawTimeFn {
     Number(f64),
-    Table(RawTimeFnTable),
+    Table(Box<RawTimeFnTable>),
 }
 
 impl<'de> Deserialize<'de> for RawTimeFn {
@@ -241,7 +241,7 @@ impl<'de> Deserialize<'de> for RawTimeFn {
                 map: A,
             ) -> Result<RawTimeFn, A::Error> {
                 RawTimeFnTable::deserialize(serde::de::value::MapAccessDeserializer::new(map))
-                    .map(RawTimeFn::Table)
+                    .map(|t| RawTimeFn::Table(Box::new(t)))
             }
         }
         d.deserialize_any(V)
