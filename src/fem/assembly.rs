@@ -11,8 +11,10 @@
 //!
 //! and the scalar mass is `M_s,ab = ∫ ρ N_a N_b dV`, so that the kinetic energy
 //! of a nodal velocity field `v` is `½ Σ_c v_cᵀ M_s v_c`. Integrals use the
-//! element's default quadrature rule ([`quadrature::default_stiffness_degree`],
-//! [`quadrature::default_mass_degree`]), exact for undistorted elements.
+//! element rule ([`ElementRule`], of degree
+//! [`quadrature::element_degree`](super::quadrature::element_degree), the
+//! larger of the default stiffness and mass degrees), exact for undistorted
+//! elements.
 //!
 //! Runs of elements in spatial order are coloured so that no two runs of one
 //! colour share a node ([`colour_elements`]); the colours are assembled one
@@ -20,12 +22,11 @@
 //! disjoint entries. The summation order of every entry is therefore fixed:
 //! the result does not depend on the number of threads.
 
-use super::element;
 use super::error::FemError;
 use super::material::{Material, MaterialAssignment};
 use super::pattern::{colour_elements, NodePattern};
-use super::quadrature;
-use crate::mesh::{ElementKind, Mesh};
+use super::reference::ElementRule;
+use crate::mesh::Mesh;
 use faer::sparse::SparseColMat;
 use rayon::prelude::*;
 
@@ -40,6 +41,11 @@ pub struct Assembly {
     pub scalar_mass: SparseColMat<usize, f64>,
     /// Volume of each block's elements, in mesh block order.
     pub element_volumes: Vec<Vec<f64>>,
+    /// The resolved material table (index 0: the default material; see
+    /// [`MaterialAssignment::resolve`]).
+    pub materials: Vec<Material>,
+    /// Per mesh block and element, the index of its material in `materials`.
+    pub element_materials: Vec<Vec<u16>>,
 }
 
 impl Assembly {
@@ -69,43 +75,6 @@ impl Assembly {
     }
 }
 
-/// Reference-element data of one block: shape values and gradients at the
-/// quadrature points, computed once.
-struct Reference {
-    nodes: usize,
-    weights: Vec<f64>,
-    /// `N_a(ξ_q)`, `q`-major: `n[q * nodes + a]`.
-    n: Vec<f64>,
-    /// `∂N_a/∂ξ(ξ_q)`, `q`-major.
-    dn: Vec<[f64; 3]>,
-}
-
-impl Reference {
-    fn new(kind: ElementKind) -> Self {
-        let degree =
-            quadrature::default_stiffness_degree(kind).max(quadrature::default_mass_degree(kind));
-        let rule = quadrature::rule(kind, degree);
-        let nodes = kind.node_count();
-        let nq = rule.weights.len();
-        let mut n = vec![0.0; nq * nodes];
-        let mut dn = vec![[0.0; 3]; nq * nodes];
-        for (q, xi) in rule.points.iter().enumerate() {
-            element::shape(
-                kind,
-                *xi,
-                &mut n[q * nodes..(q + 1) * nodes],
-                &mut dn[q * nodes..(q + 1) * nodes],
-            );
-        }
-        Reference {
-            nodes,
-            weights: rule.weights.to_vec(),
-            n,
-            dn,
-        }
-    }
-}
-
 /// Nodes of the largest element (hex27).
 const MAX_NODES: usize = 27;
 /// Elements per colouring run (see [`colour_elements`]).
@@ -123,7 +92,7 @@ struct Scratch {
 /// Element stiffness and scalar mass into `s.ke`, `s.me`; `None` if the
 /// Jacobian determinant is not positive at some quadrature point. Returns the
 /// element volume.
-fn element_matrices(r: &Reference, mat: &Material, s: &mut Scratch) -> Option<f64> {
+fn element_matrices(r: &ElementRule, mat: &Material, s: &mut Scratch) -> Option<f64> {
     let nn = r.nodes;
     s.ke.clear();
     s.ke.resize(nn * nn, [0.0; 9]);
@@ -147,28 +116,16 @@ fn element_matrices(r: &Reference, mat: &Material, s: &mut Scratch) -> Option<f6
 /// With `G_ab = Σ_q w_q det J_q ∇N_a ∇N_bᵀ` the stiffness block is
 /// `K_ab = λ G_ab + μ (G_abᵀ + tr(G_ab) 1)`, which needs 9 multiply-adds per
 /// node pair and quadrature point. Only `b ≥ a` is computed, then mirrored.
-fn kernel<const NN: usize>(r: &Reference, mat: &Material, s: &mut Scratch) -> Option<f64> {
+fn kernel<const NN: usize>(r: &ElementRule, mat: &Material, s: &mut Scratch) -> Option<f64> {
     let coords: &[[f64; 3]; NN] = s.coords.as_slice().try_into().expect("coords of NN nodes");
     let mut gsum = [[[0.0f64; 9]; NN]; NN];
     let mut msum = [[0.0f64; NN]; NN];
     let mut grad = [[0.0f64; 3]; NN];
     let mut volume = 0.0;
-    for (q, &w) in r.weights.iter().enumerate() {
-        let dn: &[[f64; 3]; NN] = r.dn[q * NN..(q + 1) * NN].try_into().expect("NN gradients");
+    for q in 0..r.len() {
         let nq: &[f64; NN] = r.n[q * NN..(q + 1) * NN].try_into().expect("NN values");
-        let jac = element::jacobian(dn, coords);
-        let (inv, det) = element::inverse_and_det(jac);
-        if !(det > 0.0) {
-            return None;
-        }
-        let wd = w * det;
+        let wd = r.gradients(q, coords, &mut grad)?;
         volume += wd;
-        // ∇N_a = J⁻ᵀ ∂N_a/∂ξ
-        for (g, d) in grad.iter_mut().zip(dn) {
-            for i in 0..3 {
-                g[i] = d[0] * inv[0][i] + d[1] * inv[1][i] + d[2] * inv[2][i];
-            }
-        }
         for a in 0..NN {
             let ga = [wd * grad[a][0], wd * grad[a][1], wd * grad[a][2]];
             let na = wd * nq[a];
@@ -230,7 +187,11 @@ pub fn assemble(mesh: &Mesh, materials: &MaterialAssignment) -> Result<Assembly,
     let (table, element_material) = materials.resolve(mesh)?;
     let pattern = NodePattern::of_mesh(mesh);
     let colouring = colour_elements(mesh, RUN);
-    let refs: Vec<Reference> = mesh.blocks.iter().map(|b| Reference::new(b.kind)).collect();
+    let refs: Vec<ElementRule> = mesh
+        .blocks
+        .iter()
+        .map(|b| ElementRule::new(b.kind))
+        .collect();
     // Zeroed by writes, in parallel: the scatter adds into fresh memory, and
     // `vec![…; n]` would leave its pages to be mapped on the first read (the
     // shared zero page) and copied on the first write, two faults and a TLB
@@ -272,17 +233,7 @@ pub fn assemble(mesh: &Mesh, materials: &MaterialAssignment) -> Result<Assembly,
         }
     }
     if !inverted.is_empty() {
-        inverted.sort_unstable();
-        let tags = inverted
-            .iter()
-            .take(10)
-            .map(|&(b, e)| mesh.blocks[b as usize].tags[e as usize])
-            .collect();
-        return Err(FemError::InvertedElements {
-            path: mesh.path.clone(),
-            count: inverted.len(),
-            tags,
-        });
+        return Err(FemError::inverted(mesh, inverted));
     }
     let (k_val, ms_val) = split_pairs(&pattern, &pairs);
     drop(pairs);
@@ -293,6 +244,8 @@ pub fn assemble(mesh: &Mesh, materials: &MaterialAssignment) -> Result<Assembly,
         stiffness,
         scalar_mass,
         element_volumes: volumes,
+        materials: table,
+        element_materials: element_material,
     })
 }
 

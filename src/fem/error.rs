@@ -1,8 +1,9 @@
 //! Errors of the finite-element stage.
 
+use crate::mesh::Mesh;
 use std::path::PathBuf;
 
-/// Why assembly could not be done.
+/// Why assembly, stress recovery or the geometric stiffness could not be done.
 #[derive(Debug, thiserror::Error)]
 pub enum FemError {
     /// A material parameter is out of its physical range.
@@ -45,4 +46,35 @@ pub enum FemError {
         /// Tags of the first offending elements (at most 10).
         tags: Vec<u64>,
     },
+    /// An input's dimensions do not fit the mesh or the assembly.
+    #[error("{}: {what} has {got}, expected {expected}", path.display())]
+    DimensionMismatch {
+        /// The mesh file.
+        path: PathBuf,
+        /// Which input.
+        what: String,
+        /// What it should have.
+        expected: String,
+        /// What it has.
+        got: String,
+    },
+}
+
+impl FemError {
+    /// The [`FemError::InvertedElements`] error of the `(block, element)`
+    /// pairs in `found` (any order): their count and the gmsh tags of the
+    /// first 10 in block and element order.
+    pub(crate) fn inverted(mesh: &Mesh, mut found: Vec<(u32, u32)>) -> FemError {
+        found.sort_unstable();
+        let tags = found
+            .iter()
+            .take(10)
+            .map(|&(b, e)| mesh.blocks[b as usize].tags[e as usize])
+            .collect();
+        FemError::InvertedElements {
+            path: mesh.path.clone(),
+            count: found.len(),
+            tags,
+        }
+    }
 }

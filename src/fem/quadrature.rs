@@ -90,6 +90,13 @@ pub fn default_stiffness_degree(kind: ElementKind) -> usize {
     default_mass_degree(kind)
 }
 
+/// Degree of the one rule per kind that the element loops use: the assembly
+/// of `K` and `M_s` together, the stress recovery and the geometric stiffness
+/// (`max(`[`default_stiffness_degree`]`, `[`default_mass_degree`]`)`).
+pub fn element_degree(kind: ElementKind) -> usize {
+    default_stiffness_degree(kind).max(default_mass_degree(kind))
+}
+
 /// Number of Gauss–Legendre points exact for degree `d` in one direction.
 pub(crate) fn gauss_points_for_degree(d: usize) -> usize {
     d / 2 + 1
