@@ -7,7 +7,8 @@
 #   body      the hex8 block tests/data/hex8_41a.msh reduced with each
 #             configuration of tests/data/config/, a tet4 block with defaults,
 #             and tests/data/*.ffrb (format 1: no digests, so the fuzzer
-#             reaches the checks and the uses of the data)
+#             reaches the checks and the uses of the data; format 2: no
+#             stiffening)
 #   config    meshes/*.toml, src/config/example.toml, examples/pendulum/beam.toml,
 #             tests/data/config/*.toml
 #   scenario  examples/pendulum/pendulum.toml, tests/data/scenario/*.toml

@@ -52,7 +52,7 @@ fn layout_is_safetensors_with_sorted_names_and_metadata() {
     assert_eq!(meta_len, n);
     let md = meta.metadata().as_ref().unwrap();
     assert_eq!(md["format"], "ffrb");
-    assert_eq!(md["format_version"], "2");
+    assert_eq!(md["format_version"], "3");
     let doc: Value = serde_json::from_str(&md["ffrb"]).unwrap();
     assert_eq!(doc["units"]["length"], "m");
     assert_eq!(doc["mode_count"], 5);
@@ -226,13 +226,13 @@ fn wrong_shapes_dtypes_and_missing_tensors() {
 fn newer_format_version_is_refused() {
     let bytes = body(false).to_bytes().unwrap();
     let newer = rewrite(&bytes, |h| {
-        h["__metadata__"]["format_version"] = Value::String("3".into());
+        h["__metadata__"]["format_version"] = Value::String("4".into());
     });
     let e = load_err(&newer);
-    assert!(matches!(e, BodyError::NewerVersion { version: 3, .. }));
+    assert!(matches!(e, BodyError::NewerVersion { version: 4, .. }));
     assert!(
         e.to_string()
-            .contains("written by a newer ffr-reduce (format_version 3 > 2)"),
+            .contains("written by a newer ffr-reduce (format_version 4 > 3)"),
         "{e}"
     );
 }

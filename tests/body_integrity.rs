@@ -16,34 +16,12 @@ mod body_edit;
 mod common;
 
 use body_edit::{
-    file_range, get_f64, redigest, redigest_with, rewrite, sample_body, set_f64, set_f64s, split,
+    assert_written_again, corrupt_msg, file_range, get_f64, load, load_err, redigest,
+    redigest_with, reduce_with_cli, rewrite, sample_body, set_f64, set_f64s, split,
 };
 use ffr_reduce::body::{Body, BodyError, FileInfo, HashAlgorithm, Integrity, LoadOptions};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-
-fn load(bytes: &[u8]) -> Result<(Body, FileInfo), BodyError> {
-    Body::from_bytes_with(bytes, Path::new("bad.ffrb"), LoadOptions::default())
-}
-
-fn load_err(bytes: &[u8]) -> BodyError {
-    match load(bytes) {
-        Ok(_) => panic!("a bad file was accepted"),
-        Err(e) => e,
-    }
-}
-
-/// The message of a refused file, which must be `Corrupt` and name it.
-fn corrupt_msg(bytes: &[u8]) -> String {
-    let e = load_err(bytes);
-    let msg = e.to_string();
-    assert!(matches!(e, BodyError::Corrupt { .. }), "{msg}");
-    assert!(
-        msg.starts_with("bad.ffrb is a corrupt body file: "),
-        "{msg}"
-    );
-    msg
-}
 
 fn v1_fixture() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/body_v1_beam_tet10.ffrb")
@@ -57,7 +35,7 @@ fn a_changed_byte_in_any_tensor_is_refused_naming_it() {
     assert_eq!(
         info,
         FileInfo {
-            format_version: 2,
+            format_version: 3,
             integrity: Integrity::Verified(HashAlgorithm::Blake3)
         }
     );
@@ -203,13 +181,13 @@ fn digest_entries_must_be_complete_and_well_formed() {
             edit_meta(&bytes, |md| {
                 md.remove("hash");
             }),
-            "format version 2 needs __metadata__.hash",
+            "format version 3 needs __metadata__.hash",
         ),
         (
             edit_meta(&bytes, |md| {
                 md.remove("ffrb_digest");
             }),
-            "format version 2 needs __metadata__.ffrb_digest",
+            "format version 3 needs __metadata__.ffrb_digest",
         ),
         (
             edit_meta(&bytes, |md| {
@@ -447,28 +425,18 @@ fn format_version_1_files_still_load() {
         }
     );
     assert_eq!(v1.mode_count(), 10);
-    // the same input through this build: a version-2 file of the same body
-    let dir = std::env::temp_dir().join(format!("ffr-body-integrity-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let out = dir.join("beam_v2.ffrb");
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let status = std::process::Command::new(env!("CARGO_BIN_EXE_ffr-reduce"))
-        .arg(root.join("meshes/beam_tet10.msh"))
-        .arg("--config")
-        .arg(root.join("meshes/beam_tet10.toml"))
-        .args(["-n", "4", "-q", "-o"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(status.status.success(), "{status:?}");
-    let (v2, info2) = Body::load_with(&out, LoadOptions::default()).unwrap();
-    assert_eq!(info2.integrity, Integrity::Verified(HashAlgorithm::Blake3));
-    // exact: the numerics did not change between the two builds
-    assert_eq!(v1.invariants, v2.invariants);
-    assert_eq!(v1, v2);
-    // written again, the version-1 body gives the version-2 file's bytes
-    assert_eq!(v1.to_bytes().unwrap(), std::fs::read(&out).unwrap());
-    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(v1.stiffening, None);
+    // the same input through this build: a current-version file of the
+    // same body, with the numerics unchanged
+    let (v3, v3_bytes) = reduce_with_cli(
+        "body-integrity",
+        "meshes/beam_tet10.msh",
+        "meshes/beam_tet10.toml",
+        &["-n", "4"],
+    );
+    let (_, info3) = load(&v3_bytes).unwrap();
+    assert_eq!(info3.integrity, Integrity::Verified(HashAlgorithm::Blake3));
+    assert_written_again(&v1, &v3, &v3_bytes);
     // a version-1 file has no digests, but its content is still checked
     let r = file_range(&bytes, "invariants/K_ff");
     let mut bad = bytes.clone();

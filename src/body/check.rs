@@ -9,7 +9,11 @@
 //!   with `τ =` [`SYMMETRY_TOLERANCE`];
 //! * the inertia tensor about the centre of mass `J = tr(I') 1 − I'`,
 //!   `I' = I − m c cᵀ` ([`Invariants::mass_properties`]; TR05 §2.2)
-//!   positive definite (a body of volume elements is never a line).
+//!   positive definite (a body of volume elements is never a line);
+//! * the stiffening cases (format 3): valid load cases, each
+//!   once, interface cases naming an interface of the body, and each
+//!   `K̄_G^j = Φᵀ K_G(σ_j) Φ` m × m and symmetric like `K_ff` (`K_G(σ)` is
+//!   symmetric for any σ, so is its projection).
 //!
 //! The tolerance: [`Invariants::compute`] and [`Damping`](super::Damping)
 //! symmetrise as `½(A_ij + A_ji)`, which is exactly symmetric in IEEE
@@ -21,7 +25,7 @@
 //! version-1 files where they show); changed bytes are the digests' job
 //! ([`super::integrity`]).
 
-use super::types::Invariants;
+use super::types::{Invariants, LoadCase, Stiffening};
 use faer::MatRef;
 
 /// Relative symmetry tolerance τ = 256 ε ≈ 5.7e-14.
@@ -117,6 +121,59 @@ pub(crate) fn invariants(inv: &Invariants) -> Result<(), String> {
              definite: eigenvalues [{:e}, {:e}, {:e}] kg m²",
             eig[0], eig[1], eig[2]
         ));
+    }
+    Ok(())
+}
+
+/// True when `c` is one of the cases of [`LoadCase::all`] for some
+/// interface names (axes < 3, `i ≤ j`, DOF < 6, a non-empty interface name
+/// that survives [`LoadCase::name`] → [`LoadCase::from_name`]).
+fn valid_case(c: &LoadCase) -> bool {
+    let in_range = match c {
+        LoadCase::Acceleration { axis } | LoadCase::AngularAcceleration { axis } => *axis < 3,
+        LoadCase::Centrifugal { i, j } => i <= j && *j < 3,
+        LoadCase::Interface { interface, dof } => !interface.is_empty() && *dof < 6,
+    };
+    in_range && LoadCase::from_name(&c.name()).as_ref() == Some(c)
+}
+
+/// The stiffening checks of the module documentation for a body with
+/// `interfaces` (names) and `m` modal coordinates (values already finite).
+pub(crate) fn stiffening(s: &Stiffening, interfaces: &[&str], m: usize) -> Result<(), String> {
+    for (k, case) in s.cases.iter().enumerate() {
+        if !valid_case(&case.load) {
+            return Err(format!(
+                "stiffening case {} ({:?}) is not a valid load case",
+                k + 1,
+                case.load
+            ));
+        }
+        let name = format!("stiffening/{}", case.load.name());
+        if s.cases[..k].iter().any(|c| c.load == case.load) {
+            return Err(format!("{name} is listed twice"));
+        }
+        if let LoadCase::Interface { interface, .. } = &case.load {
+            if !interfaces.contains(&interface.as_str()) {
+                return Err(format!(
+                    "{name} is a load case of interface '{interface}', which the body does \
+                     not have (interfaces: {})",
+                    if interfaces.is_empty() {
+                        "none".to_string()
+                    } else {
+                        interfaces.join(", ")
+                    }
+                ));
+            }
+        }
+        let a = &case.matrix;
+        if a.nrows() != m || a.ncols() != m {
+            return Err(format!(
+                "{name} is {} × {}, expected {m} × {m} (the mode count)",
+                a.nrows(),
+                a.ncols()
+            ));
+        }
+        symmetric(&name, "K_G", a.as_ref())?;
     }
     Ok(())
 }

@@ -14,8 +14,8 @@
 //! | key | value |
 //! |---|---|
 //! | `format` | `"ffrb"` |
-//! | `format_version` | `"2"` (`"1"`: files without content hash, still read) |
-//! | `ffrb` | a JSON document (see [`super::header`]) with the units (SI), tool version, source mesh name and SHA-256, configuration, body frame, damping, the mode table (frequency, kind), the interface names and couplings and the full-mode layout |
+//! | `format_version` | `"3"` (`"2"`: files without stiffening, `"1"`: without content hash either; both still read) |
+//! | `ffrb` | a JSON document (see [`super::header`]) with the units (SI), tool version, source mesh name and SHA-256, configuration, body frame, damping, the mode table (frequency, kind), the interface names and couplings, the full-mode layout and `stiffening`: `null` or the stored load cases in order ([`LoadCase::name`](super::LoadCase::name)) |
 //! | `hash` | `"blake3"`: the content hash (`"sha256"` is read too) |
 //! | `tensor_digests` | JSON object text: tensor name → lowercase hex digest of its data bytes, for every tensor |
 //! | `ffrb_digest` | lowercase hex digest of the `ffrb` document text |
@@ -24,14 +24,19 @@
 //!
 //! [`Body::load`] checks, in this order, and names the file in every error:
 //! the container (length field, header, offsets, truncation), the format name
-//! and version; the digests ([`super::integrity`]: a digest for every tensor
+//! and version (which the header document repeats, under its digest); the
+//! digests ([`super::integrity`]: a digest for every tensor
 //! and none for a missing one, then each tensor's bytes against its digest,
 //! naming the first tensor that does not match — [`BodyError::DigestMismatch`]);
 //! each tensor's presence, dtype and shape against the header's mode and
 //! node counts, all values finite; then the semantic checks of
 //! [`super::check`] (mass > 0, `m_ff`, `K_ff`, `D_ff`, `I`, `S̄_kl` symmetric,
-//! inertia tensor positive definite). Format-version-1 files have no
-//! digests and get every other check ([`Integrity::Absent`]).
+//! inertia tensor positive definite; format 3: the stiffening cases are
+//! load-case names, interface cases name interfaces of the file, every
+//! listed `stiffening/` tensor is present and no other, each m × m,
+//! symmetric). Format-version-1 files have no digests and get every other
+//! check ([`Integrity::Absent`]); files of versions 1 and 2 load without
+//! stiffening.
 //! [`Body::load_with`] can skip the hashing, for trusted files and for
 //! measuring its cost: with 1 GB of full modes, hashing takes 0.6–0.8 s and
 //! loading 7–9 s, of which the check is 5–13 % (median difference of
@@ -59,10 +64,17 @@
 //! | `modes/lumped_mass` | F64 | `[n]` | HRZ-lumped nodal masses (sum = m) |
 //! | `mesh/elements/<kind>/connectivity` | I64 | `[e, nodes]` | node indices (0-based, gmsh order) |
 //! | `mesh/elements/<kind>/tags` | I64 | `[e]` | gmsh element tags |
+//! | `stiffening/<case>` | F64 | `[m, m]` | `K̄_G^j = Φᵀ K_G(σ_j) Φ` of unit load case j ([`LoadCase`](super::LoadCase)) |
 //!
-//! The `modes/` and `mesh/` tensors are present only with full modes.
-//! Unknown tensors are ignored on reading (in a version-2 file they need a
-//! digest all the same).
+//! The `modes/` and `mesh/` tensors are present only with full modes, the
+//! `stiffening/` tensors only when the header lists stiffening cases:
+//! `<case>` is `acceleration_x|y|z` and `angular_acceleration_x|y|z` (unit
+//! acceleration of the frame origin and unit angular acceleration, body
+//! axes: body force `−ρ e_k` and `−ρ e_k × x̄`), `omega_ij` (`i ≤ j`, the
+//! unit product `ω_i ω_j`: body force `−ρ c_ij(x̄)`), and
+//! `interfaces/<name>/force_x|y|z`, `moment_x|y|z` (unit force or moment on
+//! the interface master, body axes). Unknown tensors are ignored on reading
+//! (in a version-2 or -3 file they need a digest all the same).
 //!
 //! # Determinism
 //!
@@ -209,8 +221,29 @@ fn tensors(body: &Body) -> Vec<Tensor> {
             ));
         }
     }
+    if let Some(s) = &body.stiffening {
+        for c in &s.cases {
+            t.push(f64_tensor(
+                format!("stiffening/{}", c.load.name()),
+                vec![m, m],
+                rows(&c.matrix),
+            ));
+        }
+    }
     t.sort_by(|a, b| a.name.cmp(&b.name));
     t
+}
+
+/// The stiffening checks of loading ([`check::stiffening`]), before the
+/// tensors are made (their names need valid load cases).
+fn stiffening_loadable(body: &Body) -> Result<(), String> {
+    match &body.stiffening {
+        None => Ok(()),
+        Some(s) => {
+            let names: Vec<&str> = body.interfaces.iter().map(|i| i.name.as_str()).collect();
+            check::stiffening(s, &names, body.mode_count())
+        }
+    }
 }
 
 /// The semantic checks of loading ([`super::check`]) on the tensors about
@@ -232,6 +265,9 @@ impl Body {
     /// header document. A body that [`Body::load`] would refuse (non-finite
     /// values, the semantic checks of [`super::check`]) is not written.
     pub fn to_bytes(&self) -> Result<Vec<u8>, BodyError> {
+        let would_not_load =
+            |e: String| BodyError::Invalid(format!("the body file would not load: {e}"));
+        stiffening_loadable(self).map_err(would_not_load)?;
         let tensors = tensors(self);
         for w in tensors.windows(2) {
             if w[0].name == w[1].name {
@@ -241,8 +277,7 @@ impl Body {
                 )));
             }
         }
-        loadable(self, &tensors)
-            .map_err(|e| BodyError::Invalid(format!("the body file would not load: {e}")))?;
+        loadable(self, &tensors).map_err(would_not_load)?;
         let doc = header::document(self).to_string();
         let data: Vec<(&str, &[u8])> = tensors
             .iter()

@@ -2,17 +2,21 @@
 //! that is not a tensor. See [`super::file`] for the whole layout.
 
 use super::damping::Damping;
-use super::types::{Body, BodyMetadata};
+use super::types::{Body, BodyMetadata, LoadCase};
 use crate::mesh::ElementKind;
 use crate::reduce::{Coupling, ModeInfo, ModeKind};
 use serde_json::{json, Map, Value};
 
 /// Format name in the header.
 pub const FORMAT: &str = "ffrb";
-/// The format version this build writes and the newest it reads: 2 (content
-/// digests, [`super::integrity`]); version-1 files, without digests, are
-/// still read.
-pub const FORMAT_VERSION: u64 = 2;
+/// The format version this build writes and the newest it reads: 3 (the
+/// geometric stiffness of the unit load cases, `stiffening/<case>`);
+/// version-2 files (content digests, [`super::integrity`], no stiffening)
+/// and version-1 files (neither) are still read, without stiffening.
+pub const FORMAT_VERSION: u64 = 3;
+
+/// First format version that can hold `stiffening/` tensors.
+pub const STIFFENING_VERSION: u64 = 3;
 
 /// The header fields that describe tensors (shapes are checked against them).
 #[derive(Clone, Debug, PartialEq)]
@@ -98,7 +102,40 @@ pub(crate) fn document(body: &Body) -> Value {
             .map(|i| json!({"name": i.name, "coupling": coupling_name(i.coupling)}))
             .collect::<Vec<_>>(),
         "full_modes": full,
+        "stiffening": body.stiffening.as_ref().map(|s| {
+            s.cases.iter().map(|c| c.load.name()).collect::<Vec<_>>()
+        }),
     })
+}
+
+/// The stiffening cases of a format-3 header document: `None` for `null`,
+/// else the cases in stored order (names parsed by
+/// [`LoadCase::from_name`], each listed once).
+pub(crate) fn stiffening_cases(doc: &Value) -> Result<Option<Vec<LoadCase>>, String> {
+    let list = match doc.get("stiffening") {
+        None => return Err("header has no 'stiffening' (null or a list of load cases)".into()),
+        Some(Value::Null) => return Ok(None),
+        Some(Value::Array(a)) => a,
+        Some(_) => return Err("header 'stiffening' is neither null nor a list".into()),
+    };
+    let mut cases = Vec::with_capacity(list.len());
+    for (k, v) in list.iter().enumerate() {
+        let name = v
+            .as_str()
+            .ok_or_else(|| format!("stiffening case {} of the header is not a string", k + 1))?;
+        let case = LoadCase::from_name(name).ok_or_else(|| {
+            format!(
+                "the header's stiffening case '{name}' is not a load case name (expected \
+                 acceleration_x|y|z, angular_acceleration_x|y|z, omega_ij with i ≤ j, or \
+                 interfaces/<interface>/force_x|y|z or moment_x|y|z)"
+            )
+        })?;
+        if cases.contains(&case) {
+            return Err(format!("the header lists stiffening case '{name}' twice"));
+        }
+        cases.push(case);
+    }
+    Ok(Some(cases))
 }
 
 fn field<'a>(o: &'a Map<String, Value>, key: &str) -> Result<&'a Value, String> {

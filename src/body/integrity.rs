@@ -1,4 +1,4 @@
-//! Content digests of a body file (format version 2).
+//! Content digests of a body file (format versions 2 and 3).
 //!
 //! `__metadata__` (safetensors allows only string values there) holds
 //!
@@ -8,7 +8,7 @@
 //! | `tensor_digests` | a JSON object text, tensor name → lowercase hex digest of the tensor's data bytes (its `data_offsets` range) |
 //! | `ffrb_digest` | lowercase hex digest of the `ffrb` header document (its UTF-8 text) |
 //!
-//! Every tensor of a version-2 file has a digest, unknown tensors too (a
+//! Every tensor of a version-2 or -3 file has a digest, unknown tensors too (a
 //! tool that adds a tensor adds its digest); a digest of a tensor that is
 //! not in the file is an error as well. Loading recomputes each digest and
 //! names the first tensor (in name order, which is data order) whose bytes
@@ -168,7 +168,7 @@ impl Integrity {
 /// What loading found out about the file besides the body.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FileInfo {
-    /// `format_version` of the file (1 or 2).
+    /// `format_version` of the file (1, 2 or 3).
     pub format_version: u64,
     /// Content-hash status.
     pub integrity: Integrity,
@@ -224,13 +224,17 @@ struct Stored {
 /// document digest.
 fn stored_digests(
     path: &Path,
+    version: u64,
     meta: &Map<String, Value>,
     names: &[&str],
 ) -> Result<Stored, BodyError> {
     let text = |key: &str| {
-        meta.get(key)
-            .and_then(Value::as_str)
-            .ok_or_else(|| corrupt(path, format!("format version 2 needs __metadata__.{key}")))
+        meta.get(key).and_then(Value::as_str).ok_or_else(|| {
+            corrupt(
+                path,
+                format!("format version {version} needs __metadata__.{key}"),
+            )
+        })
     };
     let alg_name = text(HASH_KEY)?;
     let alg = HashAlgorithm::from_name(alg_name).ok_or_else(|| {
@@ -311,7 +315,7 @@ pub(crate) fn verify(
         alg,
         document,
         tensors: stored,
-    } = stored_digests(path, meta, &names)?;
+    } = stored_digests(path, version, meta, &names)?;
     if !opts.verify_digests {
         return Ok(Integrity::NotChecked(alg));
     }

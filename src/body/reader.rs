@@ -3,9 +3,11 @@
 //! semantic checks ([`super::check`]). See [`super::file`] for the layout.
 
 use super::check;
-use super::header::{self, FullLayout, Layout, FORMAT, FORMAT_VERSION};
+use super::header::{self, FullLayout, Layout, FORMAT, FORMAT_VERSION, STIFFENING_VERSION};
 use super::integrity::{self, FileInfo, LoadOptions};
-use super::types::{Body, ElementSet, FullModes, Interface, Invariants};
+use super::types::{
+    Body, ElementSet, FullModes, Interface, Invariants, LoadCase, Stiffening, StiffeningCase,
+};
 use super::BodyError;
 use faer::Mat;
 use serde_json::{Map, Value};
@@ -275,6 +277,18 @@ impl<'a> Reader<'a> {
     fn body(mut self) -> Result<Body, BodyError> {
         let doc: Value = serde_json::from_str(&self.doc)
             .map_err(|e| self.corrupt(format!("the ffrb header is not valid JSON ({e})")))?;
+        // the document's copy of the version is covered by its digest
+        let version = self.info.format_version;
+        match doc.get("format_version").and_then(Value::as_u64) {
+            Some(v) if v == version => {}
+            other => {
+                return Err(self.corrupt(format!(
+                    "__metadata__.format_version is {version}, but the header document's \
+                     format_version is {}",
+                    other.map_or("missing".to_string(), |v| v.to_string())
+                )))
+            }
+        }
         let (metadata, layout) = header::parse(&doc).map_err(|e| self.corrupt(e))?;
         let Layout {
             mode_count: m,
@@ -321,13 +335,65 @@ impl<'a> Reader<'a> {
             None => None,
             Some(f) => Some(self.full_modes(&f, m)?),
         };
+        let stiffening = if self.info.format_version >= STIFFENING_VERSION {
+            let cases = header::stiffening_cases(&doc).map_err(|e| self.corrupt(e))?;
+            let names: Vec<&str> = interfaces.iter().map(|i| i.name.as_str()).collect();
+            self.stiffening(cases, &names, m)?
+        } else {
+            None
+        };
         Ok(Body {
             metadata,
             invariants,
             interfaces,
             full_modes,
-            stiffening: None,
+            stiffening,
         })
+    }
+
+    /// The `stiffening/<case>` tensors of the header's `cases` (every one
+    /// present, no other), with [`check::stiffening`].
+    fn stiffening(
+        &self,
+        cases: Option<Vec<LoadCase>>,
+        interfaces: &[&str],
+        m: usize,
+    ) -> Result<Option<Stiffening>, BodyError> {
+        let listed: Vec<String> = cases
+            .iter()
+            .flatten()
+            .map(|c| format!("stiffening/{}", c.name()))
+            .collect();
+        let mut names = self.st.names();
+        names.sort_unstable();
+        if let Some(extra) = names
+            .iter()
+            .find(|n| n.starts_with("stiffening/") && !listed.iter().any(|l| l == *n))
+        {
+            return Err(self.corrupt(match cases {
+                None => format!(
+                    "tensor '{extra}' is in the file, but the header lists no stiffening \
+                     cases (stiffening: null)"
+                ),
+                Some(_) => format!("tensor '{extra}' is not one of the header's stiffening cases"),
+            }));
+        }
+        let Some(cases) = cases else {
+            return Ok(None);
+        };
+        let mut out = Stiffening::default();
+        for (load, name) in cases.into_iter().zip(&listed) {
+            if !names.contains(&name.as_str()) {
+                return Err(self.corrupt(format!(
+                    "tensor '{name}' is missing (the header lists stiffening case '{}')",
+                    load.name()
+                )));
+            }
+            let matrix = self.mat(name, m, m)?;
+            out.cases.push(StiffeningCase { load, matrix });
+        }
+        check::stiffening(&out, interfaces, m).map_err(|e| self.corrupt(e))?;
+        Ok(Some(out))
     }
 
     fn full_modes(&self, f: &FullLayout, m: usize) -> Result<FullModes, BodyError> {

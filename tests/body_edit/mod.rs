@@ -8,11 +8,12 @@
 //! modules).
 #![allow(dead_code)]
 
-use ffr_reduce::body::{Body, BodySource, Damping, ElementSet};
+use ffr_reduce::body::{Body, BodyError, BodySource, Damping, ElementSet, FileInfo, LoadOptions};
 use ffr_reduce::fem::MaterialAssignment;
 use ffr_reduce::mesh::Mesh;
 use serde_json::{Map, Value};
 use std::ops::Range;
+use std::path::Path;
 
 /// The bodies of the body-file tests: a 0.5 × 0.1 × 0.08 m hex8 box (6 × 2 × 2
 /// elements) with face groups `root` and `tip`.
@@ -169,4 +170,69 @@ pub fn set_f64s(bytes: &[u8], edits: &[(&str, usize, f64)]) -> Vec<u8> {
         b[at..at + 8].copy_from_slice(&value.to_le_bytes());
     }
     redigest(&b)
+}
+
+/// Runs this build's `ffr-reduce MESH --config CONFIG ARGS -q` (paths
+/// relative to the repository) into a temporary file and loads it (digests
+/// verified); `tag` names the temporary directory.
+pub fn reduce_with_cli(tag: &str, mesh: &str, config: &str, args: &[&str]) -> (Body, Vec<u8>) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("ffr-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("body.ffrb");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_ffr-reduce"))
+        .arg(root.join(mesh))
+        .arg("--config")
+        .arg(root.join(config))
+        .args(args)
+        .args(["-q", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(status.status.success(), "{status:?}");
+    let bytes = std::fs::read(&out).unwrap();
+    let body = Body::from_bytes(&bytes, &out).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    (body, bytes)
+}
+
+/// `old`, the body of a file of an older format, is `new` (this build's
+/// body of the same input, file `new_bytes`): exactly the same numerics, and
+/// written again with what the older format cannot hold (the stiffening)
+/// and this build's effective configuration, it gives `new_bytes`.
+pub fn assert_written_again(old: &Body, new: &Body, new_bytes: &[u8]) {
+    assert_eq!(old.invariants, new.invariants);
+    assert_eq!(old.interfaces, new.interfaces);
+    assert_eq!(old.full_modes, new.full_modes);
+    assert_eq!(old.metadata.modes, new.metadata.modes);
+    let mut again = old.clone();
+    again.stiffening = new.stiffening.clone();
+    again.metadata.config = new.metadata.config.clone();
+    assert_eq!(&again, new);
+    assert_eq!(again.to_bytes().unwrap(), new_bytes);
+}
+
+/// Loads file bytes named `bad.ffrb`, digests verified.
+pub fn load(bytes: &[u8]) -> Result<(Body, FileInfo), BodyError> {
+    Body::from_bytes_with(bytes, Path::new("bad.ffrb"), LoadOptions::default())
+}
+
+/// The error of a file [`load`] must refuse.
+pub fn load_err(bytes: &[u8]) -> BodyError {
+    match load(bytes) {
+        Ok(_) => panic!("a bad file was accepted"),
+        Err(e) => e,
+    }
+}
+
+/// The message of a refused file, which must be `Corrupt` and name it.
+pub fn corrupt_msg(bytes: &[u8]) -> String {
+    let e = load_err(bytes);
+    let msg = e.to_string();
+    assert!(matches!(e, BodyError::Corrupt { .. }), "{msg}");
+    assert!(
+        msg.starts_with("bad.ffrb is a corrupt body file: "),
+        "{msg}"
+    );
+    msg
 }

@@ -38,7 +38,7 @@ def test_inspect_json(body_file, ffr_bin):
     assert [i["name"] for i in out["interfaces"]] == ["fixed", "tip"]
     assert out["damping"] == {"kind": "rayleigh", "alpha": 0.1, "beta": 1e-6}
     assert out["full_modes"]["node_count"] == len(b.tags)
-    assert out["format"] == "ffrb" and out["format_version"] == 2
+    assert out["format"] == "ffrb" and out["format_version"] == 3
     assert out["content_hash"] == {"algorithm": "blake3", "status": "verified"}
 
 
@@ -73,7 +73,7 @@ def test_bad_body_files(body_file, ffr_bin, tmp_path):
         "truncated.ffrb": (data[: len(data) // 2], "is truncated"),
         "mesh.ffrb": (mesh.read_bytes(), "is not an ffr-reduce body file"),
         "empty.ffrb": (b"", "is not an ffr-reduce body file"),
-        "newer.ffrb": (None, "written by a newer ffr-reduce (format_version 7 > 2)"),
+        "newer.ffrb": (None, "written by a newer ffr-reduce (format_version 7 > 3)"),
         "shape.ffrb": (None, "'invariants/K_ff' has shape [1, 25], expected [5, 5]"),
     }
     for name, (content, words) in cases.items():

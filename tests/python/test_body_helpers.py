@@ -14,6 +14,9 @@
   (independent of ffr-reduce's reader): ``tensors``, ``doc`` (the ffrb
   header document), and convenience views.
 * ``reference_ms(...)`` — scikit-fem's M_s (and K) in the body file's node order.
+* ``SCENARIO`` — an ffr-sim scenario (format with ``body=PATH``): the body
+  ``beam`` hinged at its interface ``fixed`` under gravity, 5 steps of 1 ms,
+  its frame position written to ``out.csv`` every step.
 """
 
 from __future__ import annotations
@@ -28,6 +31,28 @@ from safetensors import safe_open
 
 import ffr
 import reference
+
+SCENARIO = """
+[simulation]
+end_time = 0.005
+step = 1e-3
+gravity = [0, 0, -9.81]
+
+[[body]]
+name = "beam"
+file = "{body}"
+
+[[joint]]
+name = "hinge"
+type = "revolute"
+a = {{ body = "beam", interface = "fixed" }}
+axis = [0, 1, 0]
+
+[output]
+file = "out.csv"
+interval = 1e-3
+sensors = [{{ type = "position", body = "beam" }}]
+"""
 
 WRITE_BODY = ffr.REPO / "target" / "release" / "examples" / "write_body"
 

@@ -1,5 +1,5 @@
 """Body-file integrity on the command line: `ffr-reduce inspect` shows the
-content hash (verified for a format-2 file, absent for the committed
+content hash (verified for a format-3 file, absent for the committed
 format-1 file tests/data/body_v1_beam_tet10.ffrb); corrupt body files — a
 changed byte, or (with the digests updated here, as SHA-256 through
 hashlib, which the reader accepts too) a non-finite value, an asymmetric
@@ -7,7 +7,7 @@ m_ff, a mass ≤ 0, an inertia tensor that is not positive definite, shapes
 that do not follow the mode count — are refused by `inspect` and by
 `ffr-sim` on a scenario that uses them, with exit status 1 and a message
 naming the file and the tensor. The stock safetensors reader still reads
-format-2 files."""
+format-3 files."""
 
 import hashlib
 import json
@@ -19,38 +19,17 @@ import numpy as np
 import pytest
 
 import ffr
-from test_body_helpers import Body
+from test_body_helpers import SCENARIO, Body
 
 V1 = ffr.REPO / "tests" / "data" / "body_v1_beam_tet10.ffrb"
 MESH = ffr.REPO / "meshes" / "beam_tet10.msh"
 CONFIG = ffr.REPO / "meshes" / "beam_tet10.toml"
 
-SCENARIO = """
-[simulation]
-end_time = 0.005
-step = 1e-3
-gravity = [0, 0, -9.81]
-
-[[body]]
-name = "beam"
-file = "{body}"
-
-[[joint]]
-name = "hinge"
-type = "revolute"
-a = {{ body = "beam", interface = "fixed" }}
-axis = [0, 1, 0]
-
-[output]
-file = "out.csv"
-interval = 1e-3
-sensors = [{{ type = "position", body = "beam" }}]
-"""
 
 
 @pytest.fixture(scope="module")
 def v2_body(ffr_bin, meshes) -> Path:
-    """The format-2 file of the v1 fixture's input (same mesh, configuration, -n 4)."""
+    """The current-format file of the v1 fixture's input (same mesh, configuration, -n 4)."""
     out = meshes / "integrity_beam.ffrb"
     ffr.run(ffr_bin, MESH, "--config", CONFIG, "-n", "4", "-q", "-o", out)
     return out
@@ -92,7 +71,7 @@ def edit_doc(head: dict, f) -> None:
 def test_inspect_shows_the_content_hash(ffr_bin, v2_body):
     assert V1.stat().st_size < 200_000
     text = ffr.run(ffr_bin, "inspect", v2_body).stdout
-    assert "format           ffrb 2 (written by" in text, text
+    assert "format           ffrb 3 (written by" in text, text
     assert "content hash     blake3 (verified: every tensor and the header document)\n" in text, text
     text = ffr.run(ffr_bin, "inspect", V1).stdout
     assert "format           ffrb 1 (written by" in text, text
@@ -101,20 +80,23 @@ def test_inspect_shows_the_content_hash(ffr_bin, v2_body):
     j1 = json.loads(ffr.run(ffr_bin, "inspect", V1, "--json").stdout)
     j2 = json.loads(ffr.run(ffr_bin, "inspect", v2_body, "--json").stdout)
     assert j1["format_version"] == 1 and j1["content_hash"] == {"algorithm": None, "status": "absent"}
-    assert j2["format_version"] == 2 and j2["content_hash"] == {"algorithm": "blake3", "status": "verified"}
-    # the same body: everything else of the summary is equal
+    assert j2["format_version"] == 3 and j2["content_hash"] == {"algorithm": "blake3", "status": "verified"}
+    # the same body: everything else of the summary is equal (format 1 holds
+    # no stiffening)
+    assert j1["stiffening"] is None
     for key in set(j1) | set(j2):
-        if key not in ("file", "format_version", "content_hash"):
+        if key not in ("file", "format_version", "content_hash", "stiffening"):
             assert j1[key] == j2[key], key
 
 
-def test_stock_safetensors_reads_format_2(v2_body):
+def test_stock_safetensors_reads_format_3(v2_body):
     b1, b2 = Body(V1), Body(v2_body)
     assert b1.metadata["format_version"] == "1" and "tensor_digests" not in b1.metadata
     md = b2.metadata
-    assert md["format_version"] == "2" and md["hash"] == "blake3"
+    assert md["format_version"] == "3" and md["hash"] == "blake3"
     digests = json.loads(md["tensor_digests"])
-    assert sorted(digests) == sorted(b2.tensors) == sorted(b1.tensors)
+    assert sorted(digests) == sorted(b2.tensors)
+    assert sorted(n for n in b2.tensors if not n.startswith("stiffening/")) == sorted(b1.tensors)
     assert all(len(d) == 64 and int(d, 16) >= 0 and d == d.lower() for d in digests.values())
     assert len(md["ffrb_digest"]) == 64
     for name, t in b1.tensors.items():

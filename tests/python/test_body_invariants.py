@@ -73,9 +73,9 @@ def case(request, meshes):
 
 def test_header(case):
     name, mesh, body, _, _ = case
-    assert body.metadata["format"] == "ffrb" and body.metadata["format_version"] == "2"
+    assert body.metadata["format"] == "ffrb" and body.metadata["format_version"] == "3"
     d = body.doc
-    assert d["format"] == "ffrb" and d["format_version"] == 2
+    assert d["format"] == "ffrb" and d["format_version"] == 3
     assert d["units"] == {"length": "m", "mass": "kg", "time": "s", "angle": "rad", "frequency": "Hz"}
     assert d["mesh"]["name"] == mesh.name
     import hashlib

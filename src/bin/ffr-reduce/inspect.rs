@@ -7,7 +7,7 @@ use crate::fmt::{g, v3};
 use anyhow::Result;
 use clap::Args;
 use ffr_reduce::body::{
-    export::json, header, Body, FileInfo, HashAlgorithm, Integrity, LoadOptions,
+    export::json, header, Body, FileInfo, HashAlgorithm, Integrity, LoadCase, LoadOptions,
 };
 use serde_json::{json, Value};
 use std::io::{self, Write};
@@ -100,8 +100,40 @@ pub fn json_summary(file: &Path, body: &Body, status: &FileStatus) -> Value {
     v
 }
 
+/// The `stiffening` line of the table: `none`, or the number of load cases
+/// and how they split (`24 load cases (12 inertial, 2 interfaces × 6)`).
+fn describe_stiffening(body: &Body) -> String {
+    let Some(s) = &body.stiffening else {
+        return "none".into();
+    };
+    let mut per_interface: Vec<(&str, usize)> = Vec::new();
+    for c in &s.cases {
+        if let LoadCase::Interface { interface, .. } = &c.load {
+            match per_interface.iter_mut().find(|(n, _)| n == interface) {
+                Some((_, k)) => *k += 1,
+                None => per_interface.push((interface, 1)),
+            }
+        }
+    }
+    let on_interfaces: usize = per_interface.iter().map(|p| p.1).sum();
+    let inertial = s.len() - on_interfaces;
+    let plural = |n: usize, word: &str| format!("{n} {word}{}", if n == 1 { "" } else { "s" });
+    let split = match per_interface.first() {
+        None => format!("{inertial} inertial"),
+        Some(&(_, k)) if per_interface.iter().all(|p| p.1 == k) => format!(
+            "{inertial} inertial, {} × {k}",
+            plural(per_interface.len(), "interface")
+        ),
+        Some(_) => format!(
+            "{inertial} inertial, {on_interfaces} on {}",
+            plural(per_interface.len(), "interface")
+        ),
+    };
+    format!("{} ({split})", plural(s.len(), "load case"))
+}
+
 /// The table: header, content hash, body frame, mass properties, damping,
-/// mode table, interfaces, full modes.
+/// mode table, interfaces, full modes, stiffening.
 pub fn print_summary(
     o: &mut dyn Write,
     file: &Path,
@@ -178,7 +210,7 @@ pub fn print_summary(
         }
     }
     match &body.full_modes {
-        None => writeln!(o, "full modes       not stored"),
+        None => writeln!(o, "full modes       not stored")?,
         Some(f) => {
             let blocks: Vec<String> = f
                 .elements
@@ -194,7 +226,8 @@ pub fn print_summary(
                 } else {
                     blocks.join(", ")
                 }
-            )
+            )?
         }
     }
+    writeln!(o, "stiffening       {}", describe_stiffening(body))
 }

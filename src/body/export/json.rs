@@ -2,10 +2,12 @@
 //! (the header and every small invariant, for scripting).
 //!
 //! Matrices are lists of rows; `S_kl` is `[k][l]` → m × m, `I_kl` `[k][l]` →
-//! m values (k, l = 0, 1, 2 for x̄, ȳ, z̄).
+//! m values (k, l = 0, 1, 2 for x̄, ȳ, z̄). `stiffening` is `null` or the
+//! load-case names in stored order (summary), or (export) a list of
+//! `{"case": name, "K_G": m × m}`.
 
 use super::super::header::{self, coupling_name};
-use super::super::types::Body;
+use super::super::types::{Body, Stiffening};
 use faer::Mat;
 use serde_json::{json, Value};
 
@@ -18,8 +20,13 @@ pub fn matrix(a: &Mat<f64>) -> Value {
     )
 }
 
+/// The load-case names of `s` in stored order.
+pub fn stiffening_names(s: &Stiffening) -> Vec<String> {
+    s.cases.iter().map(|c| c.load.name()).collect()
+}
+
 /// The summary printed by `ffr-reduce inspect --json`: header, mass
-/// properties, mode table and interfaces (no matrices).
+/// properties, mode table, interfaces and stiffening cases (no matrices).
 pub fn summary(body: &Body) -> Value {
     let mp = body.invariants.mass_properties();
     let md = &body.metadata;
@@ -61,11 +68,12 @@ pub fn summary(body: &Body) -> Value {
         "damping": md.damping.to_json(),
         "interfaces": interfaces,
         "full_modes": full,
+        "stiffening": body.stiffening.as_ref().map(stiffening_names),
     })
 }
 
-/// The `json` export: the header document, the mass properties and every
-/// invariant except the full mode shapes.
+/// The `json` export: the header document, the mass properties, every
+/// invariant except the full mode shapes, and the stiffening matrices.
 pub fn document(body: &Body) -> Value {
     let inv = &body.invariants;
     let mp = inv.mass_properties();
@@ -110,5 +118,12 @@ pub fn document(body: &Body) -> Value {
         }),
     );
     o.insert("mode_count".into(), json!(m));
+    let stiffening = body.stiffening.as_ref().map(|s| {
+        s.cases
+            .iter()
+            .map(|c| json!({"case": c.load.name(), "K_G": matrix(&c.matrix)}))
+            .collect::<Vec<_>>()
+    });
+    o.insert("stiffening".into(), json!(stiffening));
     doc
 }
