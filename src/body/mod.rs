@@ -17,6 +17,7 @@
 
 mod build;
 pub mod check;
+mod container;
 pub mod damping;
 mod error;
 pub mod export;
