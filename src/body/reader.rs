@@ -1,18 +1,18 @@
-//! Reading a body file: the container checks, the content digests
+//! Reading a body file: the container checks ([`super::container`]), the content digests
 //! ([`super::integrity`]), the tensors against the header layout and the
 //! semantic checks ([`super::check`]). See [`super::file`] for the layout.
 
 use super::check;
-use super::header::{self, FullLayout, Layout, FORMAT, FORMAT_VERSION};
+use super::container::header_metadata;
+use super::header::{self, FullLayout, Layout, STIFFENING_VERSION};
 use super::integrity::{self, FileInfo, LoadOptions};
-use super::types::{Body, ElementSet, FullModes, Interface, Invariants};
+use super::types::{
+    Body, ElementSet, FullModes, Interface, Invariants, LoadCase, Stiffening, StiffeningCase,
+};
 use super::BodyError;
 use faer::Mat;
-use serde_json::{Map, Value};
+use serde_json::Value;
 use std::path::Path;
-
-/// Largest JSON header accepted (as the safetensors crate).
-const MAX_HEADER: u64 = 100_000_000;
 
 /// Element types of the tensors.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -50,133 +50,6 @@ struct Reader<'a> {
     info: FileInfo,
     /// The header's counts that tensor shapes follow, for messages.
     counts: String,
-}
-
-/// The format version of `meta` (a `__metadata__` of the ffrb format).
-fn format_version(meta: &Map<String, Value>, path: &Path) -> Result<u64, BodyError> {
-    let not_body = |reason: String| BodyError::NotBodyFile {
-        path: path.to_path_buf(),
-        reason,
-    };
-    match meta.get("format").and_then(Value::as_str) {
-        Some(FORMAT) => {}
-        Some(other) => {
-            return Err(not_body(format!(
-                "safetensors file of format '{other}', expected '{FORMAT}'"
-            )))
-        }
-        None => {
-            return Err(not_body(format!(
-                "safetensors file without format = \"{FORMAT}\""
-            )))
-        }
-    }
-    let corrupt = |reason: &str| BodyError::Corrupt {
-        path: path.to_path_buf(),
-        reason: reason.into(),
-    };
-    let version = meta
-        .get("format_version")
-        .and_then(Value::as_str)
-        .and_then(|v| v.trim().parse::<u64>().ok())
-        .ok_or_else(|| corrupt("__metadata__.format_version is missing or not an integer"))?;
-    if version > FORMAT_VERSION {
-        return Err(BodyError::NewerVersion {
-            path: path.to_path_buf(),
-            version,
-            supported: FORMAT_VERSION,
-        });
-    }
-    if version == 0 {
-        return Err(corrupt("format_version 0 does not exist"));
-    }
-    Ok(version)
-}
-
-/// The container checks up to the data (length field, header JSON, format
-/// name and version, the data extent): the `__metadata__` map and the format
-/// version.
-fn header_metadata(bytes: &[u8], path: &Path) -> Result<(Map<String, Value>, u64), BodyError> {
-    let not_body = |reason: String| BodyError::NotBodyFile {
-        path: path.to_path_buf(),
-        reason,
-    };
-    let truncated = |reason: String| BodyError::Truncated {
-        path: path.to_path_buf(),
-        reason,
-    };
-    let corrupt = |reason: String| BodyError::Corrupt {
-        path: path.to_path_buf(),
-        reason,
-    };
-    let len = bytes.len() as u64;
-    if len < 8 {
-        return Err(not_body(format!(
-            "{len} bytes is too short for a safetensors container"
-        )));
-    }
-    let hlen = u64::from_le_bytes(bytes[..8].try_into().expect("8 bytes"));
-    if bytes.len() > 8 && bytes[8] != b'{' {
-        return Err(not_body(
-            "no safetensors JSON header after the length field".into(),
-        ));
-    }
-    if hlen == 0 || hlen > MAX_HEADER {
-        return Err(not_body(format!(
-            "header length field {hlen} is not that of a safetensors container"
-        )));
-    }
-    if 8 + hlen > len {
-        return Err(truncated(format!(
-            "the header needs {hlen} bytes but only {} follow the length field",
-            len - 8
-        )));
-    }
-    let text = &bytes[8..8 + hlen as usize];
-    let head: Value = serde_json::from_slice(text).map_err(|e| {
-        // A damaged header of one of ours still names the format.
-        if text.windows(15).any(|w| w == br#""format":"ffrb""#) {
-            corrupt(format!("the header is not valid JSON ({e})"))
-        } else {
-            not_body(format!("the header is not valid JSON ({e})"))
-        }
-    })?;
-    let head = head
-        .as_object()
-        .ok_or_else(|| not_body("the header is not a JSON object".into()))?;
-    let meta = match head.get("__metadata__") {
-        Some(Value::Object(m)) => m.clone(),
-        _ => {
-            return Err(not_body(
-                "safetensors file without __metadata__ (no ffrb format name)".into(),
-            ))
-        }
-    };
-    let version = format_version(&meta, path)?;
-    // Data extent announced by the header, before the crate's own checks.
-    let mut end = 0u64;
-    for (name, info) in head.iter().filter(|(k, _)| *k != "__metadata__") {
-        let off = info
-            .get("data_offsets")
-            .and_then(Value::as_array)
-            .filter(|a| a.len() == 2)
-            .and_then(|a| Some((a[0].as_u64()?, a[1].as_u64()?)))
-            .ok_or_else(|| corrupt(format!("tensor '{name}' has no valid data_offsets")))?;
-        end = end.max(off.1);
-    }
-    let have = len - 8 - hlen;
-    if end > have {
-        return Err(truncated(format!(
-            "the header announces {end} bytes of tensor data but the file holds {have} (file size {len})"
-        )));
-    }
-    if end < have {
-        return Err(corrupt(format!(
-            "{} unexpected bytes after the last tensor",
-            have - end
-        )));
-    }
-    Ok((meta, version))
 }
 
 impl<'a> Reader<'a> {
@@ -275,6 +148,18 @@ impl<'a> Reader<'a> {
     fn body(mut self) -> Result<Body, BodyError> {
         let doc: Value = serde_json::from_str(&self.doc)
             .map_err(|e| self.corrupt(format!("the ffrb header is not valid JSON ({e})")))?;
+        // the document's copy of the version is covered by its digest
+        let version = self.info.format_version;
+        match doc.get("format_version").and_then(Value::as_u64) {
+            Some(v) if v == version => {}
+            other => {
+                return Err(self.corrupt(format!(
+                    "__metadata__.format_version is {version}, but the header document's \
+                     format_version is {}",
+                    other.map_or("missing".to_string(), |v| v.to_string())
+                )))
+            }
+        }
         let (metadata, layout) = header::parse(&doc).map_err(|e| self.corrupt(e))?;
         let Layout {
             mode_count: m,
@@ -321,13 +206,65 @@ impl<'a> Reader<'a> {
             None => None,
             Some(f) => Some(self.full_modes(&f, m)?),
         };
+        let stiffening = if self.info.format_version >= STIFFENING_VERSION {
+            let cases = header::stiffening_cases(&doc).map_err(|e| self.corrupt(e))?;
+            let names: Vec<&str> = interfaces.iter().map(|i| i.name.as_str()).collect();
+            self.stiffening(cases, &names, m)?
+        } else {
+            None
+        };
         Ok(Body {
             metadata,
             invariants,
             interfaces,
             full_modes,
-            stiffening: None,
+            stiffening,
         })
+    }
+
+    /// The `stiffening/<case>` tensors of the header's `cases` (every one
+    /// present, no other), with [`check::stiffening`].
+    fn stiffening(
+        &self,
+        cases: Option<Vec<LoadCase>>,
+        interfaces: &[&str],
+        m: usize,
+    ) -> Result<Option<Stiffening>, BodyError> {
+        let listed: Vec<String> = cases
+            .iter()
+            .flatten()
+            .map(|c| format!("stiffening/{}", c.name()))
+            .collect();
+        let mut names = self.st.names();
+        names.sort_unstable();
+        if let Some(extra) = names
+            .iter()
+            .find(|n| n.starts_with("stiffening/") && !listed.iter().any(|l| l == *n))
+        {
+            return Err(self.corrupt(match cases {
+                None => format!(
+                    "tensor '{extra}' is in the file, but the header lists no stiffening \
+                     cases (stiffening: null)"
+                ),
+                Some(_) => format!("tensor '{extra}' is not one of the header's stiffening cases"),
+            }));
+        }
+        let Some(cases) = cases else {
+            return Ok(None);
+        };
+        let mut out = Stiffening::default();
+        for (load, name) in cases.into_iter().zip(&listed) {
+            if !names.contains(&name.as_str()) {
+                return Err(self.corrupt(format!(
+                    "tensor '{name}' is missing (the header lists stiffening case '{}')",
+                    load.name()
+                )));
+            }
+            let matrix = self.mat(name, m, m)?;
+            out.cases.push(StiffeningCase { load, matrix });
+        }
+        check::stiffening(&out, interfaces, m).map_err(|e| self.corrupt(e))?;
+        Ok(Some(out))
     }
 
     fn full_modes(&self, f: &FullLayout, m: usize) -> Result<FullModes, BodyError> {
