@@ -11,7 +11,8 @@
 //! for every load case of its interfaces (random symmetric, decaying as
 //! `1/(1 + (a − b)²)` away from the diagonal, scaled so that
 //! `p_j K̄_G^j` at typical loads — 10 m/s², 10 rad/s², 10 rad²/s², 100 N,
-//! 50 N m — is 0.1 % of `√(k_a k_b)`; `STIFFENING_SCALE` sets another fraction). CASE is `pendulum` (default) or
+//! 50 N m — is 1e-4 of `√(k_a k_b)`, a strain-like level;
+//! `STIFFENING_SCALE` sets another fraction). CASE is `pendulum` (default) or
 //! `spinup`: the hinge becomes a rotation driver about the global z axis,
 //! spinning the body up to 20 rad/s in 0.5 s (`TimeFn::SpinUp`).
 //! `STIFFENING_TANGENT=off` leaves the `q̈` and `λ` derivatives of the
@@ -129,7 +130,7 @@ fn scale() -> f64 {
     std::env::var("STIFFENING_SCALE")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(1e-3)
+        .unwrap_or(1e-4)
 }
 
 /// Synthetic stiffening for every load case of `b`'s interfaces (module

@@ -50,8 +50,8 @@
 //!
 //! Time functions (`angle`, `scale`) are a number or a table
 //! `{ type = "constant" | "table" | "sine" | "polynomial" | "smooth_step" | "spin_up", ... }`
-//! ([`crate::runtime::TimeFn`]; `spin_up` takes `omega` [rad/s] and
-//! `duration` [s]: the angle of the Kane–Ryan–Banerjee spin-up).
+//! ([`crate::runtime::TimeFn`]; `spin_up` takes `omega` \[rad/s\] and
+//! `duration` \[s\]: the angle of the Kane–Ryan–Banerjee spin-up).
 //! Unknown keys are errors; every error names the key path (e.g.
 //! `joint[0].a.interface`) and what was expected.
 
