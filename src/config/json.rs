@@ -47,6 +47,7 @@ impl Config {
                 "orthonormalize": self.orthonormalize,
                 "sturm_check": self.reduction().sturm_check(),
             },
+            "stiffening": { "enabled": self.stiffening },
             "damping": damping,
             "output": { "file": self.output.file.as_ref().map(|p| p.display().to_string()), "store_full_modes": self.output.store_full_modes },
         })

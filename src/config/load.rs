@@ -83,6 +83,7 @@ impl Config {
         c.fmax = red.fmax;
         c.orthonormalize = red.orthonormalize.unwrap_or(true);
         c.sturm_check = red.sturm_check;
+        c.stiffening = raw.stiffening.enabled.unwrap_or(true);
         if let Some(d) = raw.damping {
             c.damping = damping(d.get_ref())
                 .map_err(|(k, m)| ConfigError::invalid(origin, &format!("damping{k}"), m))?;

@@ -1,6 +1,6 @@
 //! The configuration file (`ffr.toml`): materials, interfaces, reference
-//! condition, reduction method and size, and — carried for the next stage —
-//! damping and output.
+//! condition, reduction method and size, geometric stiffening, and — carried
+//! for the next stage — damping and output.
 //!
 //! ```toml
 //! [mesh]
@@ -24,6 +24,8 @@
 //! # fmax = 2000                      # Hz: all modes below (with modes: at most that many)
 //! orthonormalize = true
 //! # sturm_check = true               # default: modal on, craig-bampton off
+//! [stiffening]
+//! enabled = true                     # geometric stiffness of the unit load cases
 //! [damping]                          # one of:
 //! ratio = 0.02                       # ratios = [..] | rayleigh = [alpha, beta]
 //! [output]

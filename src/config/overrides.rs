@@ -29,6 +29,8 @@ pub struct Overrides {
     pub orthonormalize: Option<bool>,
     /// `--sturm-check true|false`.
     pub sturm_check: Option<bool>,
+    /// `--no-stiffening` (`Some(false)`).
+    pub stiffening: Option<bool>,
     /// `--output FILE`.
     pub output_file: Option<PathBuf>,
 }
@@ -60,6 +62,9 @@ impl Config {
             || o.sturm_check.is_some()
         {
             set("reduction".into());
+        }
+        if o.stiffening.is_some() {
+            set("stiffening".into());
         }
         if o.output_file.is_some() {
             set("output.file".into());
@@ -99,6 +104,9 @@ impl Config {
         }
         if let Some(b) = o.sturm_check {
             self.sturm_check = Some(b);
+        }
+        if let Some(b) = o.stiffening {
+            self.stiffening = b;
         }
         if let Some(f) = o.output_file {
             self.output.file = Some(f);

@@ -10,7 +10,7 @@ use toml::Spanned;
 #[derive(Deserialize, Default)]
 #[serde(
     deny_unknown_fields,
-    expecting = "a table of sections (mesh, material, interfaces, reference, reduction, damping, output)"
+    expecting = "a table of sections (mesh, material, interfaces, reference, reduction, stiffening, damping, output)"
 )]
 pub(super) struct RawConfig {
     #[serde(default)]
@@ -23,6 +23,8 @@ pub(super) struct RawConfig {
     pub(super) reference: RawReference,
     #[serde(default)]
     pub(super) reduction: RawReduction,
+    #[serde(default)]
+    pub(super) stiffening: RawStiffening,
     pub(super) damping: Option<Spanned<RawDamping>>,
     #[serde(default)]
     pub(super) output: RawOutput,
@@ -98,6 +100,12 @@ pub(super) struct RawReduction {
     pub(super) fmax: Option<f64>,
     pub(super) orthonormalize: Option<bool>,
     pub(super) sturm_check: Option<bool>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields, expecting = "a table with `enabled`")]
+pub(super) struct RawStiffening {
+    pub(super) enabled: Option<bool>,
 }
 
 #[derive(Deserialize)]

@@ -10,6 +10,8 @@
 //!      └─ craig_bampton          [Ψ Φ_n] (+ reduced eigenproblem)
 //!   └─ finish                    Φ = T Φ_z in body axes, K_ff, M_ff,
 //!                                interface shapes → ReducedBasis
+//!   └─ stiffening                static unit load cases on the full model,
+//!                                K̄_G^j = Φᵀ K_G(σ_j) Φ (if enabled)
 //! ```
 //!
 //! Entry points: [`reduce`] (the basis) and [`run`] (the basis and a
@@ -30,13 +32,17 @@ pub mod model;
 mod report;
 mod sparse;
 mod spec;
+pub mod stiffening;
 
 pub use basis::{BodyFrame, Coupling, Interface, ModeInfo, ModeKind, ReducedBasis};
 pub use error::ReduceError;
 pub use finish::mean_axis_check;
 pub use load_case::{LoadCase, Stiffening, StiffeningCase};
 pub use model::{ConstrainedModel, DofKind};
-pub use report::{EigenSummary, InterfaceReport, MeanAxisCheck, ReduceProgress, ReductionReport};
+pub use report::{
+    EigenSummary, InterfaceReport, MeanAxisCheck, ReduceProgress, ReductionReport,
+    StiffeningSummary,
+};
 pub use spec::{InterfaceSpec, Method, ReductionConfig, Reference, DEFAULT_MODES};
 
 use crate::fem::Assembly;
@@ -144,8 +150,24 @@ pub fn run(
     };
     progress(ReduceProgress::Stage { stage: "output" });
     let t = Instant::now();
-    let (basis, check) = finish::finish(mesh, assembly.scalar_mass.as_ref(), &model, basis);
+    let (mut basis, check) = finish::finish(mesh, assembly.scalar_mass.as_ref(), &model, basis);
     report.mean_axis = check;
     report.timing("output", t.elapsed().as_secs_f64());
+    if config.stiffening {
+        progress(ReduceProgress::Stage {
+            stage: "stiffening",
+        });
+        let t = Instant::now();
+        let s = stiffening::stage(
+            mesh,
+            assembly,
+            &model,
+            config,
+            basis.modes.as_ref(),
+            &mut report,
+        )?;
+        basis.stiffening = Some(s);
+        report.timing("stiffening", t.elapsed().as_secs_f64());
+    }
     Ok(Reduction { basis, report })
 }

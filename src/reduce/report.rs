@@ -8,7 +8,7 @@ use crate::eigen::{EigenSolution, EigenStats};
 #[derive(Clone, Debug)]
 pub enum ReduceProgress {
     /// A stage starts (`constraints`, `modal`, `constraint modes`,
-    /// `fixed-interface modes`, `orthonormalize`, `output`).
+    /// `fixed-interface modes`, `orthonormalize`, `output`, `stiffening`).
     Stage { stage: &'static str },
     /// A report of the eigen solver during `stage`.
     Eigen {
@@ -40,6 +40,19 @@ pub struct MeanAxisCheck {
     pub translation: f64,
     /// `max |∫ρ x̄ × u dV| / √(∫ρ|x̄|² dV ∫ρ|u|² dV)`.
     pub rotation: f64,
+}
+
+/// The static solutions of the stiffening load cases.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StiffeningSummary {
+    /// Number of load cases.
+    pub cases: usize,
+    /// Largest normwise backward error `‖K_z u − f‖ / ‖ |K_z| |u| + |f| ‖`
+    /// (free: `f = f̃`, the relieved load).
+    pub residual: f64,
+    /// Free: largest reaction of the temporary 3-2-1 support in the same
+    /// measure (≈ 0: the relieved loads are self-balanced); 0 otherwise.
+    pub reaction: f64,
 }
 
 /// What an interface became.
@@ -80,6 +93,8 @@ pub struct ReductionReport {
     pub dropped_rigid_hz: Vec<f64>,
     /// Mean-axis residuals of the final basis.
     pub mean_axis: MeanAxisCheck,
+    /// The stiffening statics, when computed.
+    pub stiffening: Option<StiffeningSummary>,
     /// Wall-clock seconds per stage.
     pub timings: Vec<(&'static str, f64)>,
     /// Non-fatal remarks.

@@ -103,6 +103,31 @@ impl RowMap {
             .collect();
         Mat::from_fn(self.n_out, z.ncols(), |i, j| cols[j][i])
     }
+
+    /// `Z = Tᵀ Y` (dense), parallel over the columns of `Y`; each entry is
+    /// summed over the rows of `T` in order (the same bits on any number of
+    /// threads).
+    pub fn apply_transpose(&self, y: MatRef<'_, f64>) -> Mat<f64> {
+        debug_assert_eq!(y.nrows(), self.n_out);
+        let cols: Vec<Vec<f64>> = (0..y.ncols())
+            .into_par_iter()
+            .map(|j| {
+                let yj = y.col(j);
+                let mut out = vec![0.0; self.n_in];
+                for i in 0..self.n_out {
+                    let v = yj[i];
+                    if v != 0.0 {
+                        let (cs, vs) = self.row(i);
+                        for (&c, &t) in cs.iter().zip(vs) {
+                            out[c] += t * v;
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        Mat::from_fn(self.n_in, y.ncols(), |i, j| cols[j][i])
+    }
 }
 
 /// Columns of `Tᵀ A T` computed per parallel task.
@@ -377,6 +402,9 @@ mod tests {
         }
         let y = tm.apply(Mat::<f64>::identity(5, 5).as_ref());
         assert!((&y - &td).norm_max() == 0.0);
+        let w = Mat::from_fn(n, 2, |i, j| (i as f64 - 2.5) * (j as f64 + 1.0));
+        let tw = tm.apply_transpose(w.as_ref());
+        assert!((&tw - td.transpose() * &w).norm_max() < 1e-14);
         // A X by the symmetric gather against the dense product.
         let x = Mat::from_fn(n, 3, |i, j| (i as f64 + 1.0).sin() * (j as f64 + 0.5));
         let ax = spmm(a.as_ref(), x.as_ref());

@@ -66,6 +66,11 @@ pub struct ReduceArgs {
     /// fixed-interface modes of craig-bampton.
     #[arg(long, value_name = "BOOL")]
     pub sturm_check: Option<bool>,
+    /// Do not compute the geometric stiffening of the unit load cases
+    /// (the configuration's `[stiffening] enabled = false`): no extra static
+    /// solve, and a body file without stiffening tensors.
+    #[arg(long)]
+    pub no_stiffening: bool,
     /// Print JSON instead of tables.
     #[arg(long)]
     pub json: bool,
@@ -187,6 +192,7 @@ impl ReduceArgs {
             fmax: self.fmax,
             orthonormalize: self.orthonormalize,
             sturm_check: self.sturm_check,
+            stiffening: self.no_stiffening.then_some(false),
             output_file: None,
         })?;
         Ok(config)
@@ -336,6 +342,7 @@ impl Outcome<'_> {
             "dropped_rigid_hz": rep.dropped_rigid_hz,
             "normal_mode_hz": rep.normal_mode_hz,
             "mean_axis": { "translation": rep.mean_axis.translation, "rotation": rep.mean_axis.rotation },
+            "stiffening": rep.stiffening.map(|s| json!({ "cases": s.cases, "residual": s.residual, "reaction": s.reaction })),
             "eigen": eigen,
             "timings": rep.timings.iter().map(|(k, v)| json!({ "stage": k, "seconds": v })).collect::<Vec<_>>(),
             "warnings": rep.warnings,
@@ -401,6 +408,11 @@ impl Outcome<'_> {
             cfg.method.name(),
             b.modes.ncols()
         )?;
+        match &rep.stiffening {
+            Some(s) if cfg.reference == Reference::Free => writeln!(o, "stiffening   {} load cases (inertia relief), static residual {:.1e}, support reactions {:.1e}", s.cases, s.residual, s.reaction)?,
+            Some(s) => writeln!(o, "stiffening   {} load cases, static residual {:.1e}", s.cases, s.residual)?,
+            None => writeln!(o, "stiffening   off")?,
+        }
         if !rep.dropped_rigid_hz.is_empty() {
             writeln!(o, "rigid modes  6 dropped (mean axes); mean-axis residuals {:.1e} (translation), {:.1e} (rotation)", rep.mean_axis.translation, rep.mean_axis.rotation)?;
         }

@@ -1,0 +1,114 @@
+//! The stiffening stage: static solutions of the unit load cases on the
+//! full model and their projected geometric stiffness (DESIGN.md "Geometric
+//! stiffening and stresses"; the cases and their body forces are those of
+//! [`LoadCase`]).
+//!
+//! ```text
+//! loads     f_z = Tᵀ f_y of every case in LoadCase::all order
+//! statics   K_z U = F with one factorisation (clamped, three-point), or
+//!           inertia relief and the mean-axis conditions (free)
+//! expand    u_y = T u_z (nodal part, mesh axes)
+//! project   K̄_G^j = Φᵀ (G(σ_j) ⊗ I₃) Φ,  G(σ)_ab = ∫ ∇N_aᵀ σ ∇N_b dV
+//! ```
+//!
+//! `Φ` are the basis vectors in body axes; `G(σ) ⊗ I₃` is invariant under a
+//! rotation of the components, so the nodal displacements in mesh axes and
+//! the modes in body axes give the same matrices. [`static_solution`] is
+//! public so that the statics can be checked against the full model.
+
+mod loads;
+mod statics;
+mod support;
+
+pub use loads::{acceleration, retained_loads};
+pub use statics::{StaticSolution, BALANCED};
+
+use super::error::ReduceError;
+use super::load_case::{LoadCase, Stiffening, StiffeningCase};
+use super::model::ConstrainedModel;
+use super::report::{ReductionReport, StiffeningSummary};
+use super::spec::{ReductionConfig, Reference};
+use crate::fem::Assembly;
+use crate::mesh::Mesh;
+use faer::{Mat, MatRef};
+
+/// Relative static residual above which the stage warns.
+const RESIDUAL_WARNING: f64 = 1e-8;
+
+/// The static solutions of `cases` on the constrained model under
+/// `reference` (the one the model was built with).
+pub fn static_solution(
+    mesh: &Mesh,
+    assembly: &Assembly,
+    model: &ConstrainedModel,
+    reference: &Reference,
+    cases: &[LoadCase],
+) -> Result<StaticSolution, ReduceError> {
+    let f = retained_loads(mesh, assembly.scalar_mass.as_ref(), model, cases)?;
+    match reference {
+        Reference::Free => statics::relieved(mesh, model, f),
+        Reference::Clamped { .. } | Reference::ThreePoint { .. } => statics::supported(model, f),
+    }
+}
+
+/// The nodal displacements `T u_z` of a static solution (`3n × c`, mesh
+/// axes).
+pub fn nodal_displacements(model: &ConstrainedModel, solution: &StaticSolution) -> Mat<f64> {
+    model.t_nodal.apply(solution.displacements.as_ref())
+}
+
+/// The stage: every case of [`LoadCase::all`] (configuration order of the
+/// interfaces), solved and projected on `modes` (`3n × m`, body axes).
+pub(crate) fn stage(
+    mesh: &Mesh,
+    assembly: &Assembly,
+    model: &ConstrainedModel,
+    config: &ReductionConfig,
+    modes: MatRef<'_, f64>,
+    report: &mut ReductionReport,
+) -> Result<Stiffening, ReduceError> {
+    let cases = LoadCase::all(config.interfaces.iter().map(|i| i.name.as_str()));
+    let solution = static_solution(mesh, assembly, model, &config.reference, &cases)?;
+    if solution.residual > RESIDUAL_WARNING {
+        report.warnings.push(format!(
+            "stiffening: the static solutions have a relative residual of {:.1e}",
+            solution.residual
+        ));
+    }
+    report.stiffening = Some(StiffeningSummary {
+        cases: cases.len(),
+        residual: solution.residual,
+        reaction: solution.reaction,
+    });
+    let nodal = nodal_displacements(model, &solution);
+    drop(solution);
+    let matrices = geometric(mesh, assembly, nodal.as_ref(), modes)?;
+    if matrices.len() != cases.len() {
+        return Err(ReduceError::Numerical(format!(
+            "geometric stiffness: {} matrices for {} load cases",
+            matrices.len(),
+            cases.len()
+        )));
+    }
+    Ok(Stiffening {
+        cases: cases
+            .into_iter()
+            .zip(matrices)
+            .map(|(load, matrix)| StiffeningCase { load, matrix })
+            .collect(),
+    })
+}
+
+/// `Φᵀ (G(σ_j) ⊗ I₃) Φ` of each column `j` of `displacements`.
+fn geometric(
+    mesh: &Mesh,
+    assembly: &Assembly,
+    displacements: MatRef<'_, f64>,
+    modes: MatRef<'_, f64>,
+) -> Result<Vec<Mat<f64>>, ReduceError> {
+    let _ = (mesh, assembly);
+    // Placeholder until the element geometric stiffness lands.
+    Ok((0..displacements.ncols())
+        .map(|_| Mat::zeros(modes.ncols(), modes.ncols()))
+        .collect())
+}
