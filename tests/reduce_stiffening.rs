@@ -341,6 +341,42 @@ fn stage_stores_every_case_in_storage_order() {
 }
 
 #[test]
+fn craig_bampton_solves_the_statics_with_its_interior_factor() {
+    // the stage's statics come from K_ii's factor and the Schur complement;
+    // the reported backward error is that of K_z u = f (free: f̃) on every row
+    let mesh = beam_hex20([1.0, 0.1, 0.05], [8, 2, 2], 0.3);
+    let asm = assemble(&mesh);
+    let ifs = vec![iface("fixed", Coupling::Rbe3), iface("tip", Coupling::Rbe3)];
+    for reference in [
+        Reference::Free,
+        Reference::Clamped {
+            interface: "fixed".into(),
+        },
+        Reference::ThreePoint {
+            points: ["fixed".into(), "tip".into(), "C".into()],
+        },
+    ] {
+        for method in [Method::CraigBampton, Method::Guyan] {
+            let config = ReductionConfig {
+                interfaces: ifs.clone(),
+                reference: reference.clone(),
+                method,
+                modes: (method == Method::CraigBampton).then_some(4),
+                ..Default::default()
+            };
+            let r = reduce::run(&mesh, &asm, &config, &mut quiet).unwrap();
+            let s = r.report.stiffening.expect("stiffening");
+            assert!(
+                s.residual < 1e-10,
+                "{reference:?} {method:?}: {:e}",
+                s.residual
+            );
+            assert_eq!(s.reaction, 0.0);
+        }
+    }
+}
+
+#[test]
 fn same_bits_on_one_and_two_threads() {
     let mesh = beam_hex20([1.0, 0.1, 0.05], [6, 2, 2], 0.0);
     let asm = assemble(&mesh);

@@ -37,6 +37,9 @@
 //!   `orthonormalize`.
 //! * **clamped**: the clamped interface's master DOFs are not coordinates
 //!   at all, so they are in neither set.
+//! * **stiffening**: the loads of the unit load cases are solved with the
+//!   same factor of `K_ii`, beside `Ψ_i`, and completed through the Schur
+//!   complement ([`super::stiffening`]).
 
 use super::basis::{Basis, ModeInfo, ModeKind};
 use super::dense::{mul, rigid_complement, ritz, triple};
@@ -46,6 +49,7 @@ use super::model::{ConstrainedModel, DofKind};
 use super::report::{ReduceProgress, ReductionReport};
 use super::sparse::{project, submatrix, symmetrize};
 use super::spec::{Method, ReductionConfig, Reference};
+use super::stiffening::{self, Condensation, Loads, StaticSolution};
 use crate::eigen::{self, eigenvalue_of_hz, frequency_hz, EigenOptions};
 use crate::mesh::Mesh;
 use crate::sparse::{solve_spd, SparseError};
@@ -61,16 +65,26 @@ pub(crate) fn basis(
     mesh: &Mesh,
     model: &ConstrainedModel,
     config: &ReductionConfig,
+    statics: Option<Loads>,
     report: &mut ReductionReport,
     progress: &mut dyn FnMut(ReduceProgress),
-) -> Result<Basis, ReduceError> {
+) -> Result<(Basis, Option<StaticSolution>), ReduceError> {
     let split = Partition::new(model, config)?;
     let nb = split.boundary.len();
     report.boundary_dofs = nb;
     let Blocks { k_ii, m_ii, k_ib } = Blocks::new(model, &split);
 
-    // Right-hand sides of the static constraint modes, Ψ_i = −K_ii⁻¹ K_ib.
-    let mut psi = negated(k_ib.as_ref());
+    // Right-hand sides of the static constraint modes, Ψ_i = −K_ii⁻¹ K_ib,
+    // then the interior rows of the stiffening loads.
+    let extra = statics.as_ref().map_or(0, |l| l.loads.ncols());
+    let mut psi = negated(k_ib.as_ref(), extra);
+    if let Some(l) = &statics {
+        for (k, &z) in split.interior.iter().enumerate() {
+            for j in 0..extra {
+                psi[(k, nb + j)] = l.loads[(z, j)];
+            }
+        }
+    }
 
     // Fixed-interface normal modes at σ = 0; the same LLᵀ of K_ii solves Ψ.
     let normal = normal_modes(
@@ -95,7 +109,31 @@ pub(crate) fn basis(
             source => ReduceError::Factorisation(format!("constraint modes: {source}")),
         })?;
     }
-    let schur = schur_complement(model, &split.boundary, k_ib, psi.as_ref());
+    let w = psi.as_ref().subcols(nb, extra).to_owned();
+    let psi = psi.as_ref().subcols(0, nb).to_owned();
+    let schur = schur_complement(model, &split.boundary, k_ib.as_ref(), psi.as_ref());
+    let statics = match statics {
+        Some(loads) => {
+            let c = Condensation {
+                boundary: &split.boundary,
+                interior: &split.interior,
+                k_ib: k_ib.as_ref(),
+                psi: psi.as_ref(),
+                schur: &schur,
+            };
+            let free = config.reference == Reference::Free;
+            Some(stiffening::condensed_solution(
+                mesh,
+                model,
+                free,
+                &c,
+                w.as_ref(),
+                loads,
+            )?)
+        }
+        None => None,
+    };
+    drop((w, k_ib));
     report.timing("constraint modes", t.elapsed().as_secs_f64());
 
     report.normal_mode_hz = normal.lambda.iter().map(|&l| frequency_hz(l)).collect();
@@ -109,12 +147,15 @@ pub(crate) fn basis(
     report.timing("reduced matrices", t.elapsed().as_secs_f64());
     let reduced = Reduced { v, k_r, m_r };
     if !config.orthonormalize {
-        return Ok(reduced.into_basis(model, &split.boundary));
+        return Ok((reduced.into_basis(model, &split.boundary), statics));
     }
     progress(ReduceProgress::Stage {
         stage: "orthonormalize",
     });
-    orthonormalize(mesh, model, config, reduced, report)
+    Ok((
+        orthonormalize(mesh, model, config, reduced, report)?,
+        statics,
+    ))
 }
 
 /// The retained coordinates `z` split into the boundary `b` (the master
@@ -201,9 +242,9 @@ impl Blocks {
     }
 }
 
-/// `−A` as a dense matrix.
-fn negated(a: SparseColMatRef<'_, usize, f64>) -> Mat<f64> {
-    let mut out = Mat::<f64>::zeros(a.nrows(), a.ncols());
+/// `−A` as a dense matrix, with `extra` more (zero) columns.
+fn negated(a: SparseColMatRef<'_, usize, f64>, extra: usize) -> Mat<f64> {
+    let mut out = Mat::<f64>::zeros(a.nrows(), a.ncols() + extra);
     for c in 0..a.ncols() {
         for (&r, &v) in a.row_idx_of_col_raw(c).iter().zip(a.val_of_col(c)) {
             out[(r, c)] -= v;
@@ -298,7 +339,7 @@ fn normal_modes(
 fn schur_complement(
     model: &ConstrainedModel,
     boundary: &[usize],
-    k_ib: SparseColMat<usize, f64>,
+    k_ib: SparseColMatRef<'_, usize, f64>,
     psi: MatRef<'_, f64>,
 ) -> Mat<f64> {
     let nb = boundary.len();
@@ -307,7 +348,7 @@ fn schur_complement(
     sparse_dense_matmul(
         schur.as_mut(),
         Accum::Add,
-        k_ib.as_ref().transpose(),
+        k_ib.transpose(),
         psi,
         1.0,
         Par::rayon(0),

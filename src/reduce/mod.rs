@@ -137,15 +137,31 @@ pub fn run(
         })
         .collect();
     let t = Instant::now();
-    let basis = match config.method {
+    // Craig–Bampton solves the stiffening loads with its factor of K_ii.
+    let condensed = matches!(config.method, Method::CraigBampton | Method::Guyan);
+    let loads = if config.stiffening && condensed {
+        let cases = stiffening::cases(config);
+        Some(stiffening::loads(
+            mesh,
+            assembly,
+            &model,
+            &config.reference,
+            &cases,
+        )?)
+    } else {
+        None
+    };
+    let t_loads = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let (basis, statics) = match config.method {
         Method::Modal => {
             progress(ReduceProgress::Stage { stage: "modal" });
             let b = modal::basis(mesh, &model, config, &mut report, progress)?;
             report.timing("modal", t.elapsed().as_secs_f64());
-            b
+            (b, None)
         }
         Method::CraigBampton | Method::Guyan => {
-            craig_bampton::basis(mesh, &model, config, &mut report, progress)?
+            craig_bampton::basis(mesh, &model, config, loads, &mut report, progress)?
         }
     };
     progress(ReduceProgress::Stage { stage: "output" });
@@ -163,11 +179,12 @@ pub fn run(
             assembly,
             &model,
             config,
+            statics,
             basis.modes.as_ref(),
             &mut report,
         )?;
         basis.stiffening = Some(s);
-        report.timing("stiffening", t.elapsed().as_secs_f64());
+        report.timing("stiffening", t_loads + t.elapsed().as_secs_f64());
     }
     Ok(Reduction { basis, report })
 }

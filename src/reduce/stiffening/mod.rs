@@ -5,8 +5,10 @@
 //!
 //! ```text
 //! loads     f_z = Tᵀ f_y of every case in LoadCase::all order
-//! statics   K_z U = F with one factorisation (clamped, three-point), or
-//!           inertia relief and the mean-axis conditions (free)
+//!           (free: relieved by the rigid-body inertia)
+//! statics   K_z U = F with one factorisation: Craig–Bampton's factor of
+//!           K_ii (condensed), else K_z's own (free: with a temporary
+//!           3-2-1 support); free: the mean-axis conditions
 //! expand    u_y = T u_z (nodal part, mesh axes)
 //! project   K̄_G^j = Φᵀ (G(σ_j) ⊗ I₃) Φ,  G(σ)_ab = ∫ ∇N_aᵀ σ ∇N_b dV
 //! ```
@@ -16,12 +18,14 @@
 //! the modes in body axes give the same matrices. [`static_solution`] is
 //! public so that the statics can be checked against the full model.
 
+mod condensed;
 mod loads;
 mod statics;
 mod support;
 
+pub(crate) use condensed::Condensation;
 pub use loads::{acceleration, retained_loads};
-pub use statics::{StaticSolution, BALANCED};
+pub use statics::{Loads, StaticSolution, BALANCED};
 
 use super::error::ReduceError;
 use super::load_case::{LoadCase, Stiffening, StiffeningCase};
@@ -35,8 +39,22 @@ use faer::{Mat, MatRef};
 /// Relative static residual above which the stage warns.
 const RESIDUAL_WARNING: f64 = 1e-8;
 
+/// The loads of `cases` on the constrained model under `reference` (the
+/// one the model was built with): applied, and relieved for a free body.
+pub fn loads(
+    mesh: &Mesh,
+    assembly: &Assembly,
+    model: &ConstrainedModel,
+    reference: &Reference,
+    cases: &[LoadCase],
+) -> Result<Loads, ReduceError> {
+    let f = retained_loads(mesh, assembly.scalar_mass.as_ref(), model, cases)?;
+    statics::relieve(mesh, model, *reference == Reference::Free, f)
+}
+
 /// The static solutions of `cases` on the constrained model under
-/// `reference` (the one the model was built with).
+/// `reference`, by a factorisation of `K_z` (free: without a temporary
+/// 3-2-1 support).
 pub fn static_solution(
     mesh: &Mesh,
     assembly: &Assembly,
@@ -44,11 +62,27 @@ pub fn static_solution(
     reference: &Reference,
     cases: &[LoadCase],
 ) -> Result<StaticSolution, ReduceError> {
-    let f = retained_loads(mesh, assembly.scalar_mass.as_ref(), model, cases)?;
-    match reference {
-        Reference::Free => statics::relieved(mesh, model, f),
-        Reference::Clamped { .. } | Reference::ThreePoint { .. } => statics::supported(model, f),
-    }
+    let l = loads(mesh, assembly, model, reference, cases)?;
+    statics::direct(mesh, model, *reference == Reference::Free, l)
+}
+
+/// The static solutions from a Craig–Bampton reduction's interior solves
+/// `W = K_ii⁻¹ f_i` ([`condensed`]).
+pub(crate) fn condensed_solution(
+    mesh: &Mesh,
+    model: &ConstrainedModel,
+    free: bool,
+    c: &Condensation<'_>,
+    w: MatRef<'_, f64>,
+    loads: Loads,
+) -> Result<StaticSolution, ReduceError> {
+    let u = condensed::displacements(mesh, model, free, c, w, loads.loads.as_ref())?;
+    statics::finish(mesh, model, free, u, loads.loads, &[])
+}
+
+/// The cases of a reduction: [`LoadCase::all`] of its interfaces.
+pub(crate) fn cases(config: &ReductionConfig) -> Vec<LoadCase> {
+    LoadCase::all(config.interfaces.iter().map(|i| i.name.as_str()))
 }
 
 /// The nodal displacements `T u_z` of a static solution (`3n × c`, mesh
@@ -57,18 +91,22 @@ pub fn nodal_displacements(model: &ConstrainedModel, solution: &StaticSolution) 
     model.t_nodal.apply(solution.displacements.as_ref())
 }
 
-/// The stage: every case of [`LoadCase::all`] (configuration order of the
-/// interfaces), solved and projected on `modes` (`3n × m`, body axes).
+/// The stage: every case of [`cases`], solved (unless `solved` already)
+/// and projected on `modes` (`3n × m`, body axes).
 pub(crate) fn stage(
     mesh: &Mesh,
     assembly: &Assembly,
     model: &ConstrainedModel,
     config: &ReductionConfig,
+    solved: Option<StaticSolution>,
     modes: MatRef<'_, f64>,
     report: &mut ReductionReport,
 ) -> Result<Stiffening, ReduceError> {
-    let cases = LoadCase::all(config.interfaces.iter().map(|i| i.name.as_str()));
-    let solution = static_solution(mesh, assembly, model, &config.reference, &cases)?;
+    let cases = cases(config);
+    let solution = match solved {
+        Some(s) => s,
+        None => static_solution(mesh, assembly, model, &config.reference, &cases)?,
+    };
     if solution.residual > RESIDUAL_WARNING {
         report.warnings.push(format!(
             "stiffening: the static solutions have a relative residual of {:.1e}",

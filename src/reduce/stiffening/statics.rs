@@ -35,6 +35,15 @@ use faer::{Accum, Mat, Par, Side};
 /// Relative size below which a relieved load is rigid-body inertia only.
 pub const BALANCED: f64 = 1e-12;
 
+/// The loads of a set of cases, before the solve.
+#[derive(Clone, Debug)]
+pub struct Loads {
+    /// The applied loads `f_z`, `nz × c`.
+    pub applied: Mat<f64>,
+    /// The loads to solve for: free, relieved (`f̃`); else `f_z`.
+    pub loads: Mat<f64>,
+}
+
 /// The static solution of a set of loads.
 #[derive(Clone, Debug)]
 pub struct StaticSolution {
@@ -45,37 +54,27 @@ pub struct StaticSolution {
     /// Largest normwise backward error `‖K_z u − f‖ / ‖ |K_z| |u| + |f| ‖`
     /// over the cases (free: `f = f̃`; 0 for a zero load).
     pub residual: f64,
-    /// Free: the largest reaction of the temporary 3-2-1 support, the
-    /// support rows of `K_z u − f̃` in the same measure; 0 otherwise.
+    /// Free, solved with the temporary 3-2-1 support: its largest reaction,
+    /// the support rows of `K_z u − f̃` in the same measure; 0 otherwise.
     pub reaction: f64,
 }
 
-/// `K_z U = F` on a restrained model (clamped, three-point).
-pub(crate) fn supported(
-    model: &ConstrainedModel,
-    loads: Mat<f64>,
-) -> Result<StaticSolution, ReduceError> {
-    let mut u = loads.clone();
-    factor_solve(model.stiffness.as_ref(), &mut u)?;
-    let residual = residual(model.stiffness.as_ref(), &u, &loads, &[]).0;
-    Ok(StaticSolution {
-        loads,
-        displacements: u,
-        residual,
-        reaction: 0.0,
-    })
-}
-
-/// Inertia relief of a free model (module documentation).
-pub(crate) fn relieved(
+/// The free body's loads relieved by the rigid-body inertia (module
+/// documentation); the others as applied.
+pub(crate) fn relieve(
     mesh: &Mesh,
     model: &ConstrainedModel,
+    free: bool,
     applied: Mat<f64>,
-) -> Result<StaticSolution, ReduceError> {
-    let nz = model.dof_count();
-    let m = model.mass.as_ref();
+) -> Result<Loads, ReduceError> {
+    if !free {
+        return Ok(Loads {
+            loads: applied.clone(),
+            applied,
+        });
+    }
     let r = model.rigid_modes(mesh);
-    let mr = spmm(m, r.as_ref());
+    let mr = spmm(model.mass.as_ref(), r.as_ref());
     let rmr = gram(r.as_ref(), mr.as_ref());
     let llt = rmr
         .llt(Side::Lower)
@@ -95,34 +94,70 @@ pub(crate) fn relieved(
             loads.col_mut(j).fill(0.0);
         }
     }
+    Ok(Loads { applied, loads })
+}
+
+/// `K_z U = F` by its own factorisation: of `K_z` (restrained), or of `K_z`
+/// without the temporary 3-2-1 support (free).
+pub(crate) fn direct(
+    mesh: &Mesh,
+    model: &ConstrainedModel,
+    free: bool,
+    loads: Loads,
+) -> Result<StaticSolution, ReduceError> {
+    let f = loads.loads;
+    if !free {
+        let mut u = f.clone();
+        factor_solve(model.stiffness.as_ref(), &mut u)?;
+        return finish(mesh, model, false, u, f, &[]);
+    }
+    let nz = model.dof_count();
+    let r = model.rigid_modes(mesh);
     let support = three_two_one(mesh, model, r.as_ref())?;
+    drop(r);
     let mut new_row: Vec<usize> = (0..nz).collect();
     let mut kept = Vec::with_capacity(nz - 6);
-    let mut next = 0;
     for (z, slot) in new_row.iter_mut().enumerate() {
         if support.contains(&z) {
             *slot = usize::MAX;
         } else {
-            *slot = next;
-            next += 1;
+            *slot = kept.len();
             kept.push(z);
         }
     }
     let k = submatrix(model.stiffness.as_ref(), &new_row, kept.len(), &kept);
-    let mut u_kept = Mat::from_fn(kept.len(), loads.ncols(), |i, j| loads[(kept[i], j)]);
+    let mut u_kept = Mat::from_fn(kept.len(), f.ncols(), |i, j| f[(kept[i], j)]);
     factor_solve(k.as_ref(), &mut u_kept)?;
     drop(k);
-    let mut u = Mat::<f64>::zeros(nz, loads.ncols());
+    let mut u = Mat::<f64>::zeros(nz, f.ncols());
     for (i, &z) in kept.iter().enumerate() {
-        for j in 0..loads.ncols() {
+        for j in 0..f.ncols() {
             u[(z, j)] = u_kept[(i, j)];
         }
     }
     drop(u_kept);
-    let u = remove_rigid(m, r.as_ref(), u.as_ref())?;
-    let (residual, reaction) = residual(model.stiffness.as_ref(), &u, &loads, &support);
+    finish(mesh, model, true, u, f, &support)
+}
+
+/// A solution `u` of `K_z u = f` made unique (free: `u ← u − R M_R⁻¹ Rᵀ M_z u`)
+/// with its residuals; `support`: rows whose residual is a reaction.
+pub(crate) fn finish(
+    mesh: &Mesh,
+    model: &ConstrainedModel,
+    free: bool,
+    u: Mat<f64>,
+    f: Mat<f64>,
+    support: &[usize],
+) -> Result<StaticSolution, ReduceError> {
+    let u = if free {
+        let r = model.rigid_modes(mesh);
+        remove_rigid(model.mass.as_ref(), r.as_ref(), u.as_ref())?
+    } else {
+        u
+    };
+    let (residual, reaction) = residual(model.stiffness.as_ref(), &u, &f, support);
     Ok(StaticSolution {
-        loads,
+        loads: f,
         displacements: u,
         residual,
         reaction,
