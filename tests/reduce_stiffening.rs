@@ -328,6 +328,26 @@ fn stage_stores_every_case_in_storage_order() {
             }
         }
     }
+    // the clamp carries its own loads: no stress
+    for c in &s.cases[12..18] {
+        assert_eq!(c.matrix.norm_max(), 0.0, "{}", c.load.name());
+    }
+    // spin about z̄ through the root stretches the bar along x̄: a tension
+    // field, whose geometric stiffness is positive semi-definite
+    let spin = &s
+        .case(&LoadCase::Centrifugal { i: 2, j: 2 })
+        .unwrap()
+        .matrix;
+    let eig = spin.self_adjoint_eigen(faer::Side::Lower).unwrap();
+    let lmax = (0..m).map(|k| eig.S()[k]).fold(0.0, f64::max);
+    assert!(lmax > 0.0);
+    for k in 0..m {
+        assert!(
+            eig.S()[k] > -1e-10 * lmax,
+            "eigenvalue {} of omega_zz",
+            eig.S()[k]
+        );
+    }
     let summary = r.report.stiffening.expect("summary");
     assert_eq!(summary.cases, 24);
     assert!(r.report.timings.iter().any(|(k, _)| *k == "stiffening"));
@@ -372,6 +392,51 @@ fn craig_bampton_solves_the_statics_with_its_interior_factor() {
                 s.residual
             );
             assert_eq!(s.reaction, 0.0);
+        }
+    }
+}
+
+#[test]
+fn stored_matrices_are_the_projection_of_the_direct_statics() {
+    // the stage (Craig–Bampton: statics through K_ii's factor) against the
+    // direct solve of K_z (free: 3-2-1 support) projected on the same basis
+    let mesh = beam_hex20([1.0, 0.1, 0.05], [8, 2, 2], 0.3);
+    let asm = assemble(&mesh);
+    for reference in [
+        Reference::Free,
+        Reference::Clamped {
+            interface: "fixed".into(),
+        },
+    ] {
+        let config = ReductionConfig {
+            interfaces: vec![iface("fixed", Coupling::Rbe2), iface("tip", Coupling::Rbe3)],
+            reference,
+            method: Method::CraigBampton,
+            modes: Some(4),
+            ..Default::default()
+        };
+        let b = reduce::reduce(&mesh, &asm, &config, &mut quiet).unwrap();
+        let model = ConstrainedModel::build(&mesh, &asm, &config).unwrap();
+        let cases = LoadCase::all(["fixed", "tip"]);
+        let sol = static_solution(&mesh, &asm, &model, &config.reference, &cases).unwrap();
+        let u = nodal_displacements(&model, &sol);
+        let direct = ffr_reduce::fem::projected_geometric_stiffness(
+            &mesh,
+            &asm,
+            u.as_ref(),
+            b.modes.as_ref(),
+        )
+        .unwrap();
+        let stored = b.stiffening.unwrap();
+        let scale = direct.iter().map(|g| g.norm_max()).fold(0.0, f64::max);
+        for (c, g) in stored.cases.iter().zip(&direct) {
+            let d = (&c.matrix - g).norm_max();
+            assert!(
+                d <= 1e-8 * scale,
+                "{:?} {}: {d:e} of {scale:e}",
+                config.reference,
+                c.load.name()
+            );
         }
     }
 }

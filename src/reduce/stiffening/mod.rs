@@ -137,16 +137,14 @@ pub(crate) fn stage(
     })
 }
 
-/// `Φᵀ (G(σ_j) ⊗ I₃) Φ` of each column `j` of `displacements`.
+/// `Φᵀ (G(σ_j) ⊗ I₃) Φ` of each column `j` of `displacements`
+/// ([`crate::fem::geometric::projected_geometric_stiffness`]).
 fn geometric(
     mesh: &Mesh,
     assembly: &Assembly,
     displacements: MatRef<'_, f64>,
     modes: MatRef<'_, f64>,
 ) -> Result<Vec<Mat<f64>>, ReduceError> {
-    let _ = (mesh, assembly);
-    // Placeholder until the element geometric stiffness lands.
-    Ok((0..displacements.ncols())
-        .map(|_| Mat::zeros(modes.ncols(), modes.ncols()))
-        .collect())
+    crate::fem::geometric::projected_geometric_stiffness(mesh, assembly, displacements, modes)
+        .map_err(|e| ReduceError::Numerical(format!("geometric stiffness: {e}")))
 }
