@@ -83,6 +83,7 @@ def main() -> int:
                 r = run(binary, mesh, cfg, Path(tmp) / f"body_{int(on)}.ffrb", on)
                 label = "with   " if on else "without"
                 extra = f", stiffening stage {r['stages'].get('stiffening', 0.0):.2f} s" if on else ""
+                extra += ", stages " + ", ".join(f"{k} {v:.2f}" for k, v in r["stages"].items())
                 print(f"pair {pair + 1} {label}: reduction {r['reduction']:.2f} s, total {r['total']:.2f} s{extra}")
                 b = best[on]
                 if b is None or r["reduction"] < b["reduction"]:

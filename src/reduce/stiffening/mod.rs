@@ -138,13 +138,28 @@ pub(crate) fn stage(
 }
 
 /// `Φᵀ (G(σ_j) ⊗ I₃) Φ` of each column `j` of `displacements`
-/// ([`crate::fem::geometric::projected_geometric_stiffness`]).
+/// ([`crate::fem::geometric::projected_geometric_stiffness`]); a zero
+/// column (a load balanced by the inertia, or carried by the clamp) gives
+/// the zero matrix without being integrated.
 fn geometric(
     mesh: &Mesh,
     assembly: &Assembly,
     displacements: MatRef<'_, f64>,
     modes: MatRef<'_, f64>,
 ) -> Result<Vec<Mat<f64>>, ReduceError> {
-    crate::fem::geometric::projected_geometric_stiffness(mesh, assembly, displacements, modes)
-        .map_err(|e| ReduceError::Numerical(format!("geometric stiffness: {e}")))
+    let (c, m) = (displacements.ncols(), modes.ncols());
+    let live: Vec<usize> = (0..c)
+        .filter(|&j| displacements.col(j).iter().any(|&v| v != 0.0))
+        .collect();
+    let u = Mat::from_fn(displacements.nrows(), live.len(), |i, k| {
+        displacements[(i, live[k])]
+    });
+    let projected =
+        crate::fem::geometric::projected_geometric_stiffness(mesh, assembly, u.as_ref(), modes)
+            .map_err(|e| ReduceError::Numerical(format!("geometric stiffness: {e}")))?;
+    let mut out = vec![Mat::zeros(m, m); c];
+    for (k, g) in live.into_iter().zip(projected) {
+        out[k] = g;
+    }
+    Ok(out)
 }
