@@ -63,10 +63,17 @@ pub enum LoadKind {
 pub struct BodyStiffening {
     /// The cases, in the body file's order.
     pub kinds: Vec<LoadKind>,
-    /// The `K̄_G^j` side by side as a row-major `m × (n·m)` matrix `G`
-    /// (entry `(r, c·n + j)` is `K̄_G^j[r, c]`), so that each row is one
-    /// contiguous dot product with `s_(c·n + j) = q_c p_j`.
+    /// The `K̄_G^j` one after the other, each column-major `m × m` (entry
+    /// `(r, c)` of case `j` at `j·m² + c·m + r`), so that `Σ_j p_j K̄_G^j`
+    /// is a sum of contiguous scaled arrays over the cases with `p_j ≠ 0`.
     stack: Vec<f64>,
+    /// The cases whose matrix has a non-zero entry (cases of loads that
+    /// the support carries, e.g. on a clamped interface, are exactly zero
+    /// and skipped), and their matrices as the columns of a column-major
+    /// `m² × n_live` matrix, so that `Σ_j p_j K̄_G^j` is one
+    /// matrix-vector product.
+    live: Vec<usize>,
+    live_stack: Vec<f64>,
     nm: usize,
 }
 
@@ -76,8 +83,7 @@ impl BodyStiffening {
     /// of the interfaces.
     pub fn resolve(st: &Stiffening, interfaces: &[Interface], nm: usize) -> Result<Self, String> {
         let n = st.cases.len();
-        let rows = n * nm;
-        let mut stack = vec![0.0; rows * nm];
+        let mut stack = vec![0.0; n * nm * nm];
         let mut kinds = Vec::with_capacity(n);
         for (j, case) in st.cases.iter().enumerate() {
             let name = case.load.name();
@@ -113,11 +119,28 @@ impl BodyStiffening {
                     if !v.is_finite() {
                         return Err(format!("stiffening case {name}: entry ({r}, {c}) is {v}"));
                     }
-                    stack[r * rows + c * n + j] = v;
+                    stack[(j * nm + c) * nm + r] = v;
                 }
             }
         }
-        Ok(BodyStiffening { kinds, stack, nm })
+        let live: Vec<usize> = (0..n)
+            .filter(|&j| {
+                stack[j * nm * nm..(j + 1) * nm * nm]
+                    .iter()
+                    .any(|v| *v != 0.0)
+            })
+            .collect();
+        let live_stack = live
+            .iter()
+            .flat_map(|&j| stack[j * nm * nm..(j + 1) * nm * nm].iter().copied())
+            .collect();
+        Ok(BodyStiffening {
+            kinds,
+            stack,
+            live,
+            live_stack,
+            nm,
+        })
     }
 
     /// Number of load cases.
@@ -132,8 +155,7 @@ impl BodyStiffening {
 
     /// Entry `(r, c)` of `K̄_G^j`.
     pub fn entry(&self, j: usize, r: usize, c: usize) -> f64 {
-        let n = self.kinds.len();
-        self.stack[r * n * self.nm + c * n + j]
+        self.stack[(j * self.nm + c) * self.nm + r]
     }
 
     /// The coefficients `p` (one per case) from the frame acceleration minus
@@ -153,29 +175,44 @@ impl BodyStiffening {
 
     /// `y = (Σ_j p_j K̄_G^j) q_f`; false (and `y` untouched) when every
     /// `p_j` or every `q_f` is zero, so that a body without loads is
-    /// computed exactly as without stiffening. One matrix-vector product
-    /// of the `m × (n·m)` stack with `s_(c·n + j) = q_c p_j` (`work`,
-    /// length n·m).
+    /// computed exactly as without stiffening. Two matrix-vector products:
+    /// `K = Σ_{live j} p_j K̄_G^j` (the live cases' coefficients and then
+    /// `K` in `work`, length [`BodyStiffening::work_len`], which must be
+    /// zeros or the state of the previous call), then `y = K q_f`.
     pub fn apply(&self, p: &[f64], qf: &[f64], work: &mut [f64], y: &mut [f64]) -> bool {
         if p.iter().all(|x| *x == 0.0) || qf.iter().all(|x| *x == 0.0) {
             return false;
         }
-        let (n, m) = (self.kinds.len(), self.nm);
-        for (c, qc) in qf.iter().enumerate() {
-            for (s, pj) in work[c * n..(c + 1) * n].iter_mut().zip(p) {
-                *s = qc * pj;
+        let (m, nl) = (self.nm, self.live.len());
+        let (pl, k) = work.split_at_mut(nl);
+        let k = &mut k[..m * m];
+        // `work` keeps the last coefficients and their K: the same
+        // coefficients (bit for bit, e.g. the Newton matrix's difference
+        // columns in q_f) reuse K. A fresh buffer (zeros) is K of zeros.
+        let mut same = true;
+        for (d, &j) in pl.iter_mut().zip(&self.live) {
+            if d.to_bits() != p[j].to_bits() {
+                *d = p[j];
+                same = false;
             }
         }
-        let gt = MatRef::from_column_major_slice(&self.stack, n * m, m);
-        let s = MatRef::from_column_major_slice(&work[..n * m], n * m, 1);
+        if !same {
+            let stack = MatRef::from_column_major_slice(&self.live_stack, m * m, nl);
+            let pl = MatRef::from_column_major_slice(pl, nl, 1);
+            let kv = MatMut::from_column_major_slice_mut(k, m * m, 1);
+            matmul(kv, Accum::Replace, stack, pl, 1.0, Par::Seq);
+        }
+        let kmat = MatRef::from_column_major_slice(k, m, m);
+        let q = MatRef::from_column_major_slice(qf, m, 1);
         let out = MatMut::from_column_major_slice_mut(y, m, 1);
-        matmul(out, Accum::Replace, gt.transpose(), s, 1.0, Par::Seq);
+        matmul(out, Accum::Replace, kmat, q, 1.0, Par::Seq);
         true
     }
 
-    /// Length of the `work` buffer of [`BodyStiffening::apply`].
+    /// Length of the `work` buffer of [`BodyStiffening::apply`]
+    /// (`n_live + m²`).
     pub fn work_len(&self) -> usize {
-        self.kinds.len() * self.nm
+        self.live.len() + self.nm * self.nm
     }
 
     /// `Σ_j p_j K̄_G^j` (m × m, column-major), e.g. for a linearisation.
@@ -233,12 +270,15 @@ pub(crate) fn add_global_wrench(q: &[f64], index: usize, f: &V3, tq: &V3, iface:
 impl BodyStiffening {
     /// `y = K̄_G^j q_f` of case `j` alone.
     pub fn case_times(&self, j: usize, qf: &[f64], y: &mut [f64]) {
-        for (r, yr) in y.iter_mut().enumerate() {
-            *yr = qf
-                .iter()
-                .enumerate()
-                .map(|(c, qc)| self.entry(j, r, c) * qc)
-                .sum();
+        let m = self.nm;
+        y.fill(0.0);
+        for (col, &qc) in self.stack[j * m * m..(j + 1) * m * m]
+            .chunks_exact(m)
+            .zip(qf)
+        {
+            for (yr, kv) in y.iter_mut().zip(col) {
+                *yr += kv * qc;
+            }
         }
     }
 }
