@@ -61,6 +61,12 @@ class Reference:
     Ms: sp.csr_matrix
     kind: str
     volume: float
+    # skfem's bases and the maps from our DOF / node order to skfem's:
+    # DOF 3i + c of ours is vector-basis DOF P[3i + c], node i scalar DOF Ps[i].
+    vbasis: Basis | None = None
+    sbasis: Basis | None = None
+    P: np.ndarray | None = None
+    Ps: np.ndarray | None = None
 
 
 @BilinearForm
@@ -202,4 +208,4 @@ def matrices(mesh_path, tags, E: float, nu: float, rho: float, *, intorder=None,
     Ms = asm(_scalar_mass, sbasis, rho=rho)
     volume = float(asm(_scalar_mass, sbasis, rho=1.0).sum())
     return Reference(K.tocsr()[P][:, P].tocsr(), M.tocsr()[P][:, P].tocsr(),
-                     Ms.tocsr()[Ps][:, Ps].tocsr(), kind, volume)
+                     Ms.tocsr()[Ps][:, Ps].tocsr(), kind, volume, vbasis, sbasis, P, Ps)
