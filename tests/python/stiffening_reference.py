@@ -232,7 +232,7 @@ def unit_displacement(m: Model, case: str, axes: np.ndarray, origin: np.ndarray,
     ``ties`` (name → Tie); ``free`` selects inertia relief."""
     ties = ties or {}
     names = list(ties)
-    T, _ = transformation(m.X, np.asarray(fixed, dtype=np.int64), [ties[k] for k in names])
+    T, freedofs = transformation(m.X, np.asarray(fixed, dtype=np.int64), [ties[k] for k in names])
     nz = T.shape[1]
     if case.startswith("interfaces/"):
         name, what = case[len("interfaces/"):].rsplit("/", 1)
@@ -244,7 +244,6 @@ def unit_displacement(m: Model, case: str, axes: np.ndarray, origin: np.ndarray,
         g = T.T @ f
     if not free:
         return solve_supported(m.ref.K, T, g)
-    _, freedofs = transformation(m.X, np.asarray(fixed, dtype=np.int64), [ties[k] for k in names])
     Rz = rigid_in_z(m.X, freedofs, [ties[k] for k in names])
     if np.abs(T @ Rz - rigid_modes(m.X)).max() > 1e-12 * max(1.0, np.abs(m.X).max()):
         raise AssertionError("T R_z differs from the rigid motions")

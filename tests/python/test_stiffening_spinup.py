@@ -6,11 +6,17 @@ Beam: L = 10 m, ρ = 3000 kg/m³, E = 7e10 Pa (ν = 0.3), a solid section
 in-plane I = 2e-7 m⁴. hex20 40 × 2 × 1, clamped at the RBE2 interface
 `hub` (x = 0 face, its centre on the rotation axis), an RBE3 interface
 `tip` (x = L face) whose master translation rows give the tip deflection
-δ = Φ_tip,ȳ q_f (body axes, the frame turns with the hub); 8 clamped
-modes asked for: the two lowest in-plane modes (3.8 and 23.8 rad/s; the
-mesh makes ω_1 0.2 % stiff, against 0.44 % with 20 elements) and the
-out-of-plane ones, which the in-plane load does not excite (the reduction
-drops the lowest, 0.04 Hz, as near-zero: the strip is that floppy across).
+δ = Φ_tip,ȳ q_f (body axes, the frame turns with the hub); 14 clamped
+modes asked for, 13 kept (the reduction drops the lowest, 0.04 Hz, as
+near-zero: the strip is that floppy across): the three lowest in-plane
+modes (3.8, 23.8 and 66.8 rad/s; the mesh makes ω_1 0.2 % stiff, against
+0.44 % with 20 elements) and out-of-plane ones, which the in-plane load
+does not excite. Checked offline with the scikit-fem model of this mesh
+(stiffening_reference.py: its in-plane modes, K̄_G of omega_zz and
+angular_acceleration_z, Coriolis and −Ω² M_xy, integrated by DOP853):
+with 3 in-plane modes the history is within 0.41 % (Ω_s = 6) and 0.47 %
+(Ω_s = 10) of the peak from the reference below; with 2 it is 0.9 % and
+2.0 % (the reference itself moves by 1.7 % from 2 to 6 modes).
 
 Hub: a revolute joint at `hub` about z driven by θ(t) = ∫Ω, with
 Ω(t) = (Ω_s/T)(t − (T/2π) sin(2πt/T)) for t < T = 15 s, then Ω_s.
@@ -18,11 +24,12 @@ Hub: a revolute joint at `hub` about z driven by θ(t) = ∫Ω, with
 Reference (beam_reference.spin_up): the linear Euler–Bernoulli beam in the
 rotating frame, ρA (v̈ + Ω̇ x − Ω² v) + EI v'''' − (N v')' = 0 with the
 centrifugal tension N = ρAΩ²(L² − x²)/2 (without stiffening: N dropped),
-on its 4 lowest modes, integrated by DOP853 to 1e-10.
+on its 4 lowest modes (within 0.11 % of peak of 6 modes), integrated by
+DOP853 to 1e-10.
 
 Asserted, with stiffening (Ω_s = 6 and 10 rad/s, to t = 20 s):
 
-* the history follows the reference within 3 % of its peak |δ| (0.57 m
+* the history follows the reference within 2 % of its peak |δ| (0.57 m
   and 0.86 m near t = 6.5 s, when Ω̇ is largest);
 * a physical bound independent of the reference: |δ| never exceeds the
   quasi-static deflection of the non-rotating beam under the peak angular
@@ -38,9 +45,11 @@ Without stiffening at Ω_s = 10 rad/s the linear theory's in-plane
 stiffness K − Ω² M is lost once Ω passes ω_1 = 3.8 rad/s (t ≈ 6.6 s) and
 the deflection grows exponentially: asserted |δ| > 1 m (more than the
 stiffened run's peak), reached within 0.1 s of the reference's time
-(4.95 s), and |δ(8 s)| > 100 m (reference: 181 m). The run stops at 8 s,
-long before the numbers overflow; a Newton failure is not expected (the
-equations are linear in q_f) and would fail the test.
+(4.95 s), and |δ(8 s)| > 100 m (reference: 181 m). The run stops at 8 s:
+the equations are linear in q_f, so nothing limits the growth, and by
+t ≈ 9.7 s (|δ| ~ 1e5 m) the Newton matrix becomes numerically singular,
+which ffr-sim reports cleanly (measured with the previous release, which
+has no stiffening); here a Newton failure would fail the test.
 
 tools/plot_spinup.py plots the histories of both runs into a PNG.
 """
@@ -102,7 +111,7 @@ sensors = [
 def reduce(mesh, out):
     """The body file of the beam (also used by tools/plot_spinup.py)."""
     return reduce_body(mesh, out, "--material", f"default={E!r},{NU!r},{RHO!r}", "--interface", "hub=rbe2",
-                       "--interface", "tip=rbe3", "--reference", "clamped:hub", "--method", "modal", "-n", "8")
+                       "--interface", "tip=rbe3", "--reference", "clamped:hub", "--method", "modal", "-n", "14")
 
 
 @pytest.fixture(scope="module")
@@ -138,7 +147,7 @@ def test_stiffened_spin_up_stays_bounded(sim_bin, beam, tmp_path, omega_s):
     ref = _reference(t, omega_s, True)
     peak = np.abs(ref).max()
     err = np.abs(d - ref).max()
-    assert err <= 0.03 * peak, f"Ω_s = {omega_s}: max |δ − δ_ref| = {err:.4f} m, peak {peak:.4f} m"
+    assert err <= 0.02 * peak, f"Ω_s = {omega_s}: max |δ − δ_ref| = {err:.4f} m, peak {peak:.4f} m"
     bound = 11 * RHO * A * (2 * omega_s / T_SPIN) * L**5 / (120 * E * I)
     assert np.abs(d).max() < bound, f"|δ| max {np.abs(d).max():.3f} m above the quasi-static {bound:.3f} m"
     after = np.abs(d[t > T_SPIN]).max()
