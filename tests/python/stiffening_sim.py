@@ -10,14 +10,20 @@ from test_body_helpers import Body
 from test_sim_cli import read_csv, sim
 
 
-def run(sim_bin, path, text: str, *, allow_failure: bool = False):
+def run(sim_bin, path, text: str, *, stiffened: dict[str, bool], allow_failure: bool = False):
     """Writes ``text`` to ``path``, runs ffr-sim on it; returns (columns,
-    the completed process). A failure raises unless ``allow_failure``."""
+    the completed process). A failure raises unless ``allow_failure``.
+    ``stiffened``: body name → whether ffr-sim must report it stiffened."""
     path.write_text(text)
     proc = sim(sim_bin, path, cwd=path.parent)
     assert "panicked" not in proc.stderr, proc.stderr
     if proc.returncode != 0 and not allow_failure:
         raise AssertionError(f"ffr-sim {path.name} exited {proc.returncode}:\n{proc.stderr}")
+    for name, on in stiffened.items():
+        line = [ln for ln in proc.stderr.splitlines() if ln.startswith(f"body '{name}': ")]
+        assert line, f"ffr-sim does not say whether body '{name}' is stiffened:\n{proc.stderr}"
+        said = line[0].split(": ", 1)[1]
+        assert said.startswith("stiffened") == on, f"body '{name}': {said!r}, expected stiffened = {on}"
     csv = path.parent / "out.csv"
     if not csv.exists():
         return {}, proc
@@ -27,9 +33,9 @@ def run(sim_bin, path, text: str, *, allow_failure: bool = False):
 
 
 def body_key(stiffening: bool) -> str:
-    """The scenario body line that turns stiffening off (nothing when on:
-    stiffening is the default for bodies that carry its tensors)."""
-    return "" if stiffening else "stiffening = false"
+    """The scenario body line: `stiffening = true` (the default, stated so
+    that a body file without the tensors is an error) or `false`."""
+    return f"stiffening = {str(stiffening).lower()}"
 
 
 def mode_directions(body: Body) -> list[str]:

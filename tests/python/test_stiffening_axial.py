@@ -56,6 +56,7 @@ newton_tolerance = 1e-12
 name = "column"
 file = "{body}"
 modal_coordinates = {q0}
+stiffening = true
 
 [[joint]]
 name = "ground"
@@ -127,7 +128,7 @@ def measure(sim_bin, column, tmp_path_factory, load):
     q0[modes[0]], q0[modes[1]] = 1e-5, 5e-6
     work = tmp_path_factory.mktemp(f"axial_{load}")
     cols, _ = ss.run(sim_bin, work / "s.toml", SCENARIO.format(
-        end=END, step=STEP, body=path, q0=q0, P=float(load * P_CR), interval=INTERVAL))
+        end=END, step=STEP, body=path, q0=q0, P=float(load * P_CR), interval=INTERVAL), stiffened={"column": True})
     viol = [k for k in cols if k.endswith(".violation")]
     assert max(np.abs(cols[k]).max() for k in viol) < 1e-10
     w = ff.frequencies(ss.modal(cols, "column", modes), INTERVAL, count=2, min_amplitude=1e-4)

@@ -11,9 +11,10 @@ Bodies (straight-sided tet10 and hex20 beams, reduced with
   tip interface; cases: two centrifugal products, a translational and an
   angular acceleration, a force and a moment at the tip master (Python
   builds the rigid tie of the tip face itself);
-* free (mean axes, inertia relief), with the same tip interface: a force
-  and a moment at the tip master, a centrifugal product, and a
-  translational acceleration, whose relieved load vanishes (K̄_G = 0).
+* free (mean axes, inertia relief), with the same two RBE2 interfaces
+  (both faces rigid, tied by Python): a force and a moment at the tip
+  master, a centrifugal product, and a translational acceleration, whose
+  relieved load vanishes (K̄_G = 0).
 
 Load directions and positions are in body axes about the body origin: the
 frame (origin, axes) is read from the file's header document; the tip
@@ -75,13 +76,14 @@ def free(request, meshes, ffr_bin):
     return kind, mesh, body, model
 
 
-def _tip_tie(mesh, body, model):
-    """The rigid tie of the tip face: master at the face centre (checked
-    against the body file's stored master position), DOFs in body axes."""
-    centre = np.array([L, W / 2, H / 2])
-    stored = body["interfaces/tip/position"]
+def _tie(mesh, body, model, name):
+    """The rigid tie (RBE2) of the end face `name` ('fixed' at x = 0, 'tip'
+    at x = L): master at the face centre (checked against the body file's
+    stored master position), DOFs in body axes."""
+    centre = np.array([0.0 if name == "fixed" else L, W / 2, H / 2])
+    stored = body[f"interfaces/{name}/position"]
     np.testing.assert_allclose(stored, body.axes @ (centre - body.origin), rtol=0, atol=1e-12)
-    return sr.Tie(model.index(meshgen.group_nodes(mesh, "tip")), centre, body.axes)
+    return sr.Tie(model.index(meshgen.group_nodes(mesh, name)), centre, body.axes)
 
 
 def _compare(name, ours, ref):
@@ -105,7 +107,7 @@ def test_clamped_body(clamped, case):
     np.testing.assert_allclose(body.axes, np.eye(3), atol=0)  # clamped: mesh axes
     fixed = model.index(meshgen.group_nodes(mesh, "fixed"))
     ref = sr.reference_kg(model, body["modes/full"], case, body.axes, body.origin, fixed=fixed,
-                          ties={"tip": _tip_tie(mesh, body, model)})
+                          ties={"tip": _tie(mesh, body, model, "tip")})
     _compare(f"{kind} clamped {case}", _stored(body, case), ref)
 
 
@@ -113,7 +115,7 @@ def test_clamped_body(clamped, case):
 def test_free_body_inertia_relief(free, case):
     kind, mesh, body, model = free
     ref = sr.reference_kg(model, body["modes/full"], case, body.axes, body.origin,
-                          ties={"tip": _tip_tie(mesh, body, model)}, free=True)
+                          ties={k: _tie(mesh, body, model, k) for k in ("fixed", "tip")}, free=True)
     _compare(f"{kind} free {case}", _stored(body, case), ref)
 
 

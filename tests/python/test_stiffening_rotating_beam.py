@@ -113,7 +113,7 @@ def measure(sim_bin, blade, tmp_path_factory, direction, omega_bar, stiffening=T
     work = tmp_path_factory.mktemp(f"rot_{direction}_{omega_bar}_{int(stiffening)}")
     cols, _ = ss.run(sim_bin, work / "s.toml", SCENARIO.format(
         end=END, step=STEP, body=path, omega=float(omega), q0=q0, interval=INTERVAL,
-        stiffening=ss.body_key(stiffening)))
+        stiffening=ss.body_key(stiffening)), stiffened={"blade": stiffening})
     t = cols["t"]
     assert abs(t[1] - t[0] - INTERVAL) < 1e-12 and abs(t[-1] - END) < 1e-9
     w = ff.frequencies(ss.modal(cols, "blade", modes), INTERVAL, count=2, min_amplitude=1e-4)

@@ -73,12 +73,9 @@ DIVISIONS = (40, 2, 1)
 
 
 
-def spin_up_table(omega_s, end):
-    """θ(t) as a table with a point at every step time (the driver's
-    constraint is imposed at the step times, where it is then exact)."""
-    t = np.arange(round(end / STEP) + 1) * STEP
-    th = br.spin_up_angle(t, omega_s, T_SPIN)
-    return "{ type = \"table\", points = [" + ", ".join(f"[{float(a)!r}, {float(b)!r}]" for a, b in zip(t, th)) + "] }"
+# The rotation driver's spin-up profile: the angle θ(t) of the module
+# documentation (checked below against beam_reference.spin_up_angle).
+SPIN_UP = '{{ type = "spin_up", omega = {omega_s!r}, duration = {T!r} }}'
 
 SCENARIO = """
 [simulation]
@@ -125,8 +122,8 @@ def simulate(sim_bin, body, work, omega_s, stiffening, end):
     """(t, δ) of one run: the tip master's ȳ displacement from the modal
     coordinates (body axes)."""
     text = SCENARIO.format(end=end, step=STEP, body=body, stiffening=ss.body_key(stiffening),
-                           angle=spin_up_table(omega_s, end), interval=INTERVAL)
-    cols, _ = ss.run(sim_bin, work / "spinup.toml", text)
+                           angle=SPIN_UP.format(omega_s=float(omega_s), T=T_SPIN), interval=INTERVAL)
+    cols, _ = ss.run(sim_bin, work / "spinup.toml", text, stiffened={"beam": stiffening})
     b = Body(body)
     q = ss.modal(cols, "beam", range(b.m))
     delta = b["interfaces/tip/translation"][1] @ q
