@@ -10,6 +10,8 @@
 //!      └─ craig_bampton          [Ψ Φ_n] (+ reduced eigenproblem)
 //!   └─ finish                    Φ = T Φ_z in body axes, K_ff, M_ff,
 //!                                interface shapes → ReducedBasis
+//!   └─ stiffening                static unit load cases on the full model,
+//!                                K̄_G^j = Φᵀ K_G(σ_j) Φ (if enabled)
 //! ```
 //!
 //! Entry points: [`reduce`] (the basis) and [`run`] (the basis and a
@@ -30,13 +32,17 @@ pub mod model;
 mod report;
 mod sparse;
 mod spec;
+pub mod stiffening;
 
 pub use basis::{BodyFrame, Coupling, Interface, ModeInfo, ModeKind, ReducedBasis};
 pub use error::ReduceError;
 pub use finish::mean_axis_check;
 pub use load_case::{LoadCase, Stiffening, StiffeningCase};
 pub use model::{ConstrainedModel, DofKind};
-pub use report::{EigenSummary, InterfaceReport, MeanAxisCheck, ReduceProgress, ReductionReport};
+pub use report::{
+    EigenSummary, InterfaceReport, MeanAxisCheck, ReduceProgress, ReductionReport,
+    StiffeningSummary,
+};
 pub use spec::{InterfaceSpec, Method, ReductionConfig, Reference, DEFAULT_MODES};
 
 use crate::fem::Assembly;
@@ -131,21 +137,54 @@ pub fn run(
         })
         .collect();
     let t = Instant::now();
-    let basis = match config.method {
+    // Craig–Bampton solves the stiffening loads with its factor of K_ii.
+    let condensed = matches!(config.method, Method::CraigBampton | Method::Guyan);
+    let loads = if config.stiffening && condensed {
+        let cases = stiffening::cases(config);
+        Some(stiffening::loads(
+            mesh,
+            assembly,
+            &model,
+            &config.reference,
+            &cases,
+        )?)
+    } else {
+        None
+    };
+    let t_loads = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let (basis, statics) = match config.method {
         Method::Modal => {
             progress(ReduceProgress::Stage { stage: "modal" });
             let b = modal::basis(mesh, &model, config, &mut report, progress)?;
             report.timing("modal", t.elapsed().as_secs_f64());
-            b
+            (b, None)
         }
         Method::CraigBampton | Method::Guyan => {
-            craig_bampton::basis(mesh, &model, config, &mut report, progress)?
+            craig_bampton::basis(mesh, &model, config, loads, &mut report, progress)?
         }
     };
     progress(ReduceProgress::Stage { stage: "output" });
     let t = Instant::now();
-    let (basis, check) = finish::finish(mesh, assembly.scalar_mass.as_ref(), &model, basis);
+    let (mut basis, check) = finish::finish(mesh, assembly.scalar_mass.as_ref(), &model, basis);
     report.mean_axis = check;
     report.timing("output", t.elapsed().as_secs_f64());
+    if config.stiffening {
+        progress(ReduceProgress::Stage {
+            stage: "stiffening",
+        });
+        let t = Instant::now();
+        let s = stiffening::stage(
+            mesh,
+            assembly,
+            &model,
+            config,
+            statics,
+            basis.modes.as_ref(),
+            &mut report,
+        )?;
+        basis.stiffening = Some(s);
+        report.timing("stiffening", t_loads + t.elapsed().as_secs_f64());
+    }
     Ok(Reduction { basis, report })
 }
