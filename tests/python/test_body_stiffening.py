@@ -71,7 +71,11 @@ def write_stiffened(src, out, edit=None):
     names = case_names(INTERFACES)
     mats = {}
     for k, name in enumerate(names):
-        a = rng.standard_normal((m, m)) * 10.0 ** (k % 5 - 2)
+        # magnitudes 1e-8 .. 1e-4: under the scenario's loads (gravity, the
+        # hinge's reaction ~ m g = 1.5e5 N) the stiffening stays far below the
+        # lowest k_ii (~1e5), so that the random (unphysical, indefinite)
+        # matrices keep K_eff positive definite and the motion bounded
+        a = rng.standard_normal((m, m)) * 10.0 ** (k % 5 - 8)
         mats[name] = a + a.T
         tensors[f"stiffening/{name}"] = mats[name]
     if edit is not None:
