@@ -212,7 +212,7 @@ fn dense_reference(
         for (bi, block) in mesh.blocks.iter().enumerate() {
             let kind = block.kind;
             let nn = kind.node_count();
-            let rule = quadrature::rule(kind, quadrature::element_degree(kind));
+            let rule = quadrature::rule(kind, quadrature::geometric_degree(kind));
             for e in 0..block.len() {
                 let nodes = block.element(e);
                 let coords: Vec<[f64; 3]> = nodes.iter().map(|&a| mesh.nodes[a]).collect();

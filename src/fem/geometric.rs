@@ -25,7 +25,8 @@
 //! `Σ_s w_q det J_q σ_j,s S_s` to `K̄_G^j`, and a chunk of points is one dense
 //! product `(P × 6Q) · (6Q × c)` (`P = m(m+1)/2` pairs, `Q` points, `c` stress
 //! states) by faer's `matmul`. The stresses are those of [`super::stress`]
-//! (same points and gradients as the assembly of `K`).
+//! (gradients as in the assembly of `K`, on the rule of
+//! [`quadrature::geometric_degree`]).
 //!
 //! Parallel and deterministic: the elements are cut into fixed groups of
 //! [`GROUP`] elements (per block), each summed alone in a fixed order and
@@ -35,6 +36,7 @@
 
 use super::assembly::Assembly;
 use super::error::FemError;
+use super::quadrature;
 use super::reference::ElementRule;
 use super::stress::{cauchy_stress, check_inputs, field_gradients, gradient_of, NodeRows, VOIGT};
 use crate::mesh::Mesh;
@@ -75,7 +77,7 @@ pub fn projected_geometric_stiffness(
     let rules: Vec<ElementRule> = mesh
         .blocks
         .iter()
-        .map(|b| ElementRule::new(b.kind))
+        .map(|b| ElementRule::with_degree(b.kind, quadrature::geometric_degree(b.kind)))
         .collect();
     let groups: Vec<(usize, usize, usize)> = mesh
         .blocks

@@ -97,6 +97,18 @@ pub fn element_degree(kind: ElementKind) -> usize {
     default_stiffness_degree(kind).max(default_mass_degree(kind))
 }
 
+/// Degree of the rule of the geometric stiffness `∫ ∇N_aᵀ σ ∇N_b dV`
+/// ([`super::geometric`]): the integrand's own degree on an affine tet10,
+/// 3 (σ and both gradients linear; the 5-point rule instead of the
+/// assembly's 11 points), else [`element_degree`]. Exact for straight
+/// tetrahedra either way; on curved ones both rules are approximations.
+pub fn geometric_degree(kind: ElementKind) -> usize {
+    match kind {
+        ElementKind::Tet10 => 3,
+        _ => element_degree(kind),
+    }
+}
+
 /// Number of Gauss–Legendre points exact for degree `d` in one direction.
 pub(crate) fn gauss_points_for_degree(d: usize) -> usize {
     d / 2 + 1

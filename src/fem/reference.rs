@@ -28,7 +28,12 @@ impl ElementRule {
     /// The rule of degree [`quadrature::element_degree`] for `kind` and the
     /// shape functions at its points.
     pub fn new(kind: ElementKind) -> Self {
-        let rule = quadrature::rule(kind, quadrature::element_degree(kind));
+        Self::with_degree(kind, quadrature::element_degree(kind))
+    }
+
+    /// The rule of `degree` for `kind` and the shape functions at its points.
+    pub fn with_degree(kind: ElementKind, degree: usize) -> Self {
+        let rule = quadrature::rule(kind, degree);
         let nodes = kind.node_count();
         let nq = rule.weights.len();
         let mut n = vec![0.0; nq * nodes];
