@@ -4,7 +4,8 @@ For a body file written with ``--store-full-modes`` and its gmsh mesh, this
 module recomputes ``K̄_G^j = Φᵀ (G(σ_j) ⊗ I₃) Φ`` without ffr-reduce:
 
 1. K and M from scikit-fem on the same mesh (reference.matrices, our DOF
-   order); the same quadrature rule as ffr-reduce's assembly;
+   order); the quadrature rule of ffr-reduce's assembly (exact for the
+   geometric-stiffness integrand on straight elements);
 2. the static displacement of the unit load: inertial cases as the
    consistent load ``f = −M v`` of the rigid acceleration field
    ``v(x̄) = e_k``, ``e_k × x̄`` or ``c_ij(x̄)`` (src/reduce/load_case.rs);

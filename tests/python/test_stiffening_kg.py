@@ -20,10 +20,13 @@ Load directions and positions are in body axes about the body origin: the
 frame (origin, axes) is read from the file's header document; the tip
 master's stored position is checked against the face centre first.
 
-Quadrature: ours uses the rule of degree max(stiffness, mass) — tet10 the
-11-point Keast rule (skfem intorder 4), hex20 3 × 3 × 3 Gauss (intorder 5).
-On straight tet10 the integrand ∇N σ ∇N is a cubic, integrated exactly by
-both; on the rectangular hex20 both use the same Gauss points.
+Quadrature: the statics here use the rule of our assembly — tet10 the
+11-point Keast rule (skfem intorder 4), hex20 3 × 3 × 3 Gauss (intorder 5);
+our G(σ) of tet10 uses the 5-point rule of degree 3 (fem::quadrature::
+geometric_degree), here G(σ) uses skfem's intorder 4: on straight tet10 the
+integrand ∇N σ ∇N is a cubic, integrated exactly by both, so the two
+independent rules must agree; on the rectangular hex20 both use the same
+Gauss points.
 """
 
 import numpy as np
